@@ -330,6 +330,17 @@ def flatten_parameters(params: Mapping[str, Any], prefix: str = "") -> dict[str,
     return out
 
 
+def read_yaml(path: str | Path, what: str) -> Any:
+    """Parse a YAML file with :func:`yaml.safe_load` (executes nothing); clear errors naming ``what``."""
+    p = Path(path)
+    try:
+        return yaml.safe_load(p.read_text())
+    except OSError as err:
+        raise ConfigError(f"cannot read {what} {str(p)!r}: {err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{what} {str(p)!r} is not valid YAML: {err}") from err
+
+
 def load_parameters(path: str | Path, node: str | None = None) -> dict[str, Any]:
     """Read a ROS 2 parameter file and return the flattened ``ros__parameters`` of one node.
 
@@ -338,12 +349,7 @@ def load_parameters(path: str | Path, node: str | None = None) -> dict[str, Any]
     :func:`yaml.safe_load`, which executes nothing.
     """
     p = Path(path)
-    try:
-        doc = yaml.safe_load(p.read_text())
-    except OSError as err:
-        raise ConfigError(f"cannot read config file {str(p)!r}: {err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f"config file {str(p)!r} is not valid YAML: {err}") from err
+    doc = read_yaml(p, "config file")
     if not isinstance(doc, Mapping) or not doc:
         raise ConfigError(f"config file {str(p)!r} must map node names to ros__parameters")
     entries = {str(k): v for k, v in doc.items()}
