@@ -116,6 +116,9 @@ class CrossingAssembler:
         Metres after the rear axle has left the bridge before the crossing closes [m].
     imu_timeout : float
         Seconds of odometry after the crossing closed to wait for late Imu samples [s].
+    max_acceleration : float
+        Largest plausible axle acceleration (gravity removed) [m/s²]; default 16 g, the range
+        of common axle accelerometers. Larger values reject the crossing.
     """
 
     def __init__(
@@ -129,6 +132,7 @@ class CrossingAssembler:
         pre_roll: float = 0.25,
         post: float = 0.5,
         imu_timeout: float = 2.0,
+        max_acceleration: float = 16.0 * 9.80665,
     ) -> None:
         self.bridge_start = float(bridge_start)
         self.span = positive("span", span)
@@ -138,6 +142,9 @@ class CrossingAssembler:
         self.pre_roll = non_negative("pre_roll", pre_roll)
         self.post = non_negative("post", post)
         self.imu_timeout = non_negative("imu_timeout", imu_timeout)
+        self.max_acceleration = positive("max_acceleration", max_acceleration)
+        #: Imu samples discarded because no odometry placed them (bounded buffers).
+        self.discarded = 0
         self._front = _Stream()
         self._rear = _Stream()
         # passes: odometry of each pass (x restarts at every pass); the last is the open one
@@ -205,6 +212,8 @@ class CrossingAssembler:
                     continue
                 if not p.done and t.size:
                     self._trim(t, x)
+                elif not t.size and len(self._passes) == 1:
+                    self._trim_without_odometry()
                 return
             k = int(np.argmax(x >= close_x))
             speed = float(x[k] - x[0]) / max(float(t[k] - t[0]) * 1e-9, 1e-9)
@@ -233,6 +242,22 @@ class CrossingAssembler:
             self._front.drop_before(keep_from)
             self._rear.drop_before(keep_from)
             self._passes[0].drop_before(int(t[-1] - 2e9))
+
+    def _trim_without_odometry(self, keep_s: float = 10.0) -> None:
+        """Imu arriving without any odometry: keep the last ``keep_s`` seconds only."""
+        fs, _ = self._front.take()
+        rs, _ = self._rear.take()
+        latest = max(int(fs[-1]) if fs.size else 0, int(rs[-1]) if rs.size else 0)
+        cut = int(latest - keep_s * 1e9)
+        n_before = fs.size + rs.size
+        self._front.drop_before(cut)
+        self._rear.drop_before(cut)
+        self.discarded += n_before - sum(a.size for a in (*self._front.stamps, *self._rear.stamps))
+
+    def problem(self, reason: str) -> AssembledCrossing:
+        """A crossing that could not be read at all (e.g. the rest of a damaged bag)."""
+        self._count += 1
+        return AssembledCrossing(self._count - 1, None, (reason,), 0, 0, 0)
 
     def _problem(self, t: NDArray[np.int64], reason: str) -> None:
         self.pending.append(AssembledCrossing(self._count, None, (reason,), int(t[0]), int(t[-1]), 0))
@@ -273,6 +298,17 @@ class CrossingAssembler:
                 problems.append(f"{name} axle: {s.size} samples, expected {expected}")
         if fs.size != rs.size or (fs.size and np.any(fs != rs)):
             problems.append(f"axle streams do not line up ({fs.size} front, {rs.size} rear samples)")
+        for name, v in (("front", fv), ("rear", rv)):
+            bad = int(np.count_nonzero(~np.isfinite(v)))
+            if bad:
+                problems.append(f"{bad} non-finite {name}-axle acceleration value(s) (NaN or inf)")
+            finite = v[np.isfinite(v)]
+            absurd = int(np.count_nonzero(np.abs(finite) > self.max_acceleration))
+            if absurd:
+                problems.append(
+                    f"{absurd} {name}-axle acceleration(s) beyond ±{self.max_acceleration:.4g} m/s² "
+                    f"(max |a| = {float(np.max(np.abs(finite))):.4g} m/s²)"
+                )
         record = None
         ot, ox = odom
         if not problems:

@@ -86,7 +86,10 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         if val is not None:
             params[key] = val
     params.update(_parse_set(args.set))
-    for key in PIPELINE_KEYS:  # the nodes' keys of the shared file
+    from .pipeline import PipelineConfig
+
+    PipelineConfig.from_file(None, params)  # the nodes' keys of a shared file are checked too
+    for key in PIPELINE_KEYS:
         params.pop(key, None)
     return Scenario.from_dict(params)
 
@@ -146,6 +149,11 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"bag         {args.file}: {len(results)} crossing(s)")
+    if not results:
+        print(
+            f"no crossing found: the odometry never passed the bridge entrance at x = {cfg.bridge_start:g} m "
+            f"(span {cfg.scenario.bridge.span:g} m)"
+        )
     for c, e in results:
         extra = f" ({e.reason})" if e.reason else ""
         xi = 100 * e.damping_refined

@@ -27,7 +27,9 @@ __all__ = [
     "ODOM_TYPE",
     "TOPICS",
     "decode_imu",
+    "decode_imu_lenient",
     "decode_odometry",
+    "decode_odometry_lenient",
     "encode_imu",
     "encode_odometry",
     "typestore",
@@ -117,13 +119,16 @@ def encode_imu(
     return [row.tobytes() for row in buf]
 
 
-def decode_imu(messages: Sequence[bytes | memoryview]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+def decode_imu(
+    messages: Sequence[bytes | memoryview], *, check_finite: bool = True
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """Stamps [ns] and ``linear_acceleration`` (n, 3) [m/s²] of serialised Imu messages.
 
     Raises
     ------
     DataError
-        A message that is not a little-endian CDR ``sensor_msgs/Imu``.
+        A message that is not a little-endian CDR ``sensor_msgs/Imu``, or (``check_finite``)
+        a NaN or infinite acceleration.
     """
     n = len(messages)
     stamps = np.empty(n, dtype=np.int64)
@@ -148,7 +153,7 @@ def decode_imu(messages: Sequence[bytes | memoryview]) -> tuple[NDArray[np.int64
         ii = np.array(idx)
         stamps[ii] = sec * 1_000_000_000 + nsec
         acc[ii] = raw[:, off : off + 24].copy().view("<f8")
-    if not np.all(np.isfinite(acc)):
+    if check_finite and not np.all(np.isfinite(acc)):
         raise DataError(f"{int(np.count_nonzero(~np.isfinite(acc)))} non-finite acceleration value(s)")
     return stamps, acc
 
@@ -198,4 +203,47 @@ def decode_odometry(
         stamps[i] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         x[i] = msg.pose.pose.position.x
         v[i] = msg.twist.twist.linear.x
+        if not (np.isfinite(x[i]) and np.isfinite(v[i])):
+            raise DataError(f"odometry with a non-finite position or speed ({x[i]!r}, {v[i]!r})")
     return stamps, x, v
+
+
+def decode_imu_lenient(
+    messages: Sequence[bytes | memoryview],
+) -> tuple[NDArray[np.int64], NDArray[np.float64], int]:
+    """:func:`decode_imu` for live or recorded streams: malformed messages are skipped and
+    counted (their samples then show as missing), non-finite values are kept (the crossing that
+    holds them is rejected by :class:`~vbi_core.assembler.CrossingAssembler`).
+
+    Returns stamps [ns], ``linear_acceleration`` (n, 3) [m/s²] and the number skipped.
+    """
+    try:
+        s, a = decode_imu(messages, check_finite=False)
+        return s, a, 0
+    except DataError:
+        good = [m for m in messages if _imu_ok(m)]
+        s, a = decode_imu(good, check_finite=False)
+        return s, a, len(messages) - len(good)
+
+
+def _imu_ok(m: bytes | memoryview) -> bool:
+    try:
+        decode_imu([m], check_finite=False)
+    except DataError:
+        return False
+    return True
+
+
+def decode_odometry_lenient(
+    messages: Sequence[bytes | memoryview],
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], int]:
+    """:func:`decode_odometry` skipping (and counting) malformed or non-finite messages."""
+    out: list[tuple[int, float, float]] = []
+    for m in messages:
+        try:
+            s, x, v = decode_odometry([m])
+        except DataError:
+            continue
+        out.append((int(s[0]), float(x[0]), float(v[0])))
+    stamps = np.array([o[0] for o in out], dtype=np.int64)
+    return stamps, np.array([o[1] for o in out]), np.array([o[2] for o in out]), len(messages) - len(out)

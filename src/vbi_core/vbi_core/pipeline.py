@@ -19,7 +19,6 @@ from typing import Any, Literal
 import numpy as np
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.rosbag2.errors import ReaderError as Rosbag2ReaderError
 
 from ._validate import in_closed_interval, non_negative, one_of, positive_int
 from .assembler import AssembledCrossing, CrossingAssembler
@@ -30,8 +29,8 @@ from .messages import (
     IMU_TYPE,
     ODOM_TYPE,
     TOPICS,
-    decode_imu,
-    decode_odometry,
+    decode_imu_lenient,
+    decode_odometry_lenient,
     encode_imu,
     encode_odometry,
     typestore,
@@ -173,10 +172,11 @@ def read_bag_crossings(path: str | Path, cfg: PipelineConfig) -> Iterator[Assemb
     try:
         reader = AnyReader([Path(path)], default_typestore=typestore())
         reader.open()
-    except (Rosbag2ReaderError, OSError, ValueError) as err:
-        raise DataError(f"cannot open bag {str(path)!r}: {err}") from err
     except Exception as err:  # rosbags raises its own error types for corrupt files
-        raise DataError(f"cannot open bag {str(path)!r}: {err}") from err
+        hint = ""
+        if "magic" in str(err) or "malformed" in str(err):
+            hint = " (the file is truncated or corrupt, e.g. its recorder was killed before closing it)"
+        raise DataError(f"cannot open bag {str(path)!r}: {err}{hint}") from err
     try:
         conns = [c for c in reader.connections if c.topic in topics or c.topic == odom_topic]
         found = {c.topic: c.msgtype for c in conns}
@@ -191,27 +191,30 @@ def read_bag_crossings(path: str | Path, cfg: PipelineConfig) -> Iterator[Assemb
         def flush() -> Iterator[AssembledCrossing]:
             for topic, axle in topics.items():
                 if batch[topic]:
-                    s, a = decode_imu(batch[topic])
+                    # malformed messages are skipped: the crossing shows the gap and is rejected
+                    s, a, _ = decode_imu_lenient(batch[topic])
                     asm.add_imu(axle, s, a)
                     batch[topic] = []
             if batch[odom_topic]:
-                asm.add_odometry(*decode_odometry(batch[odom_topic]))
+                st, x, v, _ = decode_odometry_lenient(batch[odom_topic])
+                asm.add_odometry(st, x, v)
                 batch[odom_topic] = []
             yield from asm.poll()
 
+        n_read = 0
         try:
-            for n, (conn, _, raw) in enumerate(reader.messages(connections=conns)):
+            for conn, _, raw in reader.messages(connections=conns):
                 batch[conn.topic].append(bytes(raw))
-                if n % 8192 == 8191:
+                n_read += 1
+                if n_read % 8192 == 0:
                     yield from flush()
-        except Exception as err:  # a truncated or corrupt bag
+        except Exception as err:  # a truncated or corrupt bag: what was read, then the damage
             if isinstance(err, DataError):
                 raise
             yield from flush()
             yield from asm.finish()
-            raise DataError(
-                f"bag {str(path)!r} is truncated or corrupt after the messages read: {err}"
-            ) from err
+            yield asm.problem(f"bag {str(path)!r} is truncated or corrupt after {n_read} messages: {err}")
+            return
         yield from flush()
         yield from asm.finish()
     finally:

@@ -48,7 +48,10 @@ NOTES: dict[str, str] = {
         "step, the interaction converged to 0.01 %), so the identification is almost exact. The paper "
         "reports 8 % on the 15 m bridge under the same nominal conditions; its simulator's details "
         "(coupling tolerance, contact interpolation) are not given, so the gap cannot be attributed "
-        "more precisely. The -fine and -newmark twins show the effect of a model mismatch."
+        "more precisely. Our discretisation is converged (Δt/2 with twice the elements changes the "
+        "axle accelerations by 0.001 % of their peak, benchmarks/verify_simulator.py), so the -fine "
+        "and -newmark twins, whose data come from another discretisation or integrator, stay almost "
+        "as accurate: the paper's 8 % is not explained by discretisation alone."
     ),
     "fig11": (
         "Inverse crime, as Fig. 10: every run lands within 10 %, more than the paper's 88 %. "
@@ -147,7 +150,27 @@ def _fmt(v: float | None, digits: int = 2) -> str:
     return "–" if v is None else f"{v:.{digits}f}"
 
 
-def _section(s: dict[str, Any], figure_file: str | None) -> list[str]:
+def _twin_comparison(s: dict[str, Any], base: dict[str, Any] | None) -> str:
+    if base is None:
+        return ""
+    if "spans" in s and "spans" in base:
+        parts = [
+            f"{span} {base['spans'][span]['mean']:.2f} → {st['mean']:.2f} %"
+            for span, st in s["spans"].items()
+            if span != "all" and span in base["spans"]
+        ]
+        return " Mean absolute error, inverse crime → these data: " + ", ".join(parts) + "."
+    if "minima" in s and "minima" in base:
+        parts = [
+            f"{a['span']} {a['damping']:.1f} % / {a['stiffness_change']:+.1f} % → "
+            f"{b['damping']:.1f} % / {b['stiffness_change']:+.1f} %"
+            for a, b in zip(base["minima"], s["minima"], strict=False)
+        ]
+        return " Minimum, inverse crime → these data: " + ", ".join(parts) + "."
+    return ""
+
+
+def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any] | None = None) -> list[str]:
     name = s["name"]
     base = _base(name)
     paper = PAPER.get(base, {})
@@ -214,7 +237,7 @@ def _section(s: dict[str, Any], figure_file: str | None) -> list[str]:
     elif base != name:
         lines += [
             f"Honest variant of {base}: the identifier's model (20 elements, 8192 Hz, Wilson-θ) differs "
-            "from the one that made the data; compare with the table above.",
+            "from the one that made the data." + _twin_comparison(s, twin_of),
             "",
         ]
     if figure_file:
@@ -251,7 +274,8 @@ def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
     lines += [f"| **total** | | | | | **{total:.1f}** |", ""]
     for n in order:
         png = root / n / f"{n}.png"
-        lines += _section(summaries[n], f"{n}/{n}.png" if png.exists() else None)
+        twin_of = summaries.get(_base(n)) if _base(n) != n else None
+        lines += _section(summaries[n], f"{n}/{n}.png" if png.exists() else None, twin_of)
     path = root / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path

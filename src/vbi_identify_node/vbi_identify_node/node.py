@@ -26,10 +26,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 
-from vbi_core import DataError, VbiError
+from vbi_core import VbiError
 from vbi_core.assembler import AssembledCrossing
 from vbi_core.identify import DampingEstimate as Estimate
-from vbi_core.messages import decode_imu, decode_odometry
+from vbi_core.messages import decode_imu_lenient, decode_odometry_lenient
 from vbi_core.pipeline import identify_crossing, rejected
 from vbi_interfaces.msg import DampingEstimate
 from vbi_sim_node.node import config_from_parameters, declare_pipeline_parameters, spin_in_slices
@@ -94,6 +94,8 @@ class IdentifyNode(Node):
         self._rear: list[bytes] = []
         self._odom: list[bytes] = []
         self.received = [0, 0, 0]
+        self.malformed = 0
+        self._discarded_reported = 0
         self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
         self.latencies: list[float] = []
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
@@ -129,16 +131,29 @@ class IdentifyNode(Node):
         self.received[1] += len(rear)
         self.received[2] += len(odom)
         try:
+            bad = 0
             for axle, batch in ((0, front), (1, rear)):
                 if batch:
-                    self.assembler.add_imu(axle, *decode_imu(batch))
+                    s, a, n_bad = decode_imu_lenient(batch)
+                    bad += n_bad
+                    self.assembler.add_imu(axle, s, a)
             if odom:
-                self.assembler.add_odometry(*decode_odometry(odom))
-        except DataError as err:
-            self.get_logger().warning(f"dropped a batch of malformed messages: {err}")
-            self._publish(rejected(f"malformed messages: {err}"), None, time.monotonic())
-            return
-        try:
+                st, x, v, n_bad = decode_odometry_lenient(odom)
+                bad += n_bad
+                self.assembler.add_odometry(st, x, v)
+            if bad:
+                self.malformed += bad
+                self.get_logger().warning(
+                    f"skipped {bad} malformed message(s) ({self.malformed} so far); "
+                    "a crossing they belong to is rejected for the missing samples"
+                )
+            if self.assembler.discarded > self._discarded_reported:
+                self._discarded_reported = self.assembler.discarded
+                self.get_logger().warning(
+                    f"Imu samples without odometry on {self.cfg.topic('odom')}: "
+                    f"{self.assembler.discarded} discarded so far (only the last 10 s are kept)",
+                    throttle_duration_sec=5.0,
+                )
             crossings = self.assembler.poll()
         except Exception as err:  # a bug must not stop the node: report, reset, go on
             self.get_logger().error(f"crossing detection failed, buffers reset: {err!r}")
@@ -181,6 +196,7 @@ class IdentifyNode(Node):
                     KeyValue(key="damping_refined", value=f"{est.damping_refined:.6f}"),
                     KeyValue(key="latency_s", value=f"{latency:.3f}"),
                     KeyValue(key="received_front_rear_odom", value=",".join(map(str, self.received))),
+                    KeyValue(key="malformed_messages", value=str(self.malformed)),
                 ],
             )
         ]

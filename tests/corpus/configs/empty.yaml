@@ -1,0 +1,1 @@
+# expect: must map node names to ros__parameters

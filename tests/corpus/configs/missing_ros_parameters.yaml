@@ -1,0 +1,3 @@
+# expect: ros__parameters
+/**:
+  speed: 20.0

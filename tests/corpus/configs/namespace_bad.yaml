@@ -1,0 +1,4 @@
+# expect: namespace
+/**:
+  ros__parameters:
+    namespace: "vbi with spaces"

@@ -1,0 +1,4 @@
+# expect: approach
+/**:
+  ros__parameters:
+    approach: -5.0

@@ -1,0 +1,5 @@
+# expect: speed must be in (0, 100] m/s (got 250.0)
+# km/h given as m/s
+/**:
+  ros__parameters:
+    speed: 250.0

@@ -1,0 +1,5 @@
+# expect: bridge.n_elements
+/**:
+  ros__parameters:
+    bridge:
+      n_elements: 1

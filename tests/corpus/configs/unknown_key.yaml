@@ -1,0 +1,4 @@
+# expect: unknown parameter
+/**:
+  ros__parameters:
+    sped: 20.0

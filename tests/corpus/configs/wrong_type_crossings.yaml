@@ -1,0 +1,4 @@
+# expect: crossings
+/**:
+  ros__parameters:
+    crossings: 2.5

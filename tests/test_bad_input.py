@@ -1,0 +1,190 @@
+"""The bad-input corpus (tests/corpus): every case gets a clear error or a rejection with its reason.
+
+Configuration files live in ``tests/corpus/configs`` (first line ``# expect: <text of the error>``);
+bad bags are built by ``tests/corpus/bags.py`` from a good drive, followed by an intact drive that
+must still be identified.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from corpus.bags import BAD_DRIVES, corpus_bag, shifted, write_bag
+
+from vbi_core import ConfigError, DataError, simulate_crossing
+from vbi_core.cli import main as vbi
+from vbi_core.messages import TOPICS, decode_imu, decode_odometry
+from vbi_core.pipeline import BagRecorder, DriveMessages, PipelineConfig, drive_messages, identify_bag
+
+CONFIGS = sorted((Path(__file__).parent / "corpus" / "configs").glob("*.yaml"))
+
+
+def _expected(path: Path) -> str:
+    first = path.read_text().splitlines()[0]
+    assert first.startswith("# expect: "), f"{path.name} must start with '# expect: <text>'"
+    return first.removeprefix("# expect: ")
+
+
+@pytest.fixture(scope="module")
+def cfg() -> PipelineConfig:
+    return PipelineConfig.from_file(None, {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0})
+
+
+@pytest.fixture(scope="module")
+def drive(cfg: PipelineConfig) -> DriveMessages:
+    return drive_messages(simulate_crossing(cfg.scenario), cfg)
+
+
+@pytest.fixture(scope="module")
+def good_bag(tmp_path_factory: pytest.TempPathFactory, cfg: PipelineConfig, drive: DriveMessages) -> Path:
+    return write_bag(tmp_path_factory.mktemp("good") / "bag", [drive], cfg)
+
+
+def test_the_config_corpus_is_not_empty() -> None:
+    assert len(CONFIGS) >= 15
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_bad_configuration_file_is_a_clear_error(path: Path) -> None:
+    with pytest.raises(ConfigError) as err:
+        PipelineConfig.from_file(path)
+    assert _expected(path) in str(err.value)
+    assert not Path("/tmp/vbi_pwned").exists()  # the python tag was not executed
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_cli_exits_2_naming_the_bad_configuration(path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert vbi(["simulate", "--config", str(path), "--out", "/dev/null"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vbi simulate: error: ")
+    assert _expected(path) in err
+
+
+@pytest.mark.parametrize("case", sorted(BAD_DRIVES))
+def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified(
+    case: str, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages
+) -> None:
+    bag = corpus_bag(tmp_path / case, case, drive, cfg)
+    results = identify_bag(bag, cfg)
+    assert len(results) == 2, [c.problems for c, _ in results]
+    (bad, bad_est), (good, good_est) = results
+    reason = "; ".join(bad.problems)
+    assert BAD_DRIVES[case][1] in reason
+    assert bad_est.status == "rejected"
+    assert np.isnan(bad_est.damping)
+    assert BAD_DRIVES[case][1] in bad_est.reason
+    assert good.complete
+    assert good_est.status == "ok"
+    assert good_est.damping_refined == pytest.approx(0.03, abs=3e-4)
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_truncated_bag_is_a_clear_error(tmp_path: Path, drive: DriveMessages, storage: str) -> None:
+    cfg = PipelineConfig.from_file(
+        None, {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0, "storage": storage}
+    )
+    bag = write_bag(tmp_path / "bag", [drive, shifted(drive, 10**10)], cfg)
+    (f,) = [p for p in bag.iterdir() if p.suffix in (".mcap", ".db3")]
+    data = f.read_bytes()
+    f.write_bytes(data[: int(0.75 * len(data))])
+    with pytest.raises(DataError, match=r"cannot open bag .* \(the file is truncated or corrupt"):
+        identify_bag(bag, cfg)
+
+
+def test_corrupt_bag_is_a_clear_error(tmp_path: Path, good_bag: Path, cfg: PipelineConfig) -> None:
+    bag = tmp_path / "bag"
+    shutil.copytree(good_bag, bag)
+    (mcap,) = bag.glob("*.mcap")
+    rng = np.random.default_rng(7)
+    mcap.write_bytes(rng.integers(0, 256, 50_000, dtype=np.uint8).tobytes())
+    with pytest.raises(DataError, match=r"cannot open bag|truncated or corrupt"):
+        identify_bag(bag, cfg)
+
+
+def test_bag_without_metadata_or_not_a_bag_is_a_clear_error(tmp_path: Path, cfg: PipelineConfig) -> None:
+    (tmp_path / "nothing").mkdir()
+    with pytest.raises(DataError, match="cannot open bag"):
+        identify_bag(tmp_path / "nothing", cfg)
+    with pytest.raises(DataError, match="cannot open bag"):
+        identify_bag(tmp_path / "does-not-exist", cfg)
+
+
+def test_empty_bag_has_no_crossings_and_the_cli_says_why(
+    tmp_path: Path, cfg: PipelineConfig, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rec = BagRecorder(tmp_path / "empty")
+    for name in ("axle_front/imu", "axle_rear/imu", "odom"):
+        rec.add_topic(cfg.topic(name), TOPICS[name])
+    rec.close()
+    assert identify_bag(tmp_path / "empty", cfg) == []
+    assert vbi(["identify", str(tmp_path / "empty")]) == 0
+    assert "no crossing found: the odometry never passed the bridge entrance at x = 100 m" in (
+        capsys.readouterr().out
+    )
+
+
+def test_bag_missing_a_topic_names_it(tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages) -> None:
+    rec = BagRecorder(tmp_path / "no_odom")
+    for name in ("axle_front/imu", "axle_rear/imu"):
+        rec.add_topic(cfg.topic(name), TOPICS[name])
+    for i in range(100):
+        rec.write(cfg.topic("axle_front/imu"), int(drive.stamps_ns[i]), drive.front[i])
+    rec.close()
+    with pytest.raises(DataError, match=r"has no topic /vbi/odom \(nav_msgs/msg/Odometry\)"):
+        identify_bag(tmp_path / "no_odom", cfg)
+
+
+def test_wrong_message_type_on_a_topic_is_named(tmp_path: Path, cfg: PipelineConfig) -> None:
+    rec = BagRecorder(tmp_path / "wrong")
+    rec.add_topic(cfg.topic("axle_front/imu"), TOPICS["axle_front/imu"])
+    rec.add_topic(cfg.topic("axle_rear/imu"), TOPICS["axle_rear/imu"])
+    rec.add_topic(cfg.topic("odom"), "std_msgs/msg/Float64")
+    rec.close()
+    with pytest.raises(
+        DataError, match=r"topic /vbi/odom holds std_msgs/msg/Float64, expected nav_msgs/msg/Odometry"
+    ):
+        identify_bag(tmp_path / "wrong", cfg)
+
+
+def test_imu_without_odometry_is_buffered_for_ten_seconds_only(
+    cfg: PipelineConfig, drive: DriveMessages
+) -> None:
+    asm = cfg.assembler()
+    sf, af = decode_imu(drive.front)
+    for k in range(20):  # 20 × 2.4 s of Imu, no odometry at all
+        asm.add_imu(0, sf + k * 3_000_000_000, af)
+        asm.add_imu(1, sf + k * 3_000_000_000, af)
+        assert asm.poll() == []
+    held = sum(a.size for a in asm._front.stamps) + sum(a.size for a in asm._rear.stamps)
+    assert held <= 2 * 10.0 * cfg.scenario.sampling_rate + 2
+    assert asm.discarded > 0
+
+
+def test_fifty_crossings_keep_the_assembler_buffers_bounded(
+    cfg: PipelineConfig, drive: DriveMessages
+) -> None:
+    asm = cfg.assembler()
+    sf, af = decode_imu(drive.front)
+    st, x, v = decode_odometry(drive.odom)
+    period = int(sf[-1] - sf[0]) + 500_000_000
+    peak = 0
+    n_ok = 0
+    for k in range(50):
+        off = k * period
+        for a in range(0, sf.size, 4096):
+            asm.add_imu(0, sf[a : a + 4096] + off, af[a : a + 4096])
+            asm.add_imu(1, sf[a : a + 4096] + off, af[a : a + 4096])
+            sel = (st >= sf[a]) & (st <= sf[min(a + 4095, sf.size - 1)])
+            asm.add_odometry(st[sel] + off, x[sel], v[sel])
+            n_ok += sum(c.complete for c in asm.poll())
+            held = sum(s.size for s in asm._front.stamps) + sum(
+                p.stamps.stamps[0].size for p in asm._passes if p.stamps.stamps
+            )
+            peak = max(peak, held)
+    n_ok += sum(c.complete for c in asm.finish())
+    assert n_ok == 50
+    # never more than about one crossing's samples held, whatever the number of crossings
+    assert peak <= 1.2 * sf.size
