@@ -56,7 +56,7 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
     t0 = time.monotonic()
     sim = spawn(
         "vbi_sim_node.node",
-        {**params, "real_time_factor": rtf, "exit_when_done": True, "startup_wait": 20.0},
+        {**params, "real_time_factor": rtf, "exit_when_done": True, "startup_wait": 20.0, "subscribers": 2},
         env,
         work / "sim.log",
     )

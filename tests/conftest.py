@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
 import pytest
 
 from vbi_core import Bridge, RoadSpec, Scenario
@@ -11,3 +17,26 @@ from vbi_core import Bridge, RoadSpec, Scenario
 def short_scenario() -> Scenario:
     """15 m bridge, 20 m/s, class A, 10 m approach (fast to simulate)."""
     return Scenario(bridge=Bridge.preset("15m"), road=RoadSpec(road_class="A", seed=3), approach=10.0)
+
+
+@pytest.fixture
+def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
+    """Isolated ROS graph: localhost discovery, a domain id of its own, logs in tmp."""
+    env = {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "ROS_DOMAIN_ID": str(100 + (os.getpid() + time.monotonic_ns() // 1000) % 100),
+        "ROS_LOG_DIR": str(tmp_path / "roslog"),
+    }
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    return env
+
+
+@pytest.fixture
+def context(ros_env: dict[str, str]) -> Iterator[Any]:
+    """An rclpy context of the test's own graph."""
+    rclpy = pytest.importorskip("rclpy")
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)

@@ -3,17 +3,14 @@ separate processes; the bag holds every sample and replays to the same estimate.
 
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
-import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from rosutil import spawn
 
 from vbi_core.messages import decode_imu, typestore
 from vbi_core.pipeline import PipelineConfig, identify_bag
@@ -21,27 +18,6 @@ from vbi_core.pipeline import PipelineConfig, identify_bag
 rclpy = pytest.importorskip("rclpy")
 
 SETTINGS = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0, "crossings": 2}
-
-
-@pytest.fixture
-def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
-    """Isolated ROS graph: localhost discovery, a domain id of its own, logs in tmp."""
-    env = {
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-        "ROS_DOMAIN_ID": str(100 + (os.getpid() + time.monotonic_ns() // 1000) % 100),
-        "ROS_LOG_DIR": str(tmp_path / "roslog"),
-    }
-    for k, v in env.items():
-        monkeypatch.setenv(k, v)
-    return env
-
-
-@pytest.fixture
-def context(ros_env: dict[str, str]) -> Iterator[Any]:
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
 
 
 def _params(extra: dict[str, Any]) -> list[Any]:
@@ -110,25 +86,17 @@ def test_nodes_in_one_process_identify_every_crossing_and_record_everything(
         assert e_off.damping_refined == pytest.approx(e_live.damping_refined, abs=1e-12)
 
 
-def _spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
-    args = [sys.executable, "-m", module, "--ros-args"]
-    for k, v in params.items():
-        val = str(v).lower() if isinstance(v, bool) else str(v)
-        args += ["-p", f"{k}:={val}"]
-    return subprocess.Popen(args, env={**os.environ, **env}, stdout=log.open("wb"), stderr=subprocess.STDOUT)
-
-
 def test_nodes_as_separate_processes_and_bag_replay_give_the_same_estimate(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
     bag = tmp_path / "bag"
     one = {**SETTINGS, "crossings": 1}
-    ident = _spawn("vbi_identify_node.node", one, ros_env, tmp_path / "ident.log")
-    rec = _spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
+    ident = spawn("vbi_identify_node.node", one, ros_env, tmp_path / "ident.log")
+    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     try:
-        sim = _spawn(
+        sim = spawn(
             "vbi_sim_node.node",
-            {**one, "real_time_factor": 2.0, "exit_when_done": True, "startup_wait": 20.0},
+            {**one, "real_time_factor": 2.0, "exit_when_done": True, "startup_wait": 20.0, "subscribers": 2},
             ros_env,
             tmp_path / "sim.log",
         )

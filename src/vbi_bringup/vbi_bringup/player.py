@@ -16,6 +16,7 @@ from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 
 from vbi_core.messages import typestore
+from vbi_sim_node.node import STARTUP_ERRORS, localhost_by_default, startup_failed
 
 from .recorder import LATCHED, LATCHED_TOPICS, QOS, message_class
 
@@ -80,6 +81,7 @@ class PlayerNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point (ros2/demos template)."""
+    localhost_by_default()
     rclpy.init(args=args)
     node = None
     try:
@@ -90,6 +92,10 @@ def main(args: list[str] | None = None) -> None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except STARTUP_ERRORS as err:
+        if node is None:
+            raise startup_failed("vbi_player", err) from err
+        raise
     finally:
         if node is not None:
             node.destroy_node()

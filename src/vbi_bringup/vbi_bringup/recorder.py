@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from vbi_core.pipeline import BagRecorder, PipelineConfig, pipeline_topics
-from vbi_sim_node.node import spin_in_slices
+from vbi_sim_node.node import STARTUP_ERRORS, localhost_by_default, spin_in_slices, startup_failed
 
 QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
 LATCHED = QoSProfile(
@@ -84,6 +84,7 @@ class RecorderNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point (ros2/demos template); SIGINT and SIGTERM close the bag."""
+    localhost_by_default()
     rclpy.init(args=args)
     node = None
     try:
@@ -93,6 +94,10 @@ def main(args: list[str] | None = None) -> None:
         spin_in_slices(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except STARTUP_ERRORS as err:
+        if node is None:
+            raise startup_failed("vbi_recorder", err) from err
+        raise
     finally:
         if node is not None:
             node.close()

@@ -205,13 +205,13 @@ class Scenario:
         positive("speed", self.speed)
         if self.speed > 100.0:
             raise ConfigError(f"speed must be in (0, 100] m/s (got {self.speed!r})")
+        positive("approach", self.approach)
         wb = self.vehicle.wheelbase
         if not self.approach >= wb:
             raise ConfigError(
                 f"approach must be >= the wheelbase {wb:g} m so both axles start on the road "
                 f"(got {self.approach!r})"
             )
-        positive("approach", self.approach)
         non_negative("run_out", self.run_out)
         positive("sampling_rate", self.sampling_rate)
         non_negative("snr", self.snr)

@@ -32,7 +32,14 @@ from vbi_core.identify import DampingEstimate as Estimate
 from vbi_core.messages import decode_imu_lenient, decode_odometry_lenient
 from vbi_core.pipeline import identify_crossing, rejected
 from vbi_interfaces.msg import DampingEstimate
-from vbi_sim_node.node import config_from_parameters, declare_pipeline_parameters, spin_in_slices
+from vbi_sim_node.node import (
+    STARTUP_ERRORS,
+    config_from_parameters,
+    declare_pipeline_parameters,
+    localhost_by_default,
+    spin_in_slices,
+    startup_failed,
+)
 
 SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
 ODOM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000)
@@ -226,6 +233,7 @@ class IdentifyNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point (ros2/demos template)."""
+    localhost_by_default()
     rclpy.init(args=args)
     node = None
     try:
@@ -235,10 +243,9 @@ def main(args: list[str] | None = None) -> None:
         spin_in_slices(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except VbiError as err:
+    except STARTUP_ERRORS as err:
         if node is None:
-            print(f"vbi_identify_node: error: {err}")
-            raise SystemExit(2) from err
+            raise startup_failed("vbi_identify_node", err) from err
         raise
     finally:
         if node is not None:

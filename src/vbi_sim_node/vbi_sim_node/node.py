@@ -13,6 +13,8 @@ At ``real_time_factor`` 0 it publishes as fast as it can, in chunks, yielding be
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 import time
 from typing import Any
@@ -22,6 +24,7 @@ import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -46,6 +49,19 @@ LATCHED_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 CHUNK = 256  # samples published between yields when as fast as possible
+#: Errors that stop a node before it runs (bad configuration or parameter): a message, exit code 2.
+STARTUP_ERRORS = (VbiError, InvalidParameterValueException, InvalidParameterTypeException)
+
+
+def localhost_by_default() -> None:
+    """Keep discovery on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise."""
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+def startup_failed(name: str, err: Exception) -> SystemExit:
+    """Print ``name: error: …`` and return the exit to raise (code 2)."""
+    print(f"{name}: error: {err}", file=sys.stderr)
+    return SystemExit(2)
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -113,6 +129,14 @@ class SimNode(Node):
                 floating_point_range=[FloatingPointRange(from_value=0.0, to_value=600.0, step=0.0)],
             ),
         )
+        self.declare_parameter(
+            "subscribers",
+            1,
+            ParameterDescriptor(
+                description="Imu subscribers (per axle) to wait for, up to startup_wait, before publishing",
+                integer_range=[IntegerRange(from_value=0, to_value=100, step=1)],
+            ),
+        )
         self.cfg = config_from_parameters(self, self._specs)
         self.add_on_set_parameters_callback(self._validate_change)
         cfg = self.cfg
@@ -140,10 +164,12 @@ class SimNode(Node):
         return SetParametersResult(successful=True, reason="takes effect at the next start")
 
     def wait_subscribers(self, timeout: float) -> bool:
-        """Wait until both Imu topics have a subscriber (or ``timeout`` [s])."""
+        """Wait until both Imu topics have ``subscribers`` subscribers (or ``timeout`` [s])."""
+        want = int(self.get_parameter("subscribers").value)
         end = time.monotonic() + timeout
         while time.monotonic() < end and not self._stop.is_set():
-            if self.pub_front.get_subscription_count() and self.pub_rear.get_subscription_count():
+            pubs = (self.pub_front, self.pub_rear)
+            if all(p.get_subscription_count() >= want for p in pubs):
                 return True
             time.sleep(0.02)
         return False
@@ -166,8 +192,11 @@ class SimNode(Node):
                 )
                 self._publish(msgs)
                 t0_ns = int(msgs.stamps_ns[-1]) + 1_000_000_000
+            # let reliable readers take the tail (5 s in all: a reader that died never acks)
+            deadline = time.monotonic() + 5.0
             for pub in (self.pub_front, self.pub_rear, self.pub_odom):
-                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
+                left = max(0.0, deadline - time.monotonic())
+                pub.wait_for_all_acked(rclpy.duration.Duration(nanoseconds=int(left * 1e9)))
             self.get_logger().info(f"done: published {self.published} samples per axle")
         except VbiError as err:
             self.get_logger().error(f"simulation failed: {err}")
@@ -214,6 +243,7 @@ class SimNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point (ros2/demos template)."""
+    localhost_by_default()
     rclpy.init(args=args)
     node = None
     try:
@@ -226,10 +256,9 @@ def main(args: list[str] | None = None) -> None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except VbiError as err:
+    except STARTUP_ERRORS as err:
         if node is None:
-            print(f"vbi_sim_node: error: {err}")
-            raise SystemExit(2) from err
+            raise startup_failed("vbi_sim_node", err) from err
         raise
     finally:
         if node is not None:

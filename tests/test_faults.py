@@ -1,0 +1,204 @@
+"""Faults of the live pipeline: nodes killed, stopped or fed bad data keep the record whole and
+never identify an incomplete crossing as if it were complete."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from corpus.bags import dropped_samples, nan_values, shifted, write_bag
+from rosutil import reap, spawn, wait_for_line
+
+from vbi_core import simulate_crossing
+from vbi_core.messages import decode_imu, typestore
+from vbi_core.pipeline import PipelineConfig, drive_messages
+
+rclpy = pytest.importorskip("rclpy")
+
+SETTINGS: dict[str, Any] = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0}
+DT_NS = 1e9 / 8192
+
+
+def _bag(path: Path) -> dict[str, list[bytes]]:
+    from rosbags.highlevel import AnyReader
+
+    out: dict[str, list[bytes]] = {}
+    with AnyReader([path], default_typestore=typestore()) as r:
+        for c, _, d in r.messages():
+            out.setdefault(c.topic, []).append(bytes(d))
+    return out
+
+
+def _estimates(path: Path) -> list[Any]:
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([path], default_typestore=typestore()) as r:
+        conns = [c for c in r.connections if c.topic == "/vbi/damping_estimate"]
+        return [r.deserialize(d, c.msgtype) for c, _, d in r.messages(connections=conns)]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_recorder_stopped_mid_stream_leaves_a_valid_bag_with_every_message_received(
+    ros_env: dict[str, str], tmp_path: Path, sig: signal.Signals
+) -> None:
+    bag = tmp_path / "bag"
+    rec_log = tmp_path / "rec.log"
+    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, rec_log)
+    sim = None
+    try:
+        sim = spawn(
+            "vbi_sim_node.node",
+            {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True},
+            ros_env,
+            tmp_path / "sim.log",
+        )
+        assert wait_for_line(tmp_path / "sim.log", r"crossing 1/1", timeout=60)
+        time.sleep(1.5)  # mid-stream
+        rec.send_signal(sig)
+        assert rec.wait(timeout=30) == 0, rec_log.read_text()
+    finally:
+        reap(rec, sim)
+    written = int(wait_for_line(rec_log, r"bag closed: .* \((\d+) messages\)", timeout=1).group(1))  # type: ignore[union-attr]
+    topics = _bag(bag)  # opens: the bag was closed properly
+    assert sum(len(v) for v in topics.values()) == written
+    front = decode_imu(topics["/vbi/axle_front/imu"])[0]
+    rear = decode_imu(topics["/vbi/axle_rear/imu"])[0]
+    assert front.size > 4000  # half a second or more was streamed
+    # a gap-free run of samples from the first published one: nothing received was dropped
+    assert front[0] == 0
+    assert np.all(np.abs(np.diff(front) - DT_NS) <= 1)
+    assert np.all(np.abs(np.diff(rear) - DT_NS) <= 1)
+    assert abs(front.size - rear.size) <= 64  # stopped between the two axles' messages
+
+
+def test_identifier_killed_mid_crossing_and_restarted_rejects_the_partial_crossing(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """Three crossings of the 35 m bridge at 10 m/s (5.4 s each); the identifier is killed (SIGKILL)
+    2.5 s into the first, with the front axle 10 m onto the bridge, and restarted at once."""
+    bag = tmp_path / "bag"
+    slow = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0, "crossings": 3}
+    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
+    first = spawn("vbi_identify_node.node", slow, ros_env, tmp_path / "ident1.log")
+    sim = second = None
+    try:
+        assert wait_for_line(tmp_path / "ident1.log", "watching", timeout=60)
+        sim = spawn(
+            "vbi_sim_node.node",
+            {**slow, "real_time_factor": 1.0, "exit_when_done": True, "startup_wait": 20.0, "subscribers": 2},
+            ros_env,
+            tmp_path / "sim.log",
+        )
+        assert wait_for_line(tmp_path / "sim.log", r"crossing 1/3", timeout=60)
+        time.sleep(2.5)  # the front axle entered the bridge 1.5 s after the start
+        first.kill()
+        first.wait(timeout=10)
+        second = spawn("vbi_identify_node.node", slow, ros_env, tmp_path / "ident2.log")
+        assert sim.wait(timeout=120) == 0, (tmp_path / "sim.log").read_text()
+        time.sleep(2.0)
+        rec.send_signal(signal.SIGINT)
+        second.send_signal(signal.SIGINT)
+        assert rec.wait(timeout=30) == 0
+    finally:
+        reap(rec, first, second, sim)
+    log2 = (tmp_path / "ident2.log").read_text()
+    estimates = _estimates(bag)
+    assert [e.status for e in estimates] == [2, 0, 0], log2  # rejected, ok, ok
+    assert "starts too close to (or on) the bridge" in estimates[0].reason
+    for e in estimates[1:]:
+        assert e.damping_refined == pytest.approx(0.03, abs=5e-4)
+    # the recorder kept recording through the identifier's crash: every published sample
+    published = int(wait_for_line(tmp_path / "sim.log", r"published (\d+) samples", 1).group(1))  # type: ignore[union-attr]
+    topics = _bag(bag)
+    assert len(topics["/vbi/axle_front/imu"]) == len(topics["/vbi/axle_rear/imu"]) == published
+
+
+def test_live_identifier_rejects_damaged_crossings_and_goes_on(context: Any, tmp_path: Path) -> None:
+    """A burst that lost samples, then NaN values, then an intact crossing, played into the live
+    identifier and the recorder: two rejections with reasons, one estimate, the bag holds all."""
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+
+    from vbi_bringup.player import PlayerNode
+    from vbi_bringup.recorder import RecorderNode
+    from vbi_identify_node.node import IdentifyNode
+
+    cfg = PipelineConfig.from_file(None, SETTINGS)
+    good = drive_messages(simulate_crossing(cfg.scenario), cfg)
+    period = int(good.stamps_ns[-1] - good.stamps_ns[0]) + 1_000_000_000
+    drives = [dropped_samples(good, cfg), nan_values(shifted(good, period), cfg), shifted(good, 2 * period)]
+    src = write_bag(tmp_path / "src", drives, cfg)
+    ident = IdentifyNode(
+        context=context, parameter_overrides=[Parameter(k, value=v) for k, v in SETTINGS.items()]
+    )
+    rec = RecorderNode(context=context, parameter_overrides=[Parameter("bag", value=str(tmp_path / "out"))])
+    player = PlayerNode(
+        context=context, parameter_overrides=[Parameter("bag", value=str(src)), Parameter("rate", value=0.5)]
+    )
+    ex = EventsExecutor(context=context)
+    for n in (ident, rec, player):
+        ex.add_node(n)
+    end = time.monotonic() + 90
+    while time.monotonic() < end and len(ident.estimates) < 3:
+        ex.spin_once(timeout_sec=0.05)
+    for _ in range(20):
+        ex.spin_once(timeout_sec=0.02)
+    rec.close()
+    for n in (player, rec, ident):
+        n.destroy_node()
+    statuses = [(e.status, e.reason) for _, e in ident.estimates]
+    assert [s for s, _ in statuses] == ["rejected", "rejected", "ok"], (
+        statuses,
+        ident.received,
+        player.published,
+        os.environ.get("ROS_DOMAIN_ID"),
+    )
+    assert "7 front-axle sample(s) missing" in statuses[0][1]
+    assert "3 non-finite front-axle acceleration value(s)" in statuses[1][1]
+    assert ident.estimates[2][1].damping_refined == pytest.approx(0.03, abs=3e-4)
+    recorded = _bag(tmp_path / "out")
+    source = _bag(src)
+    for topic in ("/vbi/axle_front/imu", "/vbi/axle_rear/imu", "/vbi/odom"):
+        assert len(recorded[topic]) == len(source[topic]), topic
+
+
+@pytest.mark.parametrize(
+    ("module", "param", "message"),
+    [
+        ("vbi_sim_node.node", "speed:=500.0", "Parameter speed out of range Min: 0.1, Max: 100.0"),
+        ("vbi_identify_node.node", "bridge.preset:=20m", "bridge.preset must be one of '15m', '25m', '35m'"),
+        ("vbi_identify_node.node", "speed:=fast", "expecting type 'DOUBLE'"),
+    ],
+)
+def test_a_node_started_with_a_bad_parameter_exits_2_naming_it(
+    ros_env: dict[str, str], tmp_path: Path, module: str, param: str, message: str
+) -> None:
+    import subprocess
+    import sys
+
+    res = subprocess.run(
+        [sys.executable, "-m", module, "--ros-args", "-p", param],
+        env={**os.environ, **ros_env},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert res.returncode == 2, res.stderr
+    assert message in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_discovery_stays_on_localhost_unless_configured(monkeypatch: pytest.MonkeyPatch) -> None:
+    from vbi_sim_node.node import localhost_by_default
+
+    monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE", raising=False)
+    localhost_by_default()
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
+    localhost_by_default()
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"
