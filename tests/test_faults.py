@@ -202,3 +202,51 @@ def test_discovery_stays_on_localhost_unless_configured(monkeypatch: pytest.Monk
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
     localhost_by_default()
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"
+
+
+def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(context: Any) -> None:
+    """The simulator publishes a 5.4 s crossing as fast as it can while the identifier's executor
+    is stalled. Its Imu queues hold 5000 samples (Fast DDS's default max_samples caps the depth of
+    16384), the rest never arrives; once the streams stop, the open crossing is closed. It must come
+    out rejected, saying what is missing."""
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+
+    from vbi_identify_node.node import IdentifyNode
+    from vbi_sim_node.node import SimNode
+
+    burst = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0, "crossings": 1}
+    ident = IdentifyNode(
+        context=context, parameter_overrides=[Parameter(k, value=v) for k, v in burst.items()]
+    )
+    sim = SimNode(
+        context=context,
+        parameter_overrides=[
+            Parameter(k, value=v) for k, v in {**burst, "real_time_factor": 0.0, "startup_wait": 10.0}.items()
+        ],
+    )
+    ex_sim, ex_ident = EventsExecutor(context=context), EventsExecutor(context=context)
+    ex_sim.add_node(sim)
+    ex_ident.add_node(ident)
+    end = time.monotonic() + 60
+    while time.monotonic() < end and not sim.done.is_set():  # the identifier is not served
+        ex_sim.spin_once(timeout_sec=0.05)
+    published = sim.published
+    end = time.monotonic() + 30  # the streams have stopped: closed after IDLE_CLOSE_S
+    while time.monotonic() < end and not ident.estimates:
+        ex_ident.spin_once(timeout_sec=0.05)
+    for _ in range(10):
+        ex_ident.spin_once(timeout_sec=0.02)
+    received = list(ident.received)
+    sim.stop()
+    for n in (sim, ident):
+        n.destroy_node()
+    assert published == 44238  # (15 + 35 + 3 + 1) m / 10 m/s × 8192 Hz, + 1
+    assert received[0] < published  # the burst overflowed the queue
+    assert len(ident.estimates) == 1, received
+    crossing, est = ident.estimates[0]
+    assert not crossing.complete
+    assert est.status == "rejected"
+    # the queue kept the first 5000 samples, all before the crossing's window (from 1.25 s)
+    assert received[0] == 5000
+    assert "no front-axle samples in the crossing" in est.reason

@@ -50,6 +50,8 @@ OUT_QOS = QoSProfile(
     depth=100,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+#: Seconds without any message after which an open crossing is closed (as incomplete if it is).
+IDLE_CLOSE_S = 3.0
 STATUS = {
     "ok": DampingEstimate.STATUS_OK,
     "low_confidence": DampingEstimate.STATUS_LOW_CONFIDENCE,
@@ -103,6 +105,8 @@ class IdentifyNode(Node):
         self.received = [0, 0, 0]
         self.malformed = 0
         self._discarded_reported = 0
+        self._last_data = time.monotonic()
+        self._idle_closed = True
         self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
         self.latencies: list[float] = []
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
@@ -137,6 +141,15 @@ class IdentifyNode(Node):
         self.received[0] += len(front)
         self.received[1] += len(rear)
         self.received[2] += len(odom)
+        now = time.monotonic()
+        if front or rear or odom:
+            self._last_data, self._idle_closed = now, False
+        elif not self._idle_closed and now - self._last_data > IDLE_CLOSE_S:
+            # the streams stopped: a crossing still waiting for samples will not get them
+            self._idle_closed = True
+            for crossing in self.assembler.finish():
+                self._jobs.append(self._pool.submit(self._identify, crossing, now))
+            return
         try:
             bad = 0
             for axle, batch in ((0, front), (1, rear)):
