@@ -250,3 +250,39 @@ def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(c
     # the queue kept the first 5000 samples, all before the crossing's window (from 1.25 s)
     assert received[0] == 5000
     assert "no front-axle samples in the crossing" in est.reason
+
+
+def test_a_publisher_of_the_wrong_type_on_a_pipeline_topic_is_named(context: Any, tmp_path: Path) -> None:
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile
+    from std_msgs.msg import Float64
+
+    from vbi_bringup.recorder import RecorderNode
+    from vbi_identify_node.node import IdentifyNode
+
+    ident = IdentifyNode(context=context)
+    rec = RecorderNode(context=context, parameter_overrides=[Parameter("bag", value=str(tmp_path / "bag"))])
+    other = rclpy.context.Context()  # another participant: DDS allows one type per topic in each
+    rclpy.init(context=other)
+    intruder = rclpy.create_node("intruder", context=other)
+    pub = intruder.create_publisher(Float64, "/vbi/odom", QoSProfile(depth=10))
+    ex = EventsExecutor(context=context)
+    for n in (ident, rec):
+        ex.add_node(n)
+    end = time.monotonic() + 10
+    while time.monotonic() < end and not (ident.type_watch.conflicts and rec.type_watch.conflicts):
+        pub.publish(Float64(data=1.0))
+        ex.spin_once(timeout_sec=0.1)
+    rec.close()
+    for n in (rec, ident):
+        n.destroy_node()
+    intruder.destroy_node()
+    rclpy.try_shutdown(context=other)
+    want = (
+        "topic /vbi/odom has a publisher of std_msgs/msg/Float64 (node intruder), "
+        "expected nav_msgs/msg/Odometry"
+    )
+    assert any(want in c for c in ident.type_watch.conflicts)
+    assert any(want in c for c in rec.type_watch.conflicts)
+    assert ident.received == [0, 0, 0]  # nothing of it reached the identifier

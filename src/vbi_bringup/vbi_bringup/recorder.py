@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from vbi_core.pipeline import BagRecorder, PipelineConfig, pipeline_topics
-from vbi_sim_node.node import STARTUP_ERRORS, localhost_by_default, spin_in_slices, startup_failed
+from vbi_sim_node.node import STARTUP_ERRORS, TypeWatch, localhost_by_default, spin_in_slices, startup_failed
 
 QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
 LATCHED = QoSProfile(
@@ -60,7 +60,9 @@ class RecorderNode(Node):
         self.bag = BagRecorder(self.path, storage=cfg.storage)
         self._lock = threading.Lock()
         self.closed = False
-        for topic, msgtype in pipeline_topics(cfg).items():
+        topics = pipeline_topics(cfg)
+        self.type_watch = TypeWatch(self, topics)
+        for topic, msgtype in topics.items():
             self.bag.add_topic(topic, msgtype)
             qos = LATCHED if topic.endswith(LATCHED_TOPICS) else QOS
             self.create_subscription(message_class(msgtype), topic, self._writer(topic), qos, raw=True)

@@ -29,11 +29,12 @@ from sensor_msgs.msg import Imu
 from vbi_core import VbiError
 from vbi_core.assembler import AssembledCrossing
 from vbi_core.identify import DampingEstimate as Estimate
-from vbi_core.messages import decode_imu_lenient, decode_odometry_lenient
+from vbi_core.messages import IMU_TYPE, ODOM_TYPE, decode_imu_lenient, decode_odometry_lenient
 from vbi_core.pipeline import identify_crossing, rejected
 from vbi_interfaces.msg import DampingEstimate
 from vbi_sim_node.node import (
     STARTUP_ERRORS,
+    TypeWatch,
     config_from_parameters,
     declare_pipeline_parameters,
     localhost_by_default,
@@ -117,6 +118,14 @@ class IdentifyNode(Node):
         self.pub = self.create_publisher(DampingEstimate, cfg.topic("damping_estimate"), OUT_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, cfg.topic("diagnostics"), OUT_QOS)
         self.create_timer(0.05, self._process)
+        self.type_watch = TypeWatch(
+            self,
+            {
+                cfg.topic("axle_front/imu"): IMU_TYPE,
+                cfg.topic("axle_rear/imu"): IMU_TYPE,
+                cfg.topic("odom"): ODOM_TYPE,
+            },
+        )
         self.get_logger().info(
             f"watching {cfg.scenario.bridge.span:g} m bridge at odom x = {cfg.bridge_start:g} m "
             f"on {cfg.topic('axle_front/imu')}, {cfg.topic('axle_rear/imu')}, {cfg.topic('odom')}"
