@@ -28,6 +28,12 @@ def generate_launch_description() -> LaunchDescription:
                 parameters=[{"bag": LaunchConfiguration("bag")}],
                 output="screen",
             ),
-            Node(package="vbi_sim_node", executable="vbi_sim_node", parameters=params, output="screen"),
+            # the simulator waits for both Imu subscribers (identifier and recorder) before publishing
+            Node(
+                package="vbi_sim_node",
+                executable="vbi_sim_node",
+                parameters=[*params, {"subscribers": 2}],
+                output="screen",
+            ),
         ]
     )
