@@ -66,7 +66,9 @@ NOTES: dict[str, str] = {
         "also distorts the signal the inversion integrates twice, so the short (15 m) bridge, "
         "whose crossing is shortest and whose damping leaves the least trace, suffers most, as in "
         "the paper. Our errors are larger than the paper's (the paper does not say how its noise was "
-        "scaled: we add white noise with RMS = RMS(signal)/SNR per axle, SPEC §1)."
+        "scaled: we add white noise with RMS = RMS(signal)/SNR per axle, SPEC §1). The -fine twin "
+        "draws its noise on the finer time grid, i.e. another realisation with the same seed, so "
+        "the difference between the two is mostly the scatter of the noise, not the discretisation."
     ),
     "fig14": (
         "The assumed initial state (2 mm bounce, rest zero) is removed by the linear correction of "
