@@ -81,8 +81,7 @@ def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified
     assert good_est.damping_refined == pytest.approx(0.03, abs=3e-4)
 
 
-@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
-def test_truncated_bag_is_a_clear_error(tmp_path: Path, drive: DriveMessages, storage: str) -> None:
+def _truncated(tmp_path: Path, drive: DriveMessages, storage: str) -> tuple[Path, PipelineConfig]:
     cfg = PipelineConfig.from_file(
         None, {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0, "storage": storage}
     )
@@ -90,6 +89,21 @@ def test_truncated_bag_is_a_clear_error(tmp_path: Path, drive: DriveMessages, st
     (f,) = [p for p in bag.iterdir() if p.suffix in (".mcap", ".db3")]
     data = f.read_bytes()
     f.write_bytes(data[: int(0.75 * len(data))])
+    return bag, cfg
+
+
+def test_truncated_mcap_bag_is_read_up_to_the_damage(tmp_path: Path, drive: DriveMessages) -> None:
+    bag, cfg = _truncated(tmp_path, drive, "mcap")
+    intact = identify_bag(write_bag(tmp_path / "intact", [drive], cfg), cfg)
+    results = identify_bag(bag, cfg)
+    assert [e.status for _, e in results] == ["ok", "rejected", "rejected"]
+    assert results[0][1].damping_refined == intact[0][1].damping_refined  # the same data, bit for bit
+    assert "the pass ended before the rear axle left the bridge" in results[1][1].reason
+    assert "was not closed (its recorder was killed?)" in results[2][1].reason
+
+
+def test_truncated_sqlite3_bag_is_a_clear_error(tmp_path: Path, drive: DriveMessages) -> None:
+    bag, cfg = _truncated(tmp_path, drive, "sqlite3")
     with pytest.raises(DataError, match=r"cannot open bag .* \(the file is truncated or corrupt"):
         identify_bag(bag, cfg)
 

@@ -76,6 +76,41 @@ def test_recorder_stopped_mid_stream_leaves_a_valid_bag_with_every_message_recei
     assert abs(front.size - rear.size) <= 64  # stopped between the two axles' messages
 
 
+def test_recorder_killed_mid_stream_leaves_a_bag_readable_up_to_its_last_chunk(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """SIGKILL: no footer, no metadata.yaml; the chunks written so far are salvaged."""
+    from vbi_core.mcap_salvage import McapSalvage
+    from vbi_core.pipeline import identify_bag
+
+    bag = tmp_path / "bag"
+    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
+    sim = None
+    try:
+        sim = spawn(
+            "vbi_sim_node.node",
+            {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True},
+            ros_env,
+            tmp_path / "sim.log",
+        )
+        assert wait_for_line(tmp_path / "sim.log", r"crossing 1/1", timeout=60)
+        time.sleep(2.0)
+        rec.kill()
+        rec.wait(timeout=10)
+    finally:
+        reap(rec, sim)
+    (mcap,) = bag.glob("*.mcap")
+    salvage = McapSalvage(mcap)
+    front = decode_imu([d for t, _, _, d in salvage.messages() if t == "/vbi/axle_front/imu"])[0]
+    assert salvage.truncated
+    assert front.size > 4000  # 1 MB chunks: all but the last ~0.1 s of data
+    assert front[0] == 0
+    assert np.all(np.abs(np.diff(front) - DT_NS) <= 1)  # gap-free up to the damage
+    results = identify_bag(bag, PipelineConfig.from_file(None, {**SETTINGS, "approach": 60.0}))
+    assert "was not closed (its recorder was killed?)" in results[-1][1].reason
+    assert all(e.status == "rejected" for _, e in results)  # the crossing itself was cut short
+
+
 def test_identifier_killed_mid_crossing_and_restarted_rejects_the_partial_crossing(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:

@@ -23,7 +23,9 @@ from vbi_core.messages import (
 )
 from vbi_core.pipeline import PipelineConfig
 
-SETTINGS = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(
+    max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 stamps_ns = st.integers(min_value=0, max_value=2**31 * 1_000_000_000 - 1)
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 
@@ -112,7 +114,7 @@ def test_any_parameter_values_give_a_valid_config_or_a_config_error(params: dict
         assert cfg.crossings >= 1
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(
     n=st.integers(min_value=0, max_value=60),
     cols=st.integers(min_value=1, max_value=3),

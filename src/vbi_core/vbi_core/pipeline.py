@@ -24,6 +24,8 @@ from ._validate import in_closed_interval, non_negative, one_of, positive_int
 from .assembler import AssembledCrossing, CrossingAssembler
 from .errors import ConfigError, DataError, VbiError
 from .identify import DampingEstimate, IdentificationOptions, identify_damping
+from .mcap_salvage import MAGIC as MCAP_MAGIC
+from .mcap_salvage import McapSalvage
 from .messages import (
     ESTIMATE_TYPE,
     IMU_TYPE,
@@ -165,60 +167,115 @@ def identify_crossing(crossing: AssembledCrossing, cfg: PipelineConfig) -> Dampi
 
 
 def read_bag_crossings(path: str | Path, cfg: PipelineConfig) -> Iterator[AssembledCrossing]:
-    """Crossings in a bag, in order, cut by the same :class:`CrossingAssembler` as the live node."""
-    topics = {cfg.topic("axle_front/imu"): 0, cfg.topic("axle_rear/imu"): 1}
-    odom_topic = cfg.topic("odom")
-    asm = cfg.assembler()
+    """Crossings in a bag, in order, cut by the same :class:`CrossingAssembler` as the live node.
+
+    An MCAP bag that was never closed (its recorder killed) is read up to the damage with
+    :class:`~vbi_core.mcap_salvage.McapSalvage`; a last, rejected entry says so.
+    """
+    wanted = {
+        cfg.topic("axle_front/imu"): IMU_TYPE,
+        cfg.topic("axle_rear/imu"): IMU_TYPE,
+        cfg.topic("odom"): ODOM_TYPE,
+    }
     try:
         reader = AnyReader([Path(path)], default_typestore=typestore())
         reader.open()
     except Exception as err:  # rosbags raises its own error types for corrupt files
+        mcaps = sorted(Path(path).glob("*.mcap")) if Path(path).is_dir() else []
+        if len(mcaps) == 1 and mcaps[0].read_bytes()[:8] == MCAP_MAGIC:
+            # never closed: no footer, maybe no metadata.yaml; read up to the damage
+            yield from _salvaged(path, mcaps[0], wanted, cfg)
+            return
         hint = ""
         if "magic" in str(err) or "malformed" in str(err):
             hint = " (the file is truncated or corrupt, e.g. its recorder was killed before closing it)"
         raise DataError(f"cannot open bag {str(path)!r}: {err}{hint}") from err
     try:
-        conns = [c for c in reader.connections if c.topic in topics or c.topic == odom_topic]
+        conns = [c for c in reader.connections if c.topic in wanted]
         found = {c.topic: c.msgtype for c in conns}
-        wanted = dict.fromkeys(topics, IMU_TYPE) | {odom_topic: ODOM_TYPE}
         for topic, want in wanted.items():
             if topic not in found:
                 raise DataError(f"bag {str(path)!r} has no topic {topic} ({want})")
-            if found[topic] != want:
-                raise DataError(f"bag {str(path)!r}: topic {topic} holds {found[topic]}, expected {want}")
-        batch: dict[str, list[bytes]] = {t: [] for t in (*topics, odom_topic)}
-
-        def flush() -> Iterator[AssembledCrossing]:
-            for topic, axle in topics.items():
-                if batch[topic]:
-                    # malformed messages are skipped: the crossing shows the gap and is rejected
-                    s, a, _ = decode_imu_lenient(batch[topic])
-                    asm.add_imu(axle, s, a)
-                    batch[topic] = []
-            if batch[odom_topic]:
-                st, x, v, _ = decode_odometry_lenient(batch[odom_topic])
-                asm.add_odometry(st, x, v)
-                batch[odom_topic] = []
-            yield from asm.poll()
-
-        n_read = 0
-        try:
-            for conn, _, raw in reader.messages(connections=conns):
-                batch[conn.topic].append(bytes(raw))
-                n_read += 1
-                if n_read % 8192 == 0:
-                    yield from flush()
-        except Exception as err:  # a truncated or corrupt bag: what was read, then the damage
-            if isinstance(err, DataError):
-                raise
-            yield from flush()
-            yield from asm.finish()
-            yield asm.problem(f"bag {str(path)!r} is truncated or corrupt after {n_read} messages: {err}")
-            return
-        yield from flush()
-        yield from asm.finish()
+            _check_type(path, topic, found[topic], want)
+        source = ((c.topic, bytes(raw)) for c, _, raw in reader.messages(connections=conns))
+        yield from _assemble(source, cfg, path)
     finally:
         reader.close()
+
+
+def _check_type(path: str | Path, topic: str, got: str, want: str) -> None:
+    if got != want:
+        raise DataError(f"bag {str(path)!r}: topic {topic} holds {got}, expected {want}")
+
+
+def _salvaged(
+    path: str | Path, mcap: Path, wanted: dict[str, str], cfg: PipelineConfig
+) -> Iterator[AssembledCrossing]:
+    salvage = McapSalvage(mcap)
+
+    def source() -> Iterator[tuple[str, bytes]]:
+        for topic, msgtype, _, data in salvage.messages():
+            if topic in wanted:
+                _check_type(path, topic, msgtype, wanted[topic])
+                yield topic, data
+
+    asm = None
+    for crossing in _assemble(source(), cfg, path):
+        asm = crossing
+        yield crossing
+    if salvage.truncated:
+        index = asm.index + 1 if asm is not None else 0
+        yield AssembledCrossing(
+            index,
+            None,
+            (
+                f"bag {str(path)!r} was not closed (its recorder was killed?): "
+                f"{salvage.messages_read} messages read up to the damage",
+            ),
+            0,
+            0,
+            0,
+        )
+
+
+def _assemble(
+    source: Iterator[tuple[str, bytes]], cfg: PipelineConfig, path: str | Path
+) -> Iterator[AssembledCrossing]:
+    """Feed ``(topic, serialised message)`` pairs to a :class:`CrossingAssembler` in batches."""
+    topics = {cfg.topic("axle_front/imu"): 0, cfg.topic("axle_rear/imu"): 1}
+    odom_topic = cfg.topic("odom")
+    asm = cfg.assembler()
+    batch: dict[str, list[bytes]] = {t: [] for t in (*topics, odom_topic)}
+
+    def flush() -> Iterator[AssembledCrossing]:
+        for topic, axle in topics.items():
+            if batch[topic]:
+                # malformed messages are skipped: the crossing shows the gap and is rejected
+                s, a, _ = decode_imu_lenient(batch[topic])
+                asm.add_imu(axle, s, a)
+                batch[topic] = []
+        if batch[odom_topic]:
+            st, x, v, _ = decode_odometry_lenient(batch[odom_topic])
+            asm.add_odometry(st, x, v)
+            batch[odom_topic] = []
+        yield from asm.poll()
+
+    n_read = 0
+    try:
+        for topic, raw in source:
+            batch[topic].append(raw)
+            n_read += 1
+            if n_read % 8192 == 0:
+                yield from flush()
+    except Exception as err:  # a truncated or corrupt bag: what was read, then the damage
+        if isinstance(err, DataError):
+            raise
+        yield from flush()
+        yield from asm.finish()
+        yield asm.problem(f"bag {str(path)!r} is truncated or corrupt after {n_read} messages: {err}")
+        return
+    yield from flush()
+    yield from asm.finish()
 
 
 def identify_bag(path: str | Path, cfg: PipelineConfig) -> list[tuple[AssembledCrossing, DampingEstimate]]:

@@ -41,6 +41,8 @@ class AxleRecord:
         acc = finite_array("acceleration", self.acceleration, ndim=2)
         pos = finite_array("position", self.position, ndim=1)
         positive("sampling_rate", self.sampling_rate)
+        if not 1.0 <= self.sampling_rate <= 1.0e6:
+            raise DataError(f"sampling_rate must be in [1, 1e6] Hz (got {self.sampling_rate!r})")
         if acc.shape[1] != 2:
             raise DataError(f"acceleration must have 2 columns (front, rear axle); got shape {acc.shape}")
         if acc.shape[0] != pos.shape[0]:
