@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -42,13 +44,12 @@ def _estimates(path: Path) -> list[Any]:
         return [r.deserialize(d, c.msgtype) for c, _, d in r.messages(connections=conns)]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_recorder_stopped_mid_stream_leaves_a_valid_bag_with_every_message_received(
-    ros_env: dict[str, str], tmp_path: Path, sig: signal.Signals
-) -> None:
+def _stop_recorder_mid_stream(
+    ros_env: dict[str, str], tmp_path: Path, stop: Callable[[subprocess.Popen[bytes]], int | None]
+) -> tuple[Path, int | None]:
+    """Record a 3.9 s drive, stop the recorder 1.5 s into it with ``stop``; (bag, its exit code)."""
     bag = tmp_path / "bag"
-    rec_log = tmp_path / "rec.log"
-    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, rec_log)
+    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     sim = None
     try:
         sim = spawn(
@@ -59,10 +60,32 @@ def test_recorder_stopped_mid_stream_leaves_a_valid_bag_with_every_message_recei
         )
         assert wait_for_line(tmp_path / "sim.log", r"crossing 1/1", timeout=60)
         time.sleep(1.5)  # mid-stream
-        rec.send_signal(sig)
-        assert rec.wait(timeout=30) == 0, rec_log.read_text()
+        rc = stop(rec)
     finally:
         reap(rec, sim)
+    return bag, rc
+
+
+def _kill(p: subprocess.Popen[bytes]) -> int | None:
+    p.kill()
+    return p.wait(timeout=10)
+
+
+def _interrupt(sig: signal.Signals) -> Callable[[subprocess.Popen[bytes]], int | None]:
+    def stop(p: subprocess.Popen[bytes]) -> int | None:
+        p.send_signal(sig)
+        return p.wait(timeout=30)
+
+    return stop
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_recorder_stopped_mid_stream_leaves_a_valid_bag_with_every_message_received(
+    ros_env: dict[str, str], tmp_path: Path, sig: signal.Signals
+) -> None:
+    rec_log = tmp_path / "rec.log"
+    bag, rc = _stop_recorder_mid_stream(ros_env, tmp_path, _interrupt(sig))
+    assert rc == 0, rec_log.read_text()
     written = int(wait_for_line(rec_log, r"bag closed: .* \((\d+) messages\)", timeout=1).group(1))  # type: ignore[union-attr]
     topics = _bag(bag)  # opens: the bag was closed properly
     assert sum(len(v) for v in topics.values()) == written
@@ -83,22 +106,7 @@ def test_recorder_killed_mid_stream_leaves_a_bag_readable_up_to_its_last_chunk(
     from vbi_core.mcap_salvage import McapSalvage
     from vbi_core.pipeline import identify_bag
 
-    bag = tmp_path / "bag"
-    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
-    sim = None
-    try:
-        sim = spawn(
-            "vbi_sim_node.node",
-            {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True},
-            ros_env,
-            tmp_path / "sim.log",
-        )
-        assert wait_for_line(tmp_path / "sim.log", r"crossing 1/1", timeout=60)
-        time.sleep(2.0)
-        rec.kill()
-        rec.wait(timeout=10)
-    finally:
-        reap(rec, sim)
+    bag, _ = _stop_recorder_mid_stream(ros_env, tmp_path, _kill)
     (mcap,) = bag.glob("*.mcap")
     salvage = McapSalvage(mcap)
     front = decode_imu([d for t, _, _, d in salvage.messages() if t == "/vbi/axle_front/imu"])[0]
