@@ -9,7 +9,6 @@ otherwise, prints each estimate and the bag's path.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -43,18 +42,17 @@ def run(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
     args = ap.parse_args(argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from vbi_core import VbiError
     from vbi_identify_node.node import IdentifyNode
-    from vbi_sim_node.node import SimNode
+    from vbi_sim_node.node import STARTUP_ERRORS, SimNode, localhost_by_default, startup_failed
 
     from .recorder import RecorderNode, default_bag_path
 
+    localhost_by_default()
     rclpy.init()
     nodes: list[Any] = []
     try:
@@ -69,9 +67,8 @@ def run(argv: list[str] | None = None) -> int:
                 ]
             )
             sim = SimNode(parameter_overrides=[*params, Parameter("startup_wait", value=10.0)])
-        except VbiError as err:
-            print(f"vbi_demo: error: {err}", file=sys.stderr)
-            return 2
+        except STARTUP_ERRORS as err:
+            raise startup_failed("vbi_demo", err) from err
         nodes = [ident, recorder, sim]
         executor = EventsExecutor()
         for n in nodes:
@@ -108,11 +105,7 @@ def run(argv: list[str] | None = None) -> int:
         return 130
     finally:
         for n in reversed(nodes):
-            if isinstance(n, RecorderNode):
-                n.close()
-            if isinstance(n, SimNode):
-                n.stop()
-            n.destroy_node()
+            n.destroy_node()  # stops the simulator, closes the bag
         rclpy.try_shutdown()
 
 

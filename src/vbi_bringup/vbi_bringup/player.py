@@ -10,13 +10,11 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 
 from vbi_core.messages import typestore
-from vbi_sim_node.node import STARTUP_ERRORS, localhost_by_default, startup_failed
+from vbi_sim_node.node import run_node
 
 from .recorder import LATCHED, LATCHED_TOPICS, QOS, message_class
 
@@ -79,27 +77,14 @@ class PlayerNode(Node):
             self.done.set()
 
 
+def _spin_until_played(executor: Any, node: PlayerNode) -> None:
+    while rclpy.ok() and not node.done.is_set():
+        executor.spin_once(timeout_sec=0.1)
+
+
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template)."""
-    localhost_by_default()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlayerNode()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.done.is_set():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except STARTUP_ERRORS as err:
-        if node is None:
-            raise startup_failed("vbi_player", err) from err
-        raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Entry point (ros2/demos template, :func:`~vbi_sim_node.node.run_node`)."""
+    run_node("vbi_player", PlayerNode, _spin_until_played, args)
 
 
 if __name__ == "__main__":

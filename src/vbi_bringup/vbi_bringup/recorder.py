@@ -10,15 +10,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from vbi_core.pipeline import BagRecorder, PipelineConfig, pipeline_topics
-from vbi_sim_node.node import STARTUP_ERRORS, TypeWatch, localhost_by_default, spin_in_slices, startup_failed
+from vbi_sim_node.node import TypeWatch, run_node, spin_in_slices
 
 QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
 LATCHED = QoSProfile(
@@ -83,28 +80,15 @@ class RecorderNode(Node):
                 self.closed = True
                 self.get_logger().info(f"bag closed: {self.path} ({sum(self.bag.counts.values())} messages)")
 
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template); SIGINT and SIGTERM close the bag."""
-    localhost_by_default()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        spin_in_slices(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except STARTUP_ERRORS as err:
-        if node is None:
-            raise startup_failed("vbi_recorder", err) from err
-        raise
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Entry point (ros2/demos template, :func:`~vbi_sim_node.node.run_node`); SIGINT and SIGTERM
+    close the bag."""
+    run_node("vbi_recorder", RecorderNode, lambda executor, _: spin_in_slices(executor), args)
 
 
 if __name__ == "__main__":

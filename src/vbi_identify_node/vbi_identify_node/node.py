@@ -16,12 +16,9 @@ import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
@@ -33,13 +30,11 @@ from vbi_core.messages import IMU_TYPE, ODOM_TYPE, decode_imu_lenient, decode_od
 from vbi_core.pipeline import identify_crossing, rejected
 from vbi_interfaces.msg import DampingEstimate
 from vbi_sim_node.node import (
-    STARTUP_ERRORS,
     TypeWatch,
     config_from_parameters,
     declare_pipeline_parameters,
-    localhost_by_default,
+    run_node,
     spin_in_slices,
-    startup_failed,
 )
 
 SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
@@ -254,25 +249,8 @@ class IdentifyNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template)."""
-    localhost_by_default()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = IdentifyNode()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        spin_in_slices(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except STARTUP_ERRORS as err:
-        if node is None:
-            raise startup_failed("vbi_identify_node", err) from err
-        raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Entry point (ros2/demos template, :func:`~vbi_sim_node.node.run_node`)."""
+    run_node("vbi_identify_node", IdentifyNode, lambda executor, _: spin_in_slices(executor), args)
 
 
 if __name__ == "__main__":

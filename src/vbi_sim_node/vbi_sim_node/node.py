@@ -17,7 +17,8 @@ import os
 import sys
 import threading
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 import rclpy
@@ -96,6 +97,36 @@ def config_from_parameters(node: Node, specs: dict[str, ParameterSpec]) -> Pipel
         if value != spec.default:
             params[name] = value
     return PipelineConfig.from_file(None, params)
+
+
+N = TypeVar("N", bound=Node)
+
+
+def run_node(
+    name: str, make: Callable[[], N], spin: Callable[[Any, N], None], args: list[str] | None = None
+) -> None:
+    """Entry point of every vbi node (ros2/demos template): localhost discovery by default, init,
+    make the node, spin it with ``spin(executor, node)`` on an EventsExecutor; SIGINT/SIGTERM end
+    it quietly, a bad configuration or parameter at start-up prints ``name: error: …`` and exits 2;
+    ``destroy_node`` releases what the node holds."""
+    localhost_by_default()
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        spin(executor, node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except STARTUP_ERRORS as err:
+        if node is None:
+            raise startup_failed(name, err) from err
+        raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
 
 
 def spin_in_slices(executor: Any, slice_s: float = 0.2) -> None:
@@ -268,31 +299,21 @@ class SimNode(Node):
         self._stop.set()
         self._thread.join(timeout=5.0)
 
+    def destroy_node(self) -> None:
+        self.stop()
+        super().destroy_node()
+
+
+def _spin_once_loop(executor: Any, node: SimNode) -> None:
+    # spin_once in a loop: EventsExecutor.spin() holds the GIL, starving the node's publishing
+    # thread and the signal handlers
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template)."""
-    localhost_by_default()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        # spin_once in a loop: EventsExecutor.spin() holds the GIL, starving the node's
-        # threads and the signal handlers
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except STARTUP_ERRORS as err:
-        if node is None:
-            raise startup_failed("vbi_sim_node", err) from err
-        raise
-    finally:
-        if node is not None:
-            node.stop()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Entry point (ros2/demos template, :func:`run_node`)."""
+    run_node("vbi_sim_node", SimNode, _spin_once_loop, args)
 
 
 if __name__ == "__main__":
