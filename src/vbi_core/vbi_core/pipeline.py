@@ -182,7 +182,7 @@ def read_bag_crossings(path: str | Path, cfg: PipelineConfig) -> Iterator[Assemb
         reader.open()
     except Exception as err:  # rosbags raises its own error types for corrupt files
         mcaps = sorted(Path(path).glob("*.mcap")) if Path(path).is_dir() else []
-        if len(mcaps) == 1 and mcaps[0].read_bytes()[:8] == MCAP_MAGIC:
+        if len(mcaps) == 1 and _starts_with(mcaps[0], MCAP_MAGIC):
             # never closed: no footer, maybe no metadata.yaml; read up to the damage
             yield from _salvaged(path, mcaps[0], wanted, cfg)
             return
@@ -198,9 +198,14 @@ def read_bag_crossings(path: str | Path, cfg: PipelineConfig) -> Iterator[Assemb
                 raise DataError(f"bag {str(path)!r} has no topic {topic} ({want})")
             _check_type(path, topic, found[topic], want)
         source = ((c.topic, bytes(raw)) for c, _, raw in reader.messages(connections=conns))
-        yield from _assemble(source, cfg, path)
+        yield from _assemble(source, cfg, path, cfg.assembler())
     finally:
         reader.close()
+
+
+def _starts_with(path: Path, magic: bytes) -> bool:
+    with path.open("rb") as fh:
+        return fh.read(len(magic)) == magic
 
 
 def _check_type(path: str | Path, topic: str, got: str, want: str) -> None:
@@ -219,32 +224,21 @@ def _salvaged(
                 _check_type(path, topic, msgtype, wanted[topic])
                 yield topic, data
 
-    asm = None
-    for crossing in _assemble(source(), cfg, path):
-        asm = crossing
-        yield crossing
+    asm = cfg.assembler()
+    yield from _assemble(source(), cfg, path, asm)
     if salvage.truncated:
-        index = asm.index + 1 if asm is not None else 0
-        yield AssembledCrossing(
-            index,
-            None,
-            (
-                f"bag {str(path)!r} was not closed (its recorder was killed?): "
-                f"{salvage.messages_read} messages read up to the damage",
-            ),
-            0,
-            0,
-            0,
+        yield asm.problem(
+            f"bag {str(path)!r} was not closed (its recorder was killed?): "
+            f"{salvage.messages_read} messages read up to the damage"
         )
 
 
 def _assemble(
-    source: Iterator[tuple[str, bytes]], cfg: PipelineConfig, path: str | Path
+    source: Iterator[tuple[str, bytes]], cfg: PipelineConfig, path: str | Path, asm: CrossingAssembler
 ) -> Iterator[AssembledCrossing]:
-    """Feed ``(topic, serialised message)`` pairs to a :class:`CrossingAssembler` in batches."""
+    """Feed ``(topic, serialised message)`` pairs to ``asm`` in batches."""
     topics = {cfg.topic("axle_front/imu"): 0, cfg.topic("axle_rear/imu"): 1}
     odom_topic = cfg.topic("odom")
-    asm = cfg.assembler()
     batch: dict[str, list[bytes]] = {t: [] for t in (*topics, odom_topic)}
 
     def flush() -> Iterator[AssembledCrossing]:
