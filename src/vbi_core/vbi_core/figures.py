@@ -116,18 +116,21 @@ def plot_traces(case: Case, path: str | Path, *, title: str) -> Path:
     record, state0 = AxleRecord.from_crossing(cr)
     opts = IdentificationOptions()
     est = identify_damping(record, sc.vehicle, sc.bridge, initial_state=state0, options=opts)
+    profiles = {
+        xi: estimated_profiles(record, sc.vehicle, sc.bridge, xi, initial_state=state0, options=opts)
+        for xi in (0.01, case.damping, 0.05)
+    }
     fig, axes = plt.subplots(3, 2, figsize=(11.0, 9.0))
     span = sc.bridge.span
     on = (cr.position >= -5.0) & (cr.position <= span + sc.vehicle.wheelbase + 5.0)
     t = cr.time
     ax = axes[0, 0]
     ax.plot(cr.position[on], 1e3 * cr.profile[on, 0], "k", lw=1.2, label="true road")
-    for xi, style in ((case.damping, "-"),):
-        pe = estimated_profiles(record, sc.vehicle, sc.bridge, xi, initial_state=state0, options=opts)
-        for i, name in enumerate(("front", "rear")):
-            ax.plot(
-                pe.position[:, i], 1e3 * pe.profile[:, i], style, lw=0.9, label=f"{name}, ξ = {100 * xi:g} %"
-            )
+    pe = profiles[case.damping]
+    for i, name in enumerate(("front", "rear")):
+        ax.plot(
+            pe.position[:, i], 1e3 * pe.profile[:, i], lw=0.9, label=f"{name}, ξ = {100 * case.damping:g} %"
+        )
     ax.set_xlim(-5.0, span + 5.0)
     ax.set_xlabel("road position [m] (bridge from 0)")
     ax.set_ylabel("profile [mm]")
@@ -163,8 +166,7 @@ def plot_traces(case: Case, path: str | Path, *, title: str) -> Path:
     ax.set_title("error curve (Fig. 9)", fontsize=9)
     ax.legend(fontsize=7)
     ax = axes[2, 1]
-    for xi in (0.01, case.damping, 0.05):
-        pe = estimated_profiles(record, sc.vehicle, sc.bridge, xi, initial_state=state0, options=opts)
+    for xi, pe in profiles.items():
         xf = pe.position[:, 0]
         over = (xf >= 0.0) & (xf <= span)
         rear_here = np.interp(xf[over], pe.position[:, 1], pe.profile[:, 1])

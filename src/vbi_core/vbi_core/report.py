@@ -148,10 +148,6 @@ def summarise(
     return out
 
 
-def _fmt(v: float | None, digits: int = 2) -> str:
-    return "–" if v is None else f"{v:.{digits}f}"
-
-
 def _twin_comparison(s: dict[str, Any], base: dict[str, Any] | None) -> str:
     if base is None:
         return ""

@@ -36,15 +36,13 @@ from .beam import BRIDGE_PRESETS
 from .errors import ConfigError
 from .road import ISO8608_CLASSES
 from .scenario import read_yaml
-from .study import Case, Job, SurfaceCase
+from .study import STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
 
-__all__ = ["PAPER_STUDIES", "Study", "load_study", "study_names"]
+__all__ = ["PAPER_STUDIES", "Study", "load_study", "select"]
 
 StudyKind = Literal["crossings", "surface", "traces"]
 PAPER_SPEEDS: tuple[float, ...] = tuple(float(v) for v in range(10, 31))
 FIG11_DAMPINGS: tuple[float, ...] = tuple(round(0.01 + 0.005 * i, 4) for i in range(9))
-STIFFNESS_GRID: tuple[float, ...] = tuple(np.round(np.arange(0.90, 1.1001, 0.005), 4).tolist())
-SURFACE_DAMPING_GRID: tuple[float, ...] = tuple(np.round(np.arange(0.020, 0.0401, 0.001), 4).tolist())
 
 
 @dataclass(frozen=True)
@@ -256,11 +254,6 @@ def _paper_studies() -> dict[str, Study]:
 
 #: The paper's studies by name, in the order ``vbi study all`` runs them.
 PAPER_STUDIES: dict[str, Study] = _paper_studies()
-
-
-def study_names() -> list[str]:
-    """Names accepted by ``vbi study`` (besides ``all`` and a YAML file)."""
-    return list(PAPER_STUDIES)
 
 
 _LIST_FIELDS = (

@@ -181,6 +181,11 @@ def run_case(case: Case) -> CaseResult:
     )
 
 
+#: The surface studies' grids (paper 4.7): stiffness factors 0.9 … 1.1 and ξ = 2 … 4 %.
+STIFFNESS_GRID: tuple[float, ...] = tuple(np.round(np.arange(0.90, 1.1001, 0.005), 4).tolist())
+SURFACE_DAMPING_GRID: tuple[float, ...] = tuple(np.round(np.arange(0.020, 0.0401, 0.001), 4).tolist())
+
+
 @dataclass(frozen=True)
 class SurfaceCase:
     """The error surface of one crossing over (damping, stiffness factor) (paper 4.7).
@@ -199,8 +204,8 @@ class SurfaceCase:
 
     crossing: Case = Case()
     search: Literal["bridge", "suspension"] = "bridge"
-    stiffness_grid: tuple[float, ...] = tuple(np.round(np.arange(0.90, 1.1001, 0.005), 4).tolist())
-    damping_grid: tuple[float, ...] = tuple(np.round(np.arange(0.020, 0.0401, 0.001), 4).tolist())
+    stiffness_grid: tuple[float, ...] = STIFFNESS_GRID
+    damping_grid: tuple[float, ...] = SURFACE_DAMPING_GRID
 
     def __post_init__(self) -> None:
         one_of("search", self.search, ("bridge", "suspension"))
