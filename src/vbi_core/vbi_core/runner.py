@@ -154,7 +154,7 @@ def execute(
     workers: int | None = None,
     dask_address: str | None = None,
     cache: ResultCache | None = None,
-    progress: ProgressBar | Callable[[int], None] | None = None,
+    progress: ProgressBar | None = None,
 ) -> RunSummary:
     """Run ``jobs`` (cached ones are read, not run); results in the jobs' order.
 
@@ -167,7 +167,7 @@ def execute(
         ``scheduler_address``).
     cache : ResultCache, optional
         Read before running and written as each job finishes.
-    progress : ProgressBar or callable(n_finished), optional
+    progress : ProgressBar, optional
     """
     if backend not in ("serial", "local", "dask"):
         raise ConfigError(f"backend must be one of serial, local, dask (got {backend!r})")
@@ -182,13 +182,15 @@ def execute(
             todo.append(i)
         else:
             out[i] = hit
-            _tick(progress, cached=True)
+            if progress is not None:
+                progress.update(cached=True)
 
     def finish(i: int, res: Result) -> None:
         out[i] = res
         if cache:
             cache.put(res)
-        _tick(progress, cached=False)
+        if progress is not None:
+            progress.update()
 
     if todo:
         n = workers or os.cpu_count() or 1
@@ -204,13 +206,6 @@ def execute(
             _run_dask(jobs, todo, str(dask_address), finish)
     results = tuple(r for r in out if r is not None)
     return RunSummary(results, len(todo), len(jobs) - len(todo), time.monotonic() - t0)
-
-
-def _tick(progress: ProgressBar | Callable[[int], None] | None, *, cached: bool) -> None:
-    if isinstance(progress, ProgressBar):
-        progress.update(cached=cached)
-    elif progress is not None:
-        progress(1)
 
 
 def _run_dask(
