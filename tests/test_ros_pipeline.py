@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from rosutil import spawn
+from rosutil import reap, spawn
 
 from vbi_core.messages import decode_imu, typestore
 from vbi_core.pipeline import PipelineConfig, identify_bag
@@ -103,17 +103,13 @@ def test_nodes_as_separate_processes_and_bag_replay_give_the_same_estimate(
         assert sim.wait(timeout=120) == 0, (tmp_path / "sim.log").read_text()
         time.sleep(2.0)
     finally:
-        procs = [p for p in (locals().get("sim"), rec, ident) if p is not None]
         for p in (rec, ident):
             p.send_signal(signal.SIGINT if p is rec else signal.SIGTERM)
         try:
             rec_rc = rec.wait(timeout=30)
             ident.wait(timeout=30)
         finally:
-            for p in procs:  # never leave a node behind
-                if p.poll() is None:
-                    p.kill()
-                    p.wait(timeout=10)
+            reap(locals().get("sim"), rec, ident)
     assert rec_rc == 0, (tmp_path / "rec.log").read_text()
     from rosbags.highlevel import AnyReader
 
