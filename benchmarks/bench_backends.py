@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from vbi_core.runner import execute
-from vbi_core.studies import PAPER_STUDIES
+from vbi_core.studies.definitions import PAPER_STUDIES
+from vbi_core.studies.runner import execute
 
 
 def main() -> None:

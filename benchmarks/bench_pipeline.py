@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from rosbags.highlevel import AnyReader
 
-from vbi_core.messages import typestore
+from vbi_core.io.messages import typestore
 
 SETTINGS: dict[str, Any] = {"approach": 20.0, "bridge.preset": "25m", "speed": 25.0}
 

@@ -24,7 +24,7 @@ import numpy as np
 from bench_pipeline import spawn
 from rosbags.highlevel import AnyReader
 
-from vbi_core.messages import typestore
+from vbi_core.io.messages import typestore
 
 SETTINGS: dict[str, Any] = {"approach": 20.0, "bridge.preset": "15m", "speed": 30.0}
 

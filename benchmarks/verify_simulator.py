@@ -23,8 +23,8 @@ from vbi_core import (
     iso8608_psd,
     simulate_crossing,
 )
-from vbi_core.interaction import ModalBeamSolver, VehicleSolver
-from vbi_core.reference import midspan_influence_line, moving_force_deflection
+from vbi_core.dynamics.reference import midspan_influence_line, moving_force_deflection
+from vbi_core.simulation.interaction import ModalBeamSolver, VehicleSolver
 
 rows: list[tuple[str, str, str]] = []
 

@@ -16,8 +16,11 @@ from corpus.bags import BAD_DRIVES, corpus_bag, shifted, write_bag
 
 from vbi_core import ConfigError, DataError, simulate_crossing
 from vbi_core.cli import main as vbi
-from vbi_core.messages import TOPICS, decode_imu, decode_odometry
-from vbi_core.pipeline import BagRecorder, DriveMessages, PipelineConfig, drive_messages, identify_bag
+from vbi_core.io.bag_writer import BagRecorder
+from vbi_core.io.drive import DriveMessages, drive_messages
+from vbi_core.io.messages import TOPICS, decode_imu, decode_odometry
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import identify_bag
 
 CONFIGS = sorted((Path(__file__).parent / "corpus" / "configs").glob("*.yaml"))
 
@@ -35,7 +38,7 @@ def cfg() -> PipelineConfig:
 
 @pytest.fixture(scope="module")
 def drive(cfg: PipelineConfig) -> DriveMessages:
-    return drive_messages(simulate_crossing(cfg.scenario), cfg)
+    return drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)
 
 
 @pytest.fixture(scope="module")

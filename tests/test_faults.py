@@ -17,8 +17,9 @@ from corpus.bags import dropped_samples, nan_values, shifted, write_bag
 from rosutil import reap, spawn, wait_for_line
 
 from vbi_core import simulate_crossing
-from vbi_core.messages import decode_imu, typestore
-from vbi_core.pipeline import PipelineConfig, drive_messages
+from vbi_core.io.drive import drive_messages
+from vbi_core.io.messages import decode_imu, typestore
+from vbi_core.pipeline.config import PipelineConfig
 
 rclpy = pytest.importorskip("rclpy")
 
@@ -103,8 +104,8 @@ def test_recorder_killed_mid_stream_leaves_a_bag_readable_up_to_its_last_chunk(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
     """SIGKILL: no footer, no metadata.yaml; the chunks written so far are salvaged."""
-    from vbi_core.mcap_salvage import McapSalvage
-    from vbi_core.pipeline import identify_bag
+    from vbi_core.io.mcap_salvage import McapSalvage
+    from vbi_core.pipeline.offline import identify_bag
 
     bag, _ = _stop_recorder_mid_stream(ros_env, tmp_path, _kill)
     (mcap,) = bag.glob("*.mcap")
@@ -172,7 +173,7 @@ def test_live_identifier_rejects_damaged_crossings_and_goes_on(context: Any, tmp
     from vbi_identify_node.node import IdentifyNode
 
     cfg = PipelineConfig.from_file(None, SETTINGS)
-    good = drive_messages(simulate_crossing(cfg.scenario), cfg)
+    good = drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)
     period = int(good.stamps_ns[-1] - good.stamps_ns[0]) + 1_000_000_000
     drives = [dropped_samples(good, cfg), nan_values(shifted(good, period), cfg), shifted(good, 2 * period)]
     src = write_bag(tmp_path / "src", drives, cfg)

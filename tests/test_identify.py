@@ -22,7 +22,7 @@ from vbi_core import (
     simulate_crossing,
 )
 from vbi_core.cli import main
-from vbi_core.identify import DampingEstimate, ProfileInversion
+from vbi_core.identification import DampingEstimate, ProfileInversion
 
 
 @pytest.fixture(scope="module")

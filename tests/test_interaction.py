@@ -15,8 +15,8 @@ from vbi_core import (
     WilsonTheta,
     simulate_crossing,
 )
-from vbi_core.interaction import ModalBeamSolver, VehicleSolver
-from vbi_core.reference import midspan_influence_line, moving_force_deflection
+from vbi_core.dynamics.reference import midspan_influence_line, moving_force_deflection
+from vbi_core.simulation.interaction import ModalBeamSolver, VehicleSolver
 
 
 @pytest.mark.parametrize("damping", [1e-9, 0.05])

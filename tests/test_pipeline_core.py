@@ -9,16 +9,12 @@ import numpy as np
 import pytest
 
 from vbi_core import DataError, simulate_crossing
-from vbi_core.assembler import AssembledCrossing
-from vbi_core.messages import decode_imu, decode_odometry, encode_imu, encode_odometry, typestore
-from vbi_core.pipeline import (
-    DriveMessages,
-    PipelineConfig,
-    drive_messages,
-    identify_bag,
-    identify_crossing,
-    write_drive_bag,
-)
+from vbi_core.io.assembler import AssembledCrossing
+from vbi_core.io.bag_writer import write_drive_bag
+from vbi_core.io.drive import DriveMessages, drive_messages
+from vbi_core.io.messages import decode_imu, decode_odometry, encode_imu, encode_odometry, typestore
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import identify_bag, identify_crossing
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +24,7 @@ def cfg() -> PipelineConfig:
 
 @pytest.fixture(scope="module")
 def drive(cfg: PipelineConfig) -> DriveMessages:
-    return drive_messages(simulate_crossing(cfg.scenario), cfg)
+    return drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)
 
 
 def test_imu_encoding_follows_rep145_and_round_trips() -> None:
@@ -133,10 +129,10 @@ def test_bag_offline_identification_matches_and_counts_every_message(
     drives = []
     t0 = 0
     for k in range(2):
-        d = drive_messages(simulate_crossing(cfg.scenario_for(k)), cfg, t0_ns=t0)
+        d = drive_messages(simulate_crossing(cfg.scenario_for(k)), bridge_start=cfg.bridge_start, t0_ns=t0)
         drives.append(d)
         t0 = int(d.stamps_ns[-1]) + 1_000_000_000
-    rec = write_drive_bag(tmp_path / "bag", drives, cfg)
+    rec = write_drive_bag(tmp_path / "bag", drives, namespace=cfg.namespace, storage=cfg.storage)
     assert rec.counts[cfg.topic("axle_front/imu")] == sum(d.stamps_ns.size for d in drives)
     results = identify_bag(tmp_path / "bag", cfg)
     assert [c.index for c, _ in results] == [0, 1]
@@ -152,7 +148,7 @@ def test_bags_open_with_anyreader_and_carry_message_definitions(
     from rosbags.highlevel import AnyReader
 
     c2 = PipelineConfig(scenario=cfg.scenario, storage=storage)
-    write_drive_bag(tmp_path / "bag", [drive], c2)
+    write_drive_bag(tmp_path / "bag", [drive], namespace=c2.namespace, storage=c2.storage)
     with AnyReader([tmp_path / "bag"], default_typestore=typestore()) as reader:
         topics = {c.topic: c for c in reader.connections}
         conn = topics[cfg.topic("axle_front/imu")]
@@ -163,7 +159,7 @@ def test_bags_open_with_anyreader_and_carry_message_definitions(
 
 
 def test_missing_topic_and_corrupt_bag_are_clear_errors(tmp_path: Path, cfg: PipelineConfig) -> None:
-    from vbi_core.pipeline import BagRecorder
+    from vbi_core.io.bag_writer import BagRecorder
 
     rec = BagRecorder(tmp_path / "empty")
     rec.add_topic(cfg.topic("odom"), "nav_msgs/msg/Odometry")

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from vbi_core import AxleRecord, Bridge, ConfigError, DataError, HalfCar, identify_damping
-from vbi_core.messages import (
+from vbi_core.io.messages import (
     decode_imu,
     decode_imu_lenient,
     decode_odometry,
@@ -21,7 +21,7 @@ from vbi_core.messages import (
     encode_imu,
     encode_odometry,
 )
-from vbi_core.pipeline import PipelineConfig
+from vbi_core.pipeline.config import PipelineConfig
 
 SETTINGS = settings(
     max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]

@@ -9,7 +9,7 @@ import pytest
 import scipy.signal
 
 from vbi_core import DataError, RoadProfile, iso8608_profile, iso8608_psd, load_profile, pothole
-from vbi_core.road import ISO8608_CLASSES
+from vbi_core.models.road import ISO8608_CLASSES
 
 
 @pytest.mark.parametrize("road_class", ["A", "C"])

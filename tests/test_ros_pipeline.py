@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from rosutil import reap, spawn
 
-from vbi_core.messages import decode_imu, typestore
-from vbi_core.pipeline import PipelineConfig, identify_bag
+from vbi_core.io.messages import decode_imu, typestore
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import identify_bag
 
 rclpy = pytest.importorskip("rclpy")
 
@@ -130,11 +131,17 @@ def test_bag_played_back_into_the_identifier_gives_the_offline_estimate(context:
 
     from vbi_bringup.player import PlayerNode
     from vbi_core import simulate_crossing
-    from vbi_core.pipeline import drive_messages, write_drive_bag
+    from vbi_core.io.bag_writer import write_drive_bag
+    from vbi_core.io.drive import drive_messages
     from vbi_identify_node.node import IdentifyNode
 
     cfg = PipelineConfig.from_file(None, {**SETTINGS, "crossings": 1})
-    write_drive_bag(tmp_path / "bag", [drive_messages(simulate_crossing(cfg.scenario), cfg)], cfg)
+    write_drive_bag(
+        tmp_path / "bag",
+        [drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)],
+        namespace=cfg.namespace,
+        storage=cfg.storage,
+    )
     ((_, offline),) = identify_bag(tmp_path / "bag", cfg)
     ident = IdentifyNode(context=context, parameter_overrides=_params({"crossings": 1}))
     player = PlayerNode(

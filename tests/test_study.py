@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from vbi_core.campaign import run_study
 from vbi_core.cli import main as vbi
 from vbi_core.errors import ConfigError
-from vbi_core.report import render_report
-from vbi_core.runner import ProgressBar, ResultCache, execute
-from vbi_core.studies import PAPER_STUDIES, Study, load_study, select
-from vbi_core.study import Case, CaseResult, SurfaceCase, SurfaceResult
+from vbi_core.studies.campaign import run_study
+from vbi_core.studies.cases import Case, CaseResult, SurfaceCase, SurfaceResult
+from vbi_core.studies.definitions import PAPER_STUDIES, Study, load_study, select
+from vbi_core.studies.report import render_report
+from vbi_core.studies.runner import ProgressBar, ResultCache, execute
 
 
 def test_paper_studies_cover_the_papers_figures_with_honest_twins() -> None:

@@ -140,7 +140,7 @@ def test_sdof_filters_equal_the_recurrence_from_rest() -> None:
 
 
 def test_newmark_average_acceleration_has_no_numerical_damping_and_known_phase() -> None:
-    from vbi_core.newmark import Newmark
+    from vbi_core.dynamics.newmark import Newmark
 
     for om_dt in (0.01, 0.3, 2.0, 50.0):
         a, _, _ = Newmark(1.0).operator([[1.0]], [[0.0]], [[om_dt**2]])

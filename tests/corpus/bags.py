@@ -15,8 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from vbi_core.messages import TOPICS, decode_imu, decode_odometry, encode_imu, encode_odometry
-from vbi_core.pipeline import BagRecorder, DriveMessages, PipelineConfig
+from vbi_core.io.bag_writer import BagRecorder
+from vbi_core.io.drive import DriveMessages
+from vbi_core.io.messages import TOPICS, decode_imu, decode_odometry, encode_imu, encode_odometry
+from vbi_core.pipeline.config import PipelineConfig
 
 G = 9.806
 

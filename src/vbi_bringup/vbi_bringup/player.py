@@ -13,7 +13,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 
-from vbi_core.messages import typestore
+from vbi_core.io.messages import typestore
 from vbi_sim_node.node import run_node
 
 from .recorder import LATCHED, LATCHED_TOPICS, QOS, message_class

@@ -14,7 +14,8 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from vbi_core.pipeline import BagRecorder, PipelineConfig, pipeline_topics
+from vbi_core.io.bag_writer import BagRecorder
+from vbi_core.pipeline.config import PipelineConfig
 from vbi_sim_node.node import TypeWatch, run_node, spin_in_slices
 
 QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
@@ -57,7 +58,7 @@ class RecorderNode(Node):
         self.bag = BagRecorder(self.path, storage=cfg.storage)
         self._lock = threading.Lock()
         self.closed = False
-        topics = pipeline_topics(cfg)
+        topics = cfg.topics()
         self.type_watch = TypeWatch(self, topics)
         for topic, msgtype in topics.items():
             self.bag.add_topic(topic, msgtype)

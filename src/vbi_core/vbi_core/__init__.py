@@ -9,10 +9,11 @@ iterative vehicle-bridge interaction.
 
 from __future__ import annotations
 
-from .beam import BRIDGE_PRESETS, Bridge, FEBeam
-from .crossing import Crossing, load_crossing
+from .config.files import load_parameters
+from .config.scenario import RoadSpec, Scenario
+from .dynamics.wilson import WILSON_THETA, WilsonTheta
 from .errors import ConfigError, ConvergenceError, DataError, VbiError
-from .identify import (
+from .identification import (
     ASSUMED_STATE,
     PAPER_GRID,
     CombinedEstimate,
@@ -23,13 +24,14 @@ from .identify import (
     error_surface,
     identify_damping,
 )
-from .interaction import simulate_crossing
-from .measurement import add_noise, lowpass
-from .record import AxleRecord
-from .road import RoadProfile, iso8608_profile, iso8608_psd, load_profile, pothole
-from .scenario import RoadSpec, Scenario, load_parameters
-from .vehicle import HalfCar
-from .wilson import WILSON_THETA, WilsonTheta
+from .identification.record import AxleRecord
+from .models.bridge import BRIDGE_PRESETS, Bridge
+from .models.fe_beam import FEBeam
+from .models.measurement import add_noise, lowpass
+from .models.road import RoadProfile, iso8608_profile, iso8608_psd, load_profile, pothole
+from .models.vehicle import HalfCar
+from .simulation.crossing import Crossing, load_crossing
+from .simulation.interaction import simulate_crossing
 
 __all__ = [
     "ASSUMED_STATE",

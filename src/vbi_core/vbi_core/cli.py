@@ -18,12 +18,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .crossing import load_crossing
+from .config.files import default_config_path, flatten_parameters, load_parameters
+from .config.scenario import Scenario
 from .errors import ConfigError, VbiError
-from .identify import IdentificationOptions, error_surface, identify_damping
-from .interaction import simulate_crossing
-from .record import AxleRecord
-from .scenario import PIPELINE_KEYS, Scenario, default_config_path, flatten_parameters, load_parameters
+from .identification import IdentificationOptions, error_surface, identify_damping
+from .identification.record import AxleRecord
+from .pipeline.config import PIPELINE_KEYS
+from .simulation.crossing import load_crossing
+from .simulation.interaction import simulate_crossing
 
 __all__ = ["default_config_path", "main"]
 
@@ -86,7 +88,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         if val is not None:
             params[key] = val
     params.update(_parse_set(args.set))
-    from .pipeline import PipelineConfig
+    from .pipeline.config import PipelineConfig
 
     PipelineConfig.from_file(None, params)  # the nodes' keys of a shared file are checked too
     for key in PIPELINE_KEYS:
@@ -121,7 +123,8 @@ def _grid(values: Sequence[float], name: str) -> tuple[float, ...]:
 
 
 def _cmd_identify_bag(args: argparse.Namespace) -> int:
-    from .pipeline import PipelineConfig, identify_bag
+    from .pipeline.config import PipelineConfig
+    from .pipeline.offline import identify_bag
 
     cfg = PipelineConfig.from_file(args.config)
     if args.lowpass is not None:
@@ -277,10 +280,10 @@ def _study_parser(sub: Any) -> None:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from .campaign import run_study
-    from .report import render_report
-    from .runner import Backend, ResultCache
-    from .studies import PAPER_STUDIES, select
+    from .studies.campaign import run_study
+    from .studies.definitions import PAPER_STUDIES, select
+    from .studies.report import render_report
+    from .studies.runner import Backend, ResultCache
 
     if args.names == ["list"]:
         for name, st in PAPER_STUDIES.items():

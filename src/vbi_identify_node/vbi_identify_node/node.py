@@ -24,10 +24,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import Imu
 
 from vbi_core import VbiError
-from vbi_core.assembler import AssembledCrossing
-from vbi_core.identify import DampingEstimate as Estimate
-from vbi_core.messages import IMU_TYPE, ODOM_TYPE, decode_imu_lenient, decode_odometry_lenient
-from vbi_core.pipeline import identify_crossing, rejected
+from vbi_core.identification import DampingEstimate as Estimate
+from vbi_core.io.assembler import AssembledCrossing
+from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE, decode_imu_lenient, decode_odometry_lenient
+from vbi_core.pipeline.offline import identify_crossing, rejected
 from vbi_interfaces.msg import DampingEstimate
 from vbi_sim_node.node import (
     TypeWatch,

@@ -37,9 +37,10 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
 from vbi_core import VbiError, simulate_crossing
-from vbi_core.parameters import ParameterSpec, parameter_specs
-from vbi_core.pipeline import PipelineConfig, drive_messages
-from vbi_core.scenario import load_parameters
+from vbi_core.config.files import load_parameters
+from vbi_core.io.drive import drive_messages
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.parameters import ParameterSpec, parameter_specs
 
 SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
 ODOM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000)
@@ -243,7 +244,7 @@ class SimNode(Node):
                     break
                 sc = cfg.scenario_for(k)
                 crossing = simulate_crossing(sc)
-                msgs = drive_messages(crossing, cfg, t0_ns=t0_ns)
+                msgs = drive_messages(crossing, bridge_start=cfg.bridge_start, t0_ns=t0_ns)
                 self.pub_truth.publish(Float64(data=sc.bridge.damping_ratio))
                 self.get_logger().info(
                     f"crossing {k + 1}/{cfg.crossings}: {msgs.stamps_ns.size} samples, "

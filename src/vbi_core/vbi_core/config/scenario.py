@@ -1,0 +1,300 @@
+"""A simulated drive over a bridge: every parameter, validated, and its config-file form.
+
+Configuration files are in the ROS 2 parameter-file format, shared with the nodes::
+
+    /**:
+      ros__parameters:
+        bridge:
+          preset: "15m"          # or span/youngs_modulus/second_moment/mass_per_length
+          damping_ratio: 0.03
+        vehicle:
+          preset: "paper"        # or "frequency_matched", plus any HalfCar field
+        road:
+          kind: "iso8608"        # "smooth", "file"
+          road_class: "A"
+          seed: 1
+        speed: 20.0
+
+Nested mappings and dotted keys (``bridge.damping_ratio``) are equivalent.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from .._validate import (
+    in_closed_interval,
+    in_open_interval,
+    non_negative,
+    one_of,
+    positive,
+    positive_int,
+)
+from ..dynamics.wilson import WILSON_THETA
+from ..errors import ConfigError
+from ..models.bridge import BRIDGE_PRESETS, Bridge
+from ..models.road import (
+    ISO8608_CLASSES,
+    RoadProfile,
+    iso8608_profile,
+    load_profile,
+    pothole,
+    smooth_profile,
+)
+from ..models.vehicle import STANDARD_GRAVITY, HalfCar
+from .files import flatten_parameters, load_parameters
+
+__all__ = ["ROAD_KINDS", "VEHICLE_PRESETS", "RoadSpec", "Scenario"]
+
+RoadKind = Literal["iso8608", "smooth", "file"]
+ROAD_KINDS: tuple[str, ...] = ("iso8608", "smooth", "file")
+VEHICLE_PRESETS: tuple[str, ...] = ("paper", "frequency_matched")
+
+
+@dataclass(frozen=True)
+class RoadSpec:
+    """How to build the road profile.
+
+    Parameters
+    ----------
+    kind : {"iso8608", "smooth", "file"}
+    road_class : {"A", ..., "H"}
+        ISO 8608 class (``kind="iso8608"``).
+    seed : int
+        Seed of the random phases.
+    n_min, n_max : float
+        ISO 8608 band [cycle/m].
+    file : str
+        Two-column text file, distance [m] and elevation [m] (``kind="file"``); the distance is
+        road distance with 0 at the bridge entrance support.
+    pothole : bool
+        Add the paper's pothole (section 4.8) ending at ``pothole_end`` [m].
+    pothole_end : float
+        Road distance at which the pothole ends [m] (default 0.5 m before the entrance).
+    footprint : float
+        Tyre-footprint moving-average length [m]; 0 disables it (the paper's 0.24 m is optional).
+    dx : float
+        Profile grid spacing [m].
+    """
+
+    kind: RoadKind = "iso8608"
+    road_class: str = "A"
+    seed: int = 1
+    n_min: float = 0.01
+    n_max: float = 4.0
+    file: str = ""
+    pothole: bool = False
+    pothole_end: float = -0.5
+    footprint: float = 0.0
+    dx: float = 0.005
+
+    def __post_init__(self) -> None:
+        one_of("road.kind", self.kind, ROAD_KINDS)
+        one_of("road.road_class", self.road_class, tuple(ISO8608_CLASSES))
+        positive_int("road.seed", self.seed, minimum=0)
+        positive("road.n_min", self.n_min)
+        if not self.n_max > self.n_min:
+            raise ConfigError(f"road.n_max must be > road.n_min = {self.n_min:g} (got {self.n_max!r})")
+        if self.kind == "file" and not self.file:
+            raise ConfigError("road.file must name a profile file when road.kind is 'file'")
+        non_negative("road.footprint", self.footprint)
+        positive("road.dx", self.dx)
+        if not isinstance(self.pothole, bool):
+            raise ConfigError(f"road.pothole must be true or false (got {self.pothole!r})")
+
+    def build(self, x0: float, x1: float) -> RoadProfile:
+        """The profile over road distances ``[x0, x1]`` [m]."""
+        prof: RoadProfile
+        if self.kind == "iso8608":
+            prof = iso8608_profile(
+                self.road_class, x0, x1, seed=self.seed, dx=self.dx, n_min=self.n_min, n_max=self.n_max
+            )
+        elif self.kind == "smooth":
+            prof = smooth_profile(x0, x1, dx=self.dx)
+        else:
+            prof = load_profile(self.file, dx=self.dx)
+            if not prof.covers(x0, x1):
+                raise ConfigError(
+                    f"road.file {self.file!r} covers [{prof.x0:g}, {prof.x_end:g}] m but the drive "
+                    f"needs [{x0:g}, {x1:g}] m"
+                )
+        if self.footprint > 0.0:
+            prof = prof.with_footprint(self.footprint)
+        if self.pothole:
+            prof = prof + pothole(x0, x1, end=self.pothole_end, dx=self.dx)
+        return prof
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One drive of the half-car over the bridge.
+
+    The front axle starts ``approach`` metres before the bridge entrance (road distance 0) at
+    static equilibrium and constant ``speed``; the record ends ``run_out`` metres after the rear
+    axle leaves the bridge.
+
+    Parameters
+    ----------
+    bridge : Bridge
+    vehicle : HalfCar
+    road : RoadSpec
+    speed : float
+        Vehicle speed [m/s], in (0, 100].
+    approach : float
+        Front-axle distance before the bridge at the start [m] (≥ the wheelbase).
+    run_out : float
+        Distance driven after the rear axle leaves the bridge [m].
+    sampling_rate : float
+        Integration and sampling rate [Hz].
+    snr : float
+        Signal-to-noise ratio of the measured accelerations; 0 for noise-free.
+    noise_seed : int
+        Seed of the measurement noise.
+    gravity : float
+        ``g`` [m/s²] for the static axle loads.
+    tolerance : float
+        Coupling convergence criterion: relative change of ``w_b,i`` between iterations.
+    max_iterations : int
+        Iteration limit of the coupling.
+    theta : float
+        Wilson-θ parameter.
+    integrator : {"wilson", "newmark"}
+        Time integrator of vehicle and beam: Wilson-θ (the paper's) or Newmark's average
+        acceleration (data for the honest checks of an identifier that uses Wilson-θ).
+    """
+
+    bridge: Bridge = field(default_factory=Bridge)
+    vehicle: HalfCar = field(default_factory=HalfCar)
+    road: RoadSpec = field(default_factory=RoadSpec)
+    speed: float = 20.0
+    approach: float = 100.0
+    run_out: float = 1.0
+    sampling_rate: float = 8192.0
+    snr: float = 0.0
+    noise_seed: int = 0
+    gravity: float = STANDARD_GRAVITY
+    tolerance: float = 1e-4
+    max_iterations: int = 50
+    theta: float = WILSON_THETA
+    integrator: str = "wilson"
+
+    def __post_init__(self) -> None:
+        one_of("integrator", self.integrator, ("wilson", "newmark"))
+        positive("speed", self.speed)
+        if self.speed > 100.0:
+            raise ConfigError(f"speed must be in (0, 100] m/s (got {self.speed!r})")
+        positive("approach", self.approach)
+        wb = self.vehicle.wheelbase
+        if not self.approach >= wb:
+            raise ConfigError(
+                f"approach must be >= the wheelbase {wb:g} m so both axles start on the road "
+                f"(got {self.approach!r})"
+            )
+        non_negative("run_out", self.run_out)
+        positive("sampling_rate", self.sampling_rate)
+        non_negative("snr", self.snr)
+        positive_int("noise_seed", self.noise_seed, minimum=0)
+        positive("gravity", self.gravity)
+        in_open_interval("tolerance", self.tolerance, 0.0, 1.0)
+        positive_int("max_iterations", self.max_iterations, maximum=10000)
+        in_closed_interval("theta", self.theta, 1.37, 3.0)
+        f_min = self.minimum_sampling_rate
+        if self.sampling_rate < f_min:
+            raise ConfigError(
+                f"sampling_rate must be >= {f_min:g} Hz, 10x the highest frequency in the "
+                f"simulation (road {self.speed * self.road.n_max:g} Hz, bridge mode 2 "
+                f"{self.bridge.analytical_frequency(2):g} Hz) (got {self.sampling_rate!r})"
+            )
+
+    @property
+    def minimum_sampling_rate(self) -> float:
+        """10 × the highest frequency content: road ``v n_max`` and bridge mode 2 [Hz]."""
+        return 10.0 * max(self.speed * self.road.n_max, self.bridge.analytical_frequency(2))
+
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]."""
+        return (self.approach + self.bridge.span + self.vehicle.wheelbase + self.run_out) / self.speed
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with top-level fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain-data form (round-trips through :meth:`from_dict`)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, params: Mapping[str, Any]) -> Scenario:
+        """Build from nested or dotted parameters; unknown keys are rejected by name.
+
+        ``bridge.preset`` (``"15m"``, ``"25m"``, ``"35m"``) and ``vehicle.preset`` (``"paper"``,
+        ``"frequency_matched"``) set the defaults that the other keys of the group override.
+        """
+        flat = flatten_parameters(params)
+        groups: dict[str, dict[str, Any]] = {"bridge": {}, "vehicle": {}, "road": {}, "": {}}
+        for key, val in flat.items():
+            head, _, tail = key.partition(".")
+            if tail and head in groups:
+                groups[head][tail] = val
+            elif not tail:
+                groups[""][key] = val
+            else:
+                raise ConfigError(f"unknown parameter {key!r}")
+        bridge = _build(Bridge, "bridge", groups["bridge"], presets=BRIDGE_PRESETS, default="15m")
+        vehicle = _build(HalfCar, "vehicle", groups["vehicle"], presets=VEHICLE_PRESETS, default="paper")
+        road = _build(RoadSpec, "road", groups["road"])
+        top = groups[""]
+        allowed = {f.name for f in dataclasses.fields(cls)} - {"bridge", "vehicle", "road"}
+        unknown = sorted(set(top) - allowed)
+        if unknown:
+            raise ConfigError(
+                f"unknown parameter(s) {', '.join(map(repr, unknown))}; allowed: "
+                f"bridge.*, vehicle.*, road.*, {', '.join(sorted(allowed))}"
+            )
+        try:
+            return cls(bridge=bridge, vehicle=vehicle, road=road, **top)
+        except TypeError as err:
+            raise ConfigError(str(err)) from err
+
+    @classmethod
+    def from_file(cls, path: str | Path, *, overrides: Mapping[str, Any] | None = None) -> Scenario:
+        """Load a ROS 2 parameter file (see module docstring), then apply ``overrides``."""
+        params = load_parameters(path)
+        if overrides:
+            params.update(flatten_parameters(overrides))
+        return cls.from_dict(params)
+
+
+def _build(
+    kind: type[Any],
+    group: str,
+    values: dict[str, Any],
+    *,
+    presets: Mapping[str, Any] | tuple[str, ...] | None = None,
+    default: str | None = None,
+) -> Any:
+    values = dict(values)
+    allowed = {f.name for f in dataclasses.fields(kind)}
+    base: Any
+    if presets is not None:
+        name = values.pop("preset", default)
+        if name not in presets:
+            raise ConfigError(f"{group}.preset must be one of {', '.join(map(repr, presets))} (got {name!r})")
+        base = Bridge.preset(str(name)) if kind is Bridge else getattr(HalfCar, str(name))()
+    else:
+        base = kind()
+    unknown = sorted(set(values) - allowed)
+    if unknown:
+        raise ConfigError(
+            f"unknown parameter(s) {', '.join(group + '.' + u for u in unknown)}; allowed: "
+            f"{', '.join(sorted(allowed | ({'preset'} if presets else set())))}"
+        )
+    try:
+        return dataclasses.replace(base, **values)
+    except TypeError as err:
+        raise ConfigError(f"{group}: {err}") from err

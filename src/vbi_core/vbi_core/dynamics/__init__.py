@@ -1,0 +1,9 @@
+"""Time integration of linear structural dynamics: Wilson-θ (the paper's), Newmark, the shared
+linear-recurrence fast path, and closed-form references for verification."""
+
+from __future__ import annotations
+
+from .newmark import Newmark
+from .wilson import WILSON_THETA, WilsonTheta
+
+__all__ = ["WILSON_THETA", "Newmark", "WilsonTheta"]

@@ -1,0 +1,42 @@
+"""Identification of the bridge damping from one crossing's axle record (paper section 3).
+
+Modules by step: :mod:`.record` (what the vehicle measures), :mod:`.inversion` (steps 1-3),
+:mod:`.response` (step 4), :mod:`.objectives` (steps 5-6, a registry), :mod:`.estimate` (the
+estimate of one crossing), :mod:`.surface` (damping × stiffness searches), :mod:`.profiles`
+(the road profile estimates), :mod:`.combine` (several crossings).
+"""
+
+from __future__ import annotations
+
+from .combine import CombinedEstimate, combine_estimates
+from .estimate import DampingEstimate, Status, identify_damping
+from .inversion import ProfileInversion
+from .objectives import OBJECTIVES, Objective, RError, make_objective, register_objective
+from .options import ASSUMED_STATE, PAPER_GRID, IdentificationOptions
+from .profiles import ProfileEstimate, estimated_profiles
+from .record import AxleRecord
+from .response import BridgeResponse
+from .surface import ErrorSurface, error_surface
+
+__all__ = [
+    "ASSUMED_STATE",
+    "OBJECTIVES",
+    "PAPER_GRID",
+    "AxleRecord",
+    "BridgeResponse",
+    "CombinedEstimate",
+    "DampingEstimate",
+    "ErrorSurface",
+    "IdentificationOptions",
+    "Objective",
+    "ProfileEstimate",
+    "ProfileInversion",
+    "RError",
+    "Status",
+    "combine_estimates",
+    "error_surface",
+    "estimated_profiles",
+    "identify_damping",
+    "make_objective",
+    "register_objective",
+]

@@ -1,0 +1,58 @@
+"""Several crossings of one bridge combined into one estimate."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .estimate import DampingEstimate
+
+__all__ = ["CombinedEstimate", "combine_estimates"]
+
+
+@dataclass(frozen=True)
+class CombinedEstimate:
+    """Several crossings of one bridge combined (median of the accepted refined estimates).
+
+    Attributes
+    ----------
+    damping : float
+        Median [-] of the crossings with status ``ok`` (NaN when none).
+    spread : float
+        1.4826 × median absolute deviation [-] (a robust standard deviation).
+    mean, std : float
+        Mean and sample standard deviation of the accepted estimates [-].
+    n_used, n_low_confidence, n_rejected : int
+    """
+
+    damping: float
+    spread: float
+    mean: float
+    std: float
+    n_used: int
+    n_low_confidence: int
+    n_rejected: int
+    estimates: tuple[float, ...] = field(default=())
+
+
+def combine_estimates(estimates: Sequence[DampingEstimate]) -> CombinedEstimate:
+    """Median and robust spread of several crossings' refined estimates (status ``ok`` only)."""
+    ok = np.array([e.damping_refined for e in estimates if e.status == "ok"])
+    n_low = sum(e.status == "low_confidence" for e in estimates)
+    n_rej = sum(e.status == "rejected" for e in estimates)
+    if ok.size == 0:
+        nan = float("nan")
+        return CombinedEstimate(nan, nan, nan, nan, 0, n_low, n_rej)
+    med = float(np.median(ok))
+    return CombinedEstimate(
+        damping=med,
+        spread=float(1.4826 * np.median(np.abs(ok - med))),
+        mean=float(ok.mean()),
+        std=float(ok.std(ddof=1)) if ok.size > 1 else 0.0,
+        n_used=int(ok.size),
+        n_low_confidence=n_low,
+        n_rejected=n_rej,
+        estimates=tuple(float(v) for v in ok),
+    )

@@ -1,0 +1,149 @@
+"""Step 6 of the identification: the objective whose minimum over the damping ratio is the
+estimate, as a small protocol and a registry (as ``scipy.integrate.solve_ivp(method=...)``).
+
+An objective is built from a crossing's :class:`~vbi_core.identification.inversion.ProfileInversion`
+(steps 1-3) and a :class:`~vbi_core.identification.response.BridgeResponse` (step 4) by the
+factory registered under its name; :class:`~vbi_core.identification.options.IdentificationOptions`
+selects it with ``objective="name"``. A new objective is one new module that calls
+:func:`register_objective`.
+
+Examples
+--------
+>>> from vbi_core.identification.objectives import OBJECTIVES, register_objective
+>>> "r_error" in OBJECTIVES
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from .inversion import ProfileInversion
+    from .response import BridgeResponse
+
+__all__ = ["OBJECTIVES", "Objective", "ObjectiveFactory", "RError", "make_objective", "register_objective"]
+
+Float = np.float64
+
+
+class Objective(Protocol):
+    """What the estimator needs of an objective: its value for each damping ratio of a grid."""
+
+    def errors(self, xis: NDArray[Float]) -> NDArray[Float]:
+        """Objective for each damping ratio of ``xis`` (n,) → (n,); lower is better."""
+        ...
+
+    def __call__(self, xi: float) -> float:
+        """Objective at one damping ratio (for the refinement)."""
+        ...
+
+
+ObjectiveFactory = Callable[["ProfileInversion", "BridgeResponse"], Objective]
+
+#: Registered objectives by name.
+OBJECTIVES: dict[str, ObjectiveFactory] = {}
+
+
+def register_objective(name: str, factory: ObjectiveFactory) -> None:
+    """Register ``factory(inversion, response) -> Objective`` under ``name``.
+
+    Raises
+    ------
+    ConfigError
+        ``name`` is empty or already registered.
+    """
+    if not name or name in OBJECTIVES:
+        raise ConfigError(f"objective name {name!r} is empty or already registered ({', '.join(OBJECTIVES)})")
+    OBJECTIVES[name] = factory
+
+
+def make_objective(name: str, inv: ProfileInversion, response: BridgeResponse) -> Objective:
+    """The objective registered as ``name`` for one crossing and bridge model."""
+    try:
+        factory = OBJECTIVES[name]
+    except KeyError as err:
+        raise ConfigError(
+            f"objective must be one of {', '.join(map(repr, OBJECTIVES))} (got {name!r})"
+        ) from err
+    return factory(inv, response)
+
+
+class RError:
+    """The paper's objective (eq. 10): ``r_error(ξ) = Σ (r_est,1 − r_est,2)²`` over the front
+    axle's samples on the bridge, the rear wheel's estimate taken at the same road position.
+
+    Parameters
+    ----------
+    inv : ProfileInversion
+        Steps 1-3 of the crossing.
+    response : BridgeResponse
+        Step 4 for the bridge model.
+    """
+
+    name = "r_error"
+
+    def __init__(self, inv: ProfileInversion, response: BridgeResponse) -> None:
+        self.inv = inv
+        self.response = response
+        self.front, self.rear, self.weight = inv.comparison()
+        self.dv = inv.profile_difference(inv.w_v_corrected)
+        # the bridge term at the compared positions is Σ_m (A_m q_m[f] − B_m q_m[r] − C_m q_m[r+1])
+        r0 = response.start
+        f_idx, r_idx = self.front - r0, self.rear - r0
+        w = self.weight
+        p1, p2 = response.phi_dynamic
+        self._a = p1[:, f_idx]
+        self._b = (1.0 - w) * p2[:, r_idx]
+        self._c = w * p2[:, r_idx + 1]
+        sh = response.w_static_high
+        self._static = sh[f_idx, 0] - ((1.0 - w) * sh[r_idx, 1] + w * sh[r_idx + 1, 1])
+        # consecutive samples (constant speed) are gathered as slices, without copies
+        self._f = _as_slice(f_idx)
+        self._r = _as_slice(r_idx)
+        self._r1 = _as_slice(r_idx + 1)
+
+    def with_profile(self, w_v_corrected: NDArray[Float]) -> RError:
+        """The same objective for another estimate of ``w_v`` (the suspension search)."""
+        other = object.__new__(RError)
+        other.__dict__.update(self.__dict__)
+        other.dv = self.inv.profile_difference(w_v_corrected)
+        return other
+
+    def __call__(self, xi: float) -> float:
+        return float(self.errors(np.array([xi]))[0])
+
+    def errors(self, xis: NDArray[Float], *, chunk: int = 8) -> NDArray[Float]:
+        """``r_error`` for each damping ratio of ``xis`` (evaluated in chunks)."""
+        out = np.empty(xis.size)
+        for s0 in range(0, xis.size, chunk):
+            q = self.response.modal_histories(xis[s0 : s0 + chunk])
+            bridge = (
+                np.einsum("mf,gmf->gf", self._a, q[:, :, self._f])
+                - np.einsum("mf,gmf->gf", self._b, q[:, :, self._r])
+                - np.einsum("mf,gmf->gf", self._c, q[:, :, self._r1])
+                + self._static
+            )
+            d = self.dv - bridge
+            out[s0 : s0 + chunk] = np.einsum("gf,gf->g", d, d)
+        return out
+
+    def error_of(self, w_b: NDArray[Float]) -> float:
+        wb2 = (1.0 - self.weight) * w_b[self.rear, 1] + self.weight * w_b[self.rear + 1, 1]
+        d = self.dv - (w_b[self.front, 0] - wb2)
+        return float(d @ d)
+
+
+def _as_slice(idx: NDArray[np.intp]) -> slice | NDArray[np.intp]:
+    if idx.size > 1 and np.all(np.diff(idx) == 1):
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
+register_objective(RError.name, RError)

@@ -1,0 +1,81 @@
+"""Step 4 of the identification: the FE beam's displacement under each wheel for the measured
+contact forces moving with the wheels, for any damping ratio (Wilson-θ, modal; the modes above
+``n_modes`` by their static response, the mode-acceleration method)."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+from ..dynamics.wilson import WilsonTheta
+from ..models.bridge import Bridge
+from ..models.fe_beam import FEBeam
+from .inversion import ProfileInversion
+from .options import IdentificationOptions
+
+__all__ = ["BridgeResponse", "fe_beam"]
+
+Float = np.float64
+
+
+@lru_cache(maxsize=16)
+def fe_beam(bridge: Bridge) -> FEBeam:
+    """FE model and modes of a bridge model, kept for the next crossing of the same bridge."""
+    return FEBeam(bridge)
+
+
+class BridgeResponse:
+    """Step 4 for one beam model: ``w_b,i`` under the measured forces for any damping ratio."""
+
+    def __init__(self, inv: ProfileInversion, bridge: Bridge, options: IdentificationOptions) -> None:
+        self.beam = beam = fe_beam(bridge)
+        self.inv = inv
+        self.wilson = WilsonTheta(inv.dt, options.theta)
+        # the beam is loaded from the first sample at which a wheel is on it; before, at rest
+        on = (inv.x >= 0.0) & (inv.x <= bridge.span)
+        self.start = max(int(np.flatnonzero(on.any(axis=1))[0]) - 1, 0)
+        x = inv.x[self.start :]
+        # mode-major layout (n_modes, n): contiguous rows for lfilter and the modal sums
+        self.phi = [np.ascontiguousarray(beam.modal_interpolation(x[:, i])[0].T) for i in range(2)]
+        forces = inv.contact_force[self.start :] * on[self.start :]
+        self.modal_force = -(forces[:, 0] * self.phi[0] + forces[:, 1] * self.phi[1])
+        n_all = beam.circular_frequencies.size
+        self.n_dyn = nd = n_all if options.n_modes == 0 else min(options.n_modes, n_all)
+        om = beam.circular_frequencies
+        # higher modes: static response p_j / ω_j² (mode-acceleration method)
+        q_static = self.modal_force[nd:] / om[nd:, None] ** 2
+        self.w_static_high = np.stack([np.einsum("mn,mn->n", p[nd:], q_static) for p in self.phi], axis=1)
+        self.phi_dynamic = [np.ascontiguousarray(p[:nd]) for p in self.phi]
+        self._unit_xi = beam.modal_damping_ratios / bridge.damping_ratio  # ξ_j = ξ · c_j (Rayleigh)
+
+    def modal_histories(self, xis: NDArray[Float]) -> NDArray[Float]:
+        """Displacements of the dynamic modes for each damping ratio, (len(xis), n_dyn, n)."""
+        nd = self.n_dyn
+        om = np.tile(self.beam.circular_frequencies[:nd], xis.size)
+        num, den = self.wilson.sdof_filters(om, np.outer(xis, self._unit_xi[:nd]).ravel())
+        q = np.empty((xis.size, nd, self.modal_force.shape[1]))
+        for g in range(xis.size):
+            for j in range(nd):
+                k = g * nd + j
+                q[g, j] = scipy.signal.lfilter(num[k, 0], den[k], self.modal_force[j])
+        return q
+
+    def displacement(self, xi: float) -> NDArray[Float]:
+        """``w_b,i`` (n, 2) [m] for damping ratio ``xi``."""
+        q = self.modal_histories(np.array([xi]))[0]
+        out = np.zeros((self.inv.x.shape[0], 2))
+        out[self.start :] = self.w_static_high
+        for i, p in enumerate(self.phi_dynamic):
+            out[self.start :, i] += np.einsum("mn,mn->n", p, q)
+        return out
+
+    def static_displacement(self) -> NDArray[Float]:
+        """Quasi-static ``w_b,i`` (every mode by ``p_j / ω_j²``), (n, 2) [m]."""
+        om = self.beam.circular_frequencies
+        q = self.modal_force / om[:, None] ** 2
+        out = np.zeros((self.inv.x.shape[0], 2))
+        out[self.start :] = np.stack([np.einsum("mn,mn->n", p, q) for p in self.phi], axis=1)
+        return out

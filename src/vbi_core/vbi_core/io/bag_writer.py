@@ -1,0 +1,87 @@
+"""Writing rosbag2 bags (MCAP or sqlite3) from serialised messages, without re-serialising."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from .._validate import one_of
+from .drive import DriveMessages
+from .messages import TOPICS, topic_name, typestore
+
+__all__ = ["BagRecorder", "write_drive_bag"]
+
+
+class BagRecorder:
+    """rosbag2 writer for serialised messages (no re-serialisation), MCAP or sqlite3.
+
+    Parameters
+    ----------
+    path : path
+        Bag directory to create (must not exist).
+    storage : {"mcap", "sqlite3"}
+
+    A context manager: the bag is closed (and valid) when the block ends, also on an error.
+
+    Examples
+    --------
+    >>> with BagRecorder(tmp / "bag") as rec:  # doctest: +SKIP
+    ...     rec.add_topic("/vbi/odom", "nav_msgs/msg/Odometry")
+    ...     rec.write("/vbi/odom", 0, data)
+    """
+
+    def __init__(self, path: str | Path, *, storage: Literal["mcap", "sqlite3"] | str = "mcap") -> None:
+        one_of("storage", storage, ("mcap", "sqlite3"))
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        self.path = Path(path)
+        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
+        self._writer.open()
+        self._conns: dict[str, Any] = {}
+        self.counts: dict[str, int] = {}
+
+    def add_topic(self, topic: str, msgtype: str) -> None:
+        """Register a topic with its type; the message definition goes into the bag."""
+        if topic not in self._conns:
+            self._conns[topic] = self._writer.add_connection(topic, msgtype, typestore=typestore())
+            self.counts[topic] = 0
+
+    def write(self, topic: str, stamp_ns: int, data: bytes | memoryview) -> None:
+        """Append one serialised message received at ``stamp_ns``."""
+        self._writer.write(self._conns[topic], int(stamp_ns), data)
+        self.counts[topic] += 1
+
+    def __enter__(self) -> BagRecorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Finish the bag (metadata.yaml); safe to call twice."""
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None  # type: ignore[assignment]
+
+
+def write_drive_bag(
+    path: str | Path, drives: list[DriveMessages], *, namespace: str, storage: str = "mcap"
+) -> BagRecorder:
+    """Record drives straight into a bag, as the recorder would (for tests and examples)."""
+    names = ("axle_front/imu", "axle_rear/imu", "odom", "truth/midspan_displacement")
+    front, rear, odom, mid = (topic_name(namespace, n) for n in names)
+    with BagRecorder(path, storage=storage) as rec:
+        for name in names:
+            rec.add_topic(topic_name(namespace, name), TOPICS[name])
+        for d in drives:
+            j = 0
+            for i in range(d.stamps_ns.size):
+                s = int(d.stamps_ns[i])
+                rec.write(front, s, d.front[i])
+                rec.write(rear, s, d.rear[i])
+                if j < d.odom_index.size and d.odom_index[j] == i:
+                    rec.write(odom, s, d.odom[j])
+                    rec.write(mid, s, d.midspan[j])
+                    j += 1
+    return rec

@@ -1,0 +1,118 @@
+"""The configuration every node, the CLI and the tests share: scenario plus pipeline options."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .._validate import in_closed_interval, non_negative, one_of, positive_int
+from ..config.files import default_config_path, load_parameters
+from ..config.scenario import Scenario
+from ..errors import ConfigError
+from ..identification.options import IdentificationOptions
+from ..io.assembler import CrossingAssembler
+from ..io.messages import TOPICS, topic_name
+
+__all__ = ["PIPELINE_KEYS", "PipelineConfig"]
+
+#: Keys of the shared parameter file that configure the nodes, not the :class:`Scenario`.
+PIPELINE_KEYS = ("namespace", "pre_roll", "lowpass", "crossings", "real_time_factor", "storage", "seed_step")
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """Everything the nodes share: the scenario (models and simulated drive) and pipeline options.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    namespace : str
+        Topic namespace (``/vbi``).
+    pre_roll : float
+        Seconds of data analysed before the front axle enters [s].
+    lowpass : float
+        Low-pass of the accelerations before identification [Hz]; 0 disables it.
+    crossings : int
+        Crossings the simulator drives.
+    real_time_factor : float
+        Simulator pace: 1 = real time, 2 = twice as fast, 0 = as fast as possible.
+    storage : {"mcap", "sqlite3"}
+        Bag storage plugin.
+    seed_step : int
+        Road and noise seeds advance by this much per crossing.
+    """
+
+    scenario: Scenario = field(default_factory=Scenario)
+    namespace: str = "/vbi"
+    pre_roll: float = 0.25
+    lowpass: float = 100.0
+    crossings: int = 1
+    real_time_factor: float = 1.0
+    storage: str = "mcap"
+    seed_step: int = 1
+
+    def __post_init__(self) -> None:
+        if not self.namespace.startswith("/"):
+            raise ConfigError(f"namespace must start with '/' (got {self.namespace!r})")
+        in_closed_interval("pre_roll", self.pre_roll, 0.05, 5.0)
+        non_negative("lowpass", self.lowpass)
+        positive_int("crossings", self.crossings, maximum=100000)
+        in_closed_interval("real_time_factor", self.real_time_factor, 0.0, 1000.0)
+        one_of("storage", self.storage, ("mcap", "sqlite3"))
+        positive_int("seed_step", self.seed_step, minimum=0)
+
+    @property
+    def bridge_start(self) -> float:
+        """Road distance of the entrance support in the odometry frame [m]."""
+        return self.scenario.approach
+
+    def topic(self, name: str) -> str:
+        """Full topic name, e.g. ``/vbi/axle_front/imu``."""
+        return topic_name(self.namespace, name)
+
+    def topics(self) -> dict[str, str]:
+        """Full topic name → type of every pipeline topic."""
+        return {self.topic(k): v for k, v in TOPICS.items()}
+
+    def scenario_for(self, crossing: int) -> Scenario:
+        """The drive of crossing number ``crossing`` (seeds advanced by ``seed_step``)."""
+        sc = self.scenario
+        step = crossing * self.seed_step
+        road = dataclasses.replace(sc.road, seed=sc.road.seed + step)
+        return sc.replace(road=road, noise_seed=sc.noise_seed + step)
+
+    def identification_options(self) -> IdentificationOptions:
+        return IdentificationOptions(lowpass=self.lowpass, gravity=self.scenario.gravity)
+
+    def assembler(self) -> CrossingAssembler:
+        sc = self.scenario
+        return CrossingAssembler(
+            bridge_start=self.bridge_start,
+            span=sc.bridge.span,
+            wheelbase=sc.vehicle.wheelbase,
+            sampling_rate=sc.sampling_rate,
+            gravity=sc.gravity,
+            pre_roll=self.pre_roll,
+        )
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any]) -> PipelineConfig:
+        """From flat (dotted) parameters: pipeline keys plus any :class:`Scenario` key."""
+        flat = dict(params)
+        own = {k: flat.pop(k) for k in PIPELINE_KEYS if k in flat}
+        try:
+            return cls(scenario=Scenario.from_dict(flat), **own)
+        except TypeError as err:
+            raise ConfigError(str(err)) from err
+
+    @classmethod
+    def from_file(cls, path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> PipelineConfig:
+        """From a ROS 2 parameter file (``None``: the built-in default), then ``overrides``."""
+        params = load_parameters(default_config_path())
+        if path is not None:
+            params.update(load_parameters(path))
+        params.update(overrides or {})
+        return cls.from_params(params)

@@ -1,0 +1,43 @@
+"""Crossings → estimates, with the same code for the live identifier and ``vbi identify BAG``.
+
+The nodes, the CLI and the tests use these functions, so a live estimate and the offline
+estimate of the same data are computed by the same code.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import VbiError
+from ..identification.estimate import DampingEstimate, identify_damping
+from ..io.assembler import AssembledCrossing
+from ..io.bag_reader import read_bag_crossings
+from .config import PipelineConfig
+
+__all__ = ["identify_bag", "identify_crossing", "rejected"]
+
+
+def rejected(reason: str, crossing: AssembledCrossing | None = None) -> DampingEstimate:
+    """A ``rejected`` estimate carrying ``reason``, stamped with the crossing's time span."""
+    if crossing is None:
+        return DampingEstimate.rejected(reason)
+    return DampingEstimate.rejected(
+        reason, enter_time=crossing.start_ns * 1e-9, exit_time=crossing.end_ns * 1e-9
+    )
+
+
+def identify_crossing(crossing: AssembledCrossing, cfg: PipelineConfig) -> DampingEstimate:
+    """Identify one assembled crossing; incomplete or unusable data give a ``rejected`` estimate."""
+    if not crossing.complete or crossing.record is None:
+        return rejected("; ".join(crossing.problems) or "no data", crossing)
+    sc = cfg.scenario
+    try:
+        return identify_damping(crossing.record, sc.vehicle, sc.bridge, options=cfg.identification_options())
+    except VbiError as err:
+        return rejected(str(err), crossing)
+
+
+def identify_bag(path: str | Path, cfg: PipelineConfig) -> list[tuple[AssembledCrossing, DampingEstimate]]:
+    """Identify every crossing of a bag offline (no ROS graph)."""
+    crossings = read_bag_crossings(path, namespace=cfg.namespace, assembler=cfg.assembler())
+    return [(c, identify_crossing(c, cfg)) for c in crossings]

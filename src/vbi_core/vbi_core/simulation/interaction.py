@@ -1,0 +1,264 @@
+"""Vehicle-bridge interaction by the iterative procedure of Cantero et al. (paper section 2.3).
+
+1. The half-car drives over the road profile plus the current bridge displacement under each
+   wheel, ``w_v,i = r_i + w_b,i`` (eq. 4); Wilson-θ gives its motion and the contact forces
+   ``R_i = P_i − F_t,i`` (eqs. 3, 5).
+2. ``R_i`` are applied as moving forces to the FE beam (eq. 6); Wilson-θ gives ``w_b,i``.
+3. Repeat until the relative change of ``w_b,i`` between two iterations is ≤ ``tolerance``
+   (0.01 % in the paper), measured as ``max_t |Δw_b,i| / max_t |w_b,i|`` for each wheel.
+
+The velocity under a wheel is the derivative along its path,
+``d/dt w_b(x_i(t), t) = ∂w_b/∂t + v ∂w_b/∂x`` (SPEC §1).
+
+The beam is solved in its modal coordinates (all modes kept, so it is the same recurrence as
+Wilson-θ on the full FE system, only decoupled) and only from the sample before the front axle
+enters, as it is at rest until then; the vehicle before that sample is solved once.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+from ..config.scenario import Scenario
+from ..dynamics.newmark import Newmark
+from ..dynamics.wilson import WilsonTheta
+from ..errors import ConvergenceError
+from ..models.fe_beam import FEBeam
+from ..models.measurement import noise_sigma
+from ..models.vehicle import HalfCar
+from .crossing import Crossing
+
+__all__ = ["ModalBeamSolver", "VehicleSolver", "simulate_crossing"]
+
+Float = np.float64
+Method = Literal["fast", "loop"]
+Integrator = WilsonTheta | Newmark
+
+
+class VehicleSolver:
+    """Half-car response to prescribed motion under the wheels (Wilson-θ).
+
+    Parameters
+    ----------
+    vehicle : HalfCar
+    wilson : WilsonTheta or Newmark
+    method : {"fast", "loop"}
+        ``"fast"``: the Wilson-θ recurrence by :meth:`WilsonTheta.recurrence`; ``"loop"``: step by step.
+    """
+
+    def __init__(self, vehicle: HalfCar, wilson: Integrator, *, method: Method = "fast") -> None:
+        self.vehicle = vehicle
+        self.wilson = wilson
+        self.method = method
+        self._mck = (vehicle.mass_matrix, vehicle.damping_matrix, vehicle.stiffness_matrix)
+        self._rec = wilson.recurrence(*self._mck) if method == "fast" else None
+
+    def solve(
+        self, w: NDArray[Float], w_rate: NDArray[Float], x0: NDArray[Float] | None = None
+    ) -> NDArray[Float]:
+        """State ``(q, q̇, q̈)`` (n, 6) for contact motion ``w``, ``ẇ`` (n, 2) from ``x0`` (6,).
+
+        ``x0 = None`` starts at rest in static equilibrium on the initial contact displacement.
+        """
+        load = self.vehicle.road_load(w, w_rate)
+        m, c, k = self._mck
+        if x0 is None:
+            # at rest on the initial road height: K q = load (with ẇ = 0), zero velocity
+            q0 = np.linalg.solve(k, self.vehicle.road_load(w[:1], np.zeros((1, 2)))[0])
+            acc0 = np.linalg.solve(m, load[0] - k @ q0)
+            x0 = np.concatenate([q0, np.zeros(2), acc0])
+        if self._rec is not None:
+            return self._rec.run(load, x0)
+        assert isinstance(self.wilson, WilsonTheta)
+        res = self.wilson.integrate(m, c, k, load, x0[:2], x0[2:4], a0=x0[4:], method="loop")
+        return np.hstack([res.u, res.v, res.a])
+
+
+class ModalBeamSolver:
+    """FE beam response to forces moving with the wheels, from rest (Wilson-θ).
+
+    ``method="fast"``: every mode's Wilson-θ recurrence, from rest, is a 3rd-order IIR filter
+    (:meth:`WilsonTheta.sdof_filters`) applied by :func:`scipy.signal.lfilter`.
+    ``method="loop"``: the full FE system is integrated step by step with nodal loads (the
+    reference). All modes are kept, so both are the same Wilson-θ solution.
+
+    Parameters
+    ----------
+    beam : FEBeam
+    wilson : WilsonTheta or Newmark
+    positions : ndarray, shape (n, n_wheels)
+        Road distance of each wheel at every sample [m]; at sample 0 no wheel may be on the beam.
+    speed : float
+        Wheel speed [m/s] (for the convective term ``v ∂w/∂x``).
+    method : {"fast", "loop"}
+    """
+
+    def __init__(
+        self,
+        beam: FEBeam,
+        wilson: Integrator,
+        positions: NDArray[Float],
+        speed: float,
+        *,
+        method: Method = "fast",
+    ) -> None:
+        self.beam = beam
+        self.wilson = wilson
+        self.speed = speed
+        self.method = method
+        n_w = positions.shape[1]
+        interp = [beam.modal_interpolation(positions[:, i]) for i in range(n_w)]
+        # mode-major layout (n_modes, n): each mode's history is contiguous for lfilter
+        self.phi = [np.ascontiguousarray(p.T) for p, _ in interp]
+        self.dphi = [np.ascontiguousarray(d.T) for _, d in interp]
+        if any(np.any(p[:, 0] != 0.0) for p in self.phi):
+            raise ValueError("ModalBeamSolver: no wheel may be on the beam at the first sample")
+        self.phi_mid = beam.modal_interpolation([beam.bridge.span / 2.0])[0][0]
+        self._num, self._den = wilson.sdof_filters(beam.circular_frequencies, beam.modal_damping_ratios)
+
+    def _filter(self, modal_force: NDArray[Float]) -> tuple[NDArray[Float], NDArray[Float]]:
+        q = np.empty_like(modal_force)
+        qd = np.empty_like(modal_force)
+        for j in range(modal_force.shape[0]):
+            q[j] = scipy.signal.lfilter(self._num[j, 0], self._den[j], modal_force[j])
+            qd[j] = scipy.signal.lfilter(self._num[j, 1], self._den[j], modal_force[j])
+        return q, qd
+
+    def solve(self, forces: NDArray[Float]) -> tuple[NDArray[Float], NDArray[Float], NDArray[Float]]:
+        """Response to downward wheel forces ``R`` (n, n_wheels) [N], from rest.
+
+        Returns
+        -------
+        w : ndarray, shape (n, n_wheels)
+            Bridge displacement under each wheel [m] (positive up).
+        w_rate : ndarray, shape (n, n_wheels)
+            Its derivative along the wheel path [m/s].
+        w_mid : ndarray, shape (n,)
+            Midspan displacement [m].
+        """
+        modal_force = -forces[:, 0] * self.phi[0]  # (n_modes, n)
+        for i in range(1, len(self.phi)):
+            modal_force -= forces[:, i] * self.phi[i]
+        if self.method == "fast":
+            q, qd = self._filter(modal_force)
+        else:
+            q, qd = self._solve_loop(modal_force)
+        w = np.stack([np.einsum("mn,mn->n", p, q) for p in self.phi], axis=1)
+        w_rate = np.stack(
+            [
+                np.einsum("mn,mn->n", p, qd) + self.speed * np.einsum("mn,mn->n", d, q)
+                for p, d in zip(self.phi, self.dphi, strict=True)
+            ],
+            axis=1,
+        )
+        return w, w_rate, self.phi_mid @ q
+
+    def _solve_loop(self, modal_force: NDArray[Float]) -> tuple[NDArray[Float], NDArray[Float]]:
+        beam = self.beam
+        phi = beam.mode_shapes
+        m = beam.mass_matrix
+        nodal = modal_force.T @ phi.T @ m  # nodal loads f = M Φ p, as Φ^T M Φ = I
+        assert isinstance(self.wilson, WilsonTheta)
+        res = self.wilson.integrate(m, beam.damping_matrix, beam.stiffness_matrix, nodal, method="loop")
+        return (res.u @ m @ phi).T, (res.v @ m @ phi).T  # Φ^{-1} = Φ^T M
+
+
+def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossing:
+    """Simulate the drive of :class:`Scenario` and return the :class:`Crossing` with its truth.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    method : {"fast", "loop"}
+        ``"fast"`` (default) or ``"loop"`` (plain step-by-step Wilson-θ on the full FE
+        system; same numbers, for verification).
+
+    Raises
+    ------
+    ConvergenceError
+        If the coupling has not converged within ``scenario.max_iterations``.
+    """
+    sc = scenario
+    veh, bridge = sc.vehicle, sc.bridge
+    dt = 1.0 / sc.sampling_rate
+    wb, span, v = veh.wheelbase, bridge.span, sc.speed
+    x_start = -sc.approach
+    x_end = span + wb + sc.run_out
+    n = int(np.ceil((x_end - x_start) / (v * dt) - 1e-9)) + 1
+    t = np.arange(n, dtype=np.float64) * dt
+    pos = x_start + v * t
+    xw = np.stack([pos, pos - wb], axis=1)
+    road = sc.road.build(x_start - wb - 1.0, x_end + 1.0)
+    r = road(xw)
+    r_rate = v * road.slope(xw)
+    loads = np.array(veh.static_axle_loads(sc.gravity))
+    wilson: Integrator = WilsonTheta(dt, sc.theta) if sc.integrator == "wilson" else Newmark(dt)
+    if method == "loop" and not isinstance(wilson, WilsonTheta):
+        raise ValueError("method='loop' is the Wilson-θ reference; use integrator='wilson'")
+
+    enter = int(np.searchsorted(pos, 0.0, side="left"))
+    exit_ = min(int(np.searchsorted(pos - wb, span, side="right")), n - 1)
+    i0 = max(enter - 1, 0)
+
+    vsolver = VehicleSolver(veh, wilson, method=method)
+    bsolver = ModalBeamSolver(FEBeam(bridge), wilson, xw[i0:], v, method=method)
+    state = vsolver.solve(r, r_rate)
+    w_b = np.zeros((n, 2))
+    w_rate = np.zeros((n, 2))
+    mid = np.zeros(n)
+    change = np.inf
+    iterations = 0
+    while True:
+        forces = _contact_forces(veh, loads, state[i0:], r[i0:] + w_b[i0:], r_rate[i0:] + w_rate[i0:])
+        w_new, wr_new, mid_new = bsolver.solve(forces)
+        peak = np.maximum(np.abs(w_new).max(axis=0), np.finfo(float).tiny)
+        change = float(np.max(np.abs(w_new - w_b[i0:]).max(axis=0) / peak))
+        w_b[i0:], w_rate[i0:], mid[i0:] = w_new, wr_new, mid_new
+        iterations += 1
+        # vehicle on the updated profile (the sample i0 is unchanged: the beam is at rest there)
+        state[i0:] = vsolver.solve(r[i0:] + w_b[i0:], r_rate[i0:] + w_rate[i0:], state[i0])
+        if change <= sc.tolerance:
+            break
+        if iterations >= sc.max_iterations:
+            raise ConvergenceError(
+                f"vehicle-bridge coupling did not converge in {iterations} iterations "
+                f"(last relative change of w_b {change:.3e} > tolerance {sc.tolerance:g}); "
+                "raise max_iterations or check the scenario"
+            )
+    forces = _contact_forces(veh, loads, state, r + w_b, r_rate + w_rate)
+    acc = veh.axle_accelerations(state[:, 4:6])
+    if sc.snr > 0.0:
+        sigma = noise_sigma(acc[enter : exit_ + 1], sc.snr)
+        rng = np.random.default_rng(sc.noise_seed)
+        measured = acc + rng.standard_normal(acc.shape) * sigma
+    else:
+        sigma = np.zeros(2)
+        measured = acc.copy()
+    return Crossing(
+        scenario=sc,
+        time=t,
+        position=pos,
+        acceleration=acc,
+        measured_acceleration=measured,
+        noise_sigma=sigma,
+        contact_force=forces,
+        bridge_displacement=w_b,
+        midspan_displacement=mid,
+        profile=r,
+        body_state=state[:, :4].copy(),
+        enter_index=enter,
+        exit_index=exit_,
+        iterations=iterations,
+        max_change=change,
+    )
+
+
+def _contact_forces(
+    veh: HalfCar, loads: NDArray[Float], state: NDArray[Float], w: NDArray[Float], w_rate: NDArray[Float]
+) -> NDArray[Float]:
+    """``R_i = P_i − F_t,i`` (eqs. 3, 5) [N], (n, 2)."""
+    return loads - veh.tyre_forces(state[:, 0:2], state[:, 2:4], w, w_rate)

@@ -1,0 +1,338 @@
+"""One run of a parametric study: simulate a crossing, then identify its damping (a :class:`Case`)
+or map its error surface over damping and a stiffness (a :class:`SurfaceCase`).
+
+Runs are plain, picklable, frozen data with a JSON form, so they can be cached by their parameters
+(:mod:`vbi_core.runner`) and executed anywhere: serially, on local cores or on a Dask cluster.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from .._validate import one_of, positive, positive_int
+from ..config.scenario import RoadSpec, Scenario
+from ..errors import ConfigError
+from ..identification import IdentificationOptions, error_surface, identify_damping
+from ..identification.record import AxleRecord
+from ..models.bridge import Bridge
+from ..models.vehicle import HalfCar
+from ..simulation.interaction import simulate_crossing
+
+__all__ = [
+    "Case",
+    "CaseResult",
+    "Job",
+    "Result",
+    "SurfaceCase",
+    "SurfaceResult",
+    "run_case",
+    "run_cases",
+    "run_job",
+]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One simulated crossing and its identification.
+
+    Parameters
+    ----------
+    span : {"15m", "25m", "35m"}
+    speed : float
+        [m/s].
+    damping : float
+        True damping ratio [-].
+    road_class : str
+        ISO 8608 class.
+    seed : int
+        Road profile seed.
+    snr : float
+        Measurement SNR (0 = noise-free); noisy data are low-passed at 100 Hz.
+    initial_conditions : {"known", "assumed"}
+    refinement : int
+        Simulate with ``refinement`` × the elements and × the sampling rate of the identifier's
+        model, then measure every ``refinement``-th sample (1 = the same discretisation, the
+        "inverse crime"; 2 = the honest check).
+    vehicle : {"paper", "frequency_matched"}
+    pothole : bool
+    integrator : {"wilson", "newmark"}
+        The simulator's integrator (the identifier always uses Wilson-θ).
+    """
+
+    span: str = "15m"
+    speed: float = 20.0
+    damping: float = 0.03
+    road_class: str = "A"
+    seed: int = 1
+    snr: float = 0.0
+    initial_conditions: str = "known"
+    refinement: int = 1
+    vehicle: str = "paper"
+    pothole: bool = False
+    integrator: str = "wilson"
+
+    def __post_init__(self) -> None:
+        one_of("initial_conditions", self.initial_conditions, ("known", "assumed"))
+        one_of("vehicle", self.vehicle, ("paper", "frequency_matched"))
+        positive("speed", self.speed)
+        positive_int("refinement", self.refinement, maximum=8)
+
+    def scenario(self) -> Scenario:
+        """The identifier's model of the drive (bridge mesh, sampling rate)."""
+        return Scenario(
+            bridge=Bridge.preset(self.span, damping_ratio=self.damping),
+            vehicle=getattr(HalfCar, self.vehicle)(),
+            road=RoadSpec(road_class=self.road_class, seed=self.seed, pothole=self.pothole),
+            speed=self.speed,
+            snr=self.snr,
+            noise_seed=self.seed * 1000 + round(self.speed * 10),
+        )
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """A :class:`Case` with its estimate (fields of both, flat, for tables)."""
+
+    case: Case
+    damping_grid: float
+    damping_refined: float
+    status: str
+    reason: str
+    depth: float
+    dynamic_fraction: float
+    iterations: int
+
+    @property
+    def error_percent(self) -> float:
+        """Absolute error of the refined estimate, % of the true damping."""
+        return abs(self.damping_refined / self.case.damping - 1.0) * 100.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (the cache's)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> CaseResult:
+        """Inverse of :meth:`to_dict`."""
+        return cls(**{**data, "case": Case(**data["case"])})
+
+    def row(self) -> dict[str, object]:
+        """One tidy row: every parameter and result."""
+        out: dict[str, object] = dict(asdict(self.case))
+        out.update(
+            damping_grid=self.damping_grid,
+            damping_refined=self.damping_refined,
+            error_percent=self.error_percent,
+            status=self.status,
+            reason=self.reason,
+            depth=self.depth,
+            dynamic_fraction=self.dynamic_fraction,
+            iterations=self.iterations,
+        )
+        return out
+
+
+def _measure(case: Case) -> tuple[Scenario, AxleRecord, Any]:
+    """Simulate the case's crossing; the identifier's model, the record and the true state."""
+    model = case.scenario()
+    sim = model.replace(integrator=case.integrator)
+    if case.refinement > 1:
+        r = case.refinement
+        sim = sim.replace(
+            bridge=dataclasses.replace(model.bridge, n_elements=r * model.bridge.n_elements),
+            sampling_rate=r * model.sampling_rate,
+        )
+    crossing = simulate_crossing(sim)
+    record, state0 = AxleRecord.from_crossing(crossing, decimate=case.refinement)
+    return model, record, (state0, crossing.iterations)
+
+
+def _options(case: Case) -> IdentificationOptions:
+    return IdentificationOptions(lowpass=100.0 if case.snr > 0 else 0.0)
+
+
+def run_case(case: Case) -> CaseResult:
+    """Simulate the case's crossing and identify its damping."""
+    model, record, (state0, iterations) = _measure(case)
+    opts = _options(case)
+    est = identify_damping(
+        record,
+        model.vehicle,
+        model.bridge,
+        initial_state=state0 if case.initial_conditions == "known" else None,
+        options=opts,
+    )
+    return CaseResult(
+        case=case,
+        damping_grid=est.damping,
+        damping_refined=est.damping_refined,
+        status=est.status,
+        reason=est.reason,
+        depth=est.depth,
+        dynamic_fraction=est.dynamic_fraction,
+        iterations=iterations,
+    )
+
+
+#: The surface studies' grids (paper 4.7): stiffness factors 0.9 … 1.1 and ξ = 2 … 4 %.
+STIFFNESS_GRID: tuple[float, ...] = tuple(np.round(np.arange(0.90, 1.1001, 0.005), 4).tolist())
+SURFACE_DAMPING_GRID: tuple[float, ...] = tuple(np.round(np.arange(0.020, 0.0401, 0.001), 4).tolist())
+
+
+@dataclass(frozen=True)
+class SurfaceCase:
+    """The error surface of one crossing over (damping, stiffness factor) (paper 4.7).
+
+    Parameters
+    ----------
+    crossing : Case
+        The simulated crossing (its ``damping`` is the true one).
+    search : {"bridge", "suspension"}
+        Scale the bridge's ``EJ`` or the front suspension ``K1`` of the identifier's model.
+    stiffness_grid : tuple of float
+        Stiffness factors tried [-].
+    damping_grid : tuple of float
+        Damping ratios tried [-].
+    """
+
+    crossing: Case = Case()
+    search: Literal["bridge", "suspension"] = "bridge"
+    stiffness_grid: tuple[float, ...] = STIFFNESS_GRID
+    damping_grid: tuple[float, ...] = SURFACE_DAMPING_GRID
+
+    def __post_init__(self) -> None:
+        one_of("search", self.search, ("bridge", "suspension"))
+        for name in ("stiffness_grid", "damping_grid"):
+            grid = getattr(self, name)
+            if len(grid) < 1 or not all(np.isfinite(v) and v > 0 for v in grid):
+                raise ConfigError(f"{name} must hold positive, finite values (got {grid!r})")
+        if max(self.damping_grid) >= 1.0:
+            raise ConfigError(f"damping_grid must lie in (0, 1) (got max {max(self.damping_grid)!r})")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SurfaceCase:
+        return cls(
+            crossing=Case(**data["crossing"]),
+            search=data["search"],
+            stiffness_grid=tuple(data["stiffness_grid"]),
+            damping_grid=tuple(data["damping_grid"]),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class SurfaceResult:
+    """A :class:`SurfaceCase` with its surface; ``error[i][j]`` is at ``damping_grid[i]``,
+    ``stiffness_grid[j]`` [m²]."""
+
+    case: SurfaceCase
+    damping: float
+    stiffness_factor: float
+    error: tuple[tuple[float, ...], ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "case": self.case.to_dict(),
+            "damping": self.damping,
+            "stiffness_factor": self.stiffness_factor,
+            "error": [list(r) for r in self.error],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SurfaceResult:
+        return cls(
+            case=SurfaceCase.from_dict(data["case"]),
+            damping=float(data["damping"]),
+            stiffness_factor=float(data["stiffness_factor"]),
+            error=tuple(tuple(float(v) for v in r) for r in data["error"]),
+        )
+
+    def row(self) -> dict[str, object]:
+        """One tidy row: the crossing's parameters, the search and the surface minimum."""
+        out: dict[str, object] = dict(asdict(self.case.crossing))
+        out.update(
+            search=self.case.search,
+            stiffness_min=min(self.case.stiffness_grid),
+            stiffness_max=max(self.case.stiffness_grid),
+            damping_min=min(self.case.damping_grid),
+            damping_max=max(self.case.damping_grid),
+            damping_at_minimum=self.damping,
+            stiffness_factor_at_minimum=self.stiffness_factor,
+            least_error=float(np.min(self.error)),
+        )
+        return out
+
+
+def run_surface(case: SurfaceCase) -> SurfaceResult:
+    """Simulate the crossing and compute its error surface (:func:`~vbi_core.identify.error_surface`)."""
+    model, record, (state0, _) = _measure(case.crossing)
+    c = case.crossing
+    surf = error_surface(
+        record,
+        model.vehicle,
+        model.bridge,
+        kind=case.search,
+        stiffness_grid=case.stiffness_grid,
+        damping_grid=case.damping_grid,
+        initial_state=state0 if c.initial_conditions == "known" else None,
+        options=_options(c),
+    )
+    return SurfaceResult(
+        case=case,
+        damping=surf.damping,
+        stiffness_factor=surf.stiffness_factor,
+        error=tuple(tuple(float(v) for v in r) for r in surf.error),
+    )
+
+
+Job = Case | SurfaceCase
+Result = CaseResult | SurfaceResult
+
+
+def run_job(job: Job) -> Result:
+    """Run a :class:`Case` or a :class:`SurfaceCase` with single-threaded BLAS.
+
+    One BLAS thread makes every reduction's rounding, hence the result, the same bit for bit in
+    any process (Dask workers default to one thread; a free-threaded BLAS would not), and avoids
+    oversubscribing the cores when the runs themselves are parallel.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        if isinstance(job, SurfaceCase):
+            return run_surface(job)
+        return run_case(job)
+
+
+def run_cases(
+    cases: Iterable[Case],
+    *,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[CaseResult]:
+    """Run cases on ``workers`` processes (default: all cores), results in input order."""
+    todo: Sequence[Case] = list(cases)
+    n = workers or os.cpu_count() or 1
+    if n <= 1:
+        out = []
+        for i, c in enumerate(todo):
+            out.append(run_case(c))
+            if progress:
+                progress(i + 1, len(todo))
+        return out
+    results: list[CaseResult] = []
+    with ProcessPoolExecutor(max_workers=n) as pool:
+        for i, res in enumerate(pool.map(run_case, todo, chunksize=1)):
+            results.append(res)
+            if progress:
+                progress(i + 1, len(todo))
+    return results

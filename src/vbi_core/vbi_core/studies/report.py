@@ -1,0 +1,279 @@
+"""Study summaries beside the paper's numbers (SPEC §3) and the markdown report.
+
+:func:`summarise` reduces a study's results to the statistics the paper reports (mean and
+standard deviation of the absolute error per span, shares within 10 % / 1 %, surface minima);
+:func:`render_report` writes every summary found in an output folder as one markdown page.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..studies.cases import CaseResult, Result, SurfaceResult
+from ..studies.definitions import PAPER_STUDIES, Study
+
+__all__ = ["PAPER", "render_report", "summarise"]
+
+#: The paper's results (SPEC §3): mean absolute error [%] and its sd per span; Fig. 11 shares;
+#: surface minima as (damping [%], stiffness change [%]).
+PAPER: dict[str, Any] = {
+    "fig4-9": {"15m": 3.0},
+    "fig10": {"15m": (8.0, 6.5), "25m": (1.7, 3.2), "35m": (2.0, 1.4)},
+    "fig11": {
+        "within10": {"15m": 68.0, "25m": 96.0, "35m": 100.0, "all": 88.0},
+        "within1": 40.0,
+        "over30": 5,
+    },
+    "fig12": {"15m": (13.0, 13.0), "25m": (0.7, 1.3), "35m": (2.1, 1.4)},
+    "fig13": {"15m": (35.0, 31.0), "25m": (3.8, 3.7), "35m": (2.3, 2.8)},
+    "fig14": {"15m": (8.0, None), "25m": (1.7, None), "35m": (2.0, None)},
+    "fig15-17": {"15m": (2.7, 0.5), "25m": (3.0, 0.0), "35m": (3.0, 0.0)},
+    "fig18": {"15m": (3.2, 0.1)},
+    "fig19": {"15m": (3.0, 0.0)},
+}
+
+#: Why our numbers differ from the paper's, per study (the inverse-crime twin explains the rest).
+NOTES: dict[str, str] = {
+    "fig4-9": (
+        "The error curve has a single sharp minimum at the true damping, as in the paper's Fig. 9; "
+        "with the wrong damping (1 %) the two wheels' profile estimates visibly part over the bridge."
+    ),
+    "fig10": (
+        "Inverse crime: the data come from exactly the identifier's model (same mesh, same Wilson-θ "
+        "step, the interaction converged to 0.01 %), so the identification is almost exact. The paper "
+        "reports 8 % on the 15 m bridge under the same nominal conditions; its simulator's details "
+        "(coupling tolerance, contact interpolation) are not given, so the gap cannot be attributed "
+        "more precisely. Our discretisation is converged (Δt/2 with twice the elements changes the "
+        "axle accelerations by 0.001 % of their peak, benchmarks/verify_simulator.py), so the -fine "
+        "and -newmark twins, whose data come from another discretisation or integrator, stay almost "
+        "as accurate: the paper's 8 % is not explained by discretisation alone."
+    ),
+    "fig11": (
+        "Inverse crime, as Fig. 10: every run lands within 10 %, more than the paper's 88 %. "
+        "See fig10-fine for data that do not come from the identifier's own discretisation."
+    ),
+    "fig12": (
+        "A rougher road (class C) excites the vehicle more but the inversion removes the road exactly "
+        "in the inverse crime; the -fine twin is the honest figure."
+    ),
+    "fig13": (
+        "Noise at SNR 20 then a 100 Hz low-pass: the low-pass removes the noise above 100 Hz but "
+        "also distorts the signal the inversion integrates twice, so the short (15 m) bridge, "
+        "whose crossing is shortest and whose damping leaves the least trace, suffers most, as in "
+        "the paper. Our errors are larger than the paper's (the paper does not say how its noise was "
+        "scaled: we add white noise with RMS = RMS(signal)/SNR per axle, SPEC §1). The -fine twin "
+        "draws its noise on the finer time grid, i.e. another realisation with the same seed, so "
+        "the difference between the two is mostly the scatter of the noise, not the discretisation."
+    ),
+    "fig14": (
+        "The assumed initial state (2 mm bounce, rest zero) is removed by the linear correction of "
+        "the rear wheel's displacement (paper 4.6.3): the results equal Fig. 10's, as in the paper."
+    ),
+    "fig15-17": (
+        "Damping and bridge stiffness trade off along a valley of the error surface; with the inverse "
+        "crime the minimum sits on the truth for every span. The paper finds 2.7 % / +0.5 % on 15 m."
+    ),
+    "fig18": (
+        "A front suspension stiffness error shifts the wheel-displacement estimate of step 3; "
+        "the minimum stays close to the truth."
+    ),
+    "fig19": (
+        "The frequency-matched vehicle plus the pothole excites the 15 m bridge's first mode, "
+        "giving a clear minimum at the true values, as in the paper."
+    ),
+}
+
+
+def _base(name: str) -> str:
+    for suffix in ("-fine", "-newmark"):
+        if name.endswith(suffix):
+            return name[: -len(suffix)]
+    return name
+
+
+def _error_stats(results: Sequence[CaseResult]) -> dict[str, Any]:
+    e = np.array([r.error_percent for r in results])
+    return {
+        "mean": float(np.mean(e)),
+        "sd": float(np.std(e)),
+        "max": float(np.max(e)),
+        "within10": float(100 * np.mean(e < 10)),
+        "within1": float(100 * np.mean(e < 1)),
+        "over30": int(np.sum(e > 30)),
+        "runs": int(e.size),
+        "ok": sum(1 for r in results if r.status == "ok"),
+    }
+
+
+def summarise(
+    study: Study, results: Sequence[Result], *, wall: float, computed: int, cached: int
+) -> dict[str, Any]:
+    """The study's statistics (JSON-ready), with its timing."""
+    out: dict[str, Any] = {
+        "name": study.name,
+        "title": study.title,
+        "figure": study.figure,
+        "kind": study.kind,
+        "runs": len(results),
+        "computed": computed,
+        "cached": cached,
+        "wall_s": wall,
+    }
+    cases = [r for r in results if isinstance(r, CaseResult)]
+    surfaces = [r for r in results if isinstance(r, SurfaceResult)]
+    if cases:
+        spans: dict[str, Any] = {}
+        for span in study.spans:
+            sel = [r for r in cases if r.case.span == span]
+            spans[span] = _error_stats(sel)
+        spans["all"] = _error_stats(cases)
+        out["spans"] = spans
+        if study.kind == "traces":
+            out["estimate"] = {"grid": 100 * cases[0].damping_grid, "refined": 100 * cases[0].damping_refined}
+    if surfaces:
+        out["minima"] = [
+            {
+                "span": r.case.crossing.span,
+                "speed": r.case.crossing.speed,
+                "damping": 100 * r.damping,
+                "stiffness_change": 100 * (r.stiffness_factor - 1.0),
+            }
+            for r in surfaces
+        ]
+    return out
+
+
+def _twin_comparison(s: dict[str, Any], base: dict[str, Any] | None) -> str:
+    if base is None:
+        return ""
+    if "spans" in s and "spans" in base:
+        parts = [
+            f"{span} {base['spans'][span]['mean']:.2f} → {st['mean']:.2f} %"
+            for span, st in s["spans"].items()
+            if span != "all" and span in base["spans"]
+        ]
+        return " Mean absolute error, inverse crime → these data: " + ", ".join(parts) + "."
+    if "minima" in s and "minima" in base:
+        parts = [
+            f"{a['span']} {a['damping']:.1f} % / {a['stiffness_change']:+.1f} % → "
+            f"{b['damping']:.1f} % / {b['stiffness_change']:+.1f} %"
+            for a, b in zip(base["minima"], s["minima"], strict=False)
+        ]
+        return " Minimum, inverse crime → these data: " + ", ".join(parts) + "."
+    return ""
+
+
+def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any] | None = None) -> list[str]:
+    name = s["name"]
+    base = _base(name)
+    paper = PAPER.get(base, {})
+    lines = [f"## {name}: {s['title']}", ""]
+    if s["figure"]:
+        lines.append(
+            f"Reproduces the paper's {s['figure']}"
+            + ("" if base == name else f" ({name[len(base) + 1 :]} data)")
+            + "."
+        )
+        lines.append("")
+    if s["kind"] == "traces":
+        est = s["estimate"]
+        lines += [
+            "| | paper | ours |",
+            "|---|---|---|",
+            f"| error-curve minimum | {paper.get('15m', 3.0):g} % "
+            f"| grid {est['grid']:.1f} %, refined {est['refined']:.3f} % |",
+        ]
+    elif s["kind"] == "crossings" and base == "fig11":
+        w10 = paper["within10"]
+        lines += [
+            "| span | paper within 10 % | ours within 10 % | ours within 1 % | ours > 30 % | runs |",
+            "|---|---|---|---|---|---|",
+        ]
+        for span, st in s["spans"].items():
+            pv = f"{w10[span]:g} %" if span in w10 else "–"
+            lines.append(
+                f"| {span} | {pv} | {st['within10']:.1f} % | {st['within1']:.1f} % "
+                f"| {st['over30']} | {st['runs']} |"
+            )
+        lines += [
+            "",
+            f"Paper, all spans: {paper['within1']:g} % within 1 %, {paper['over30']} runs above 30 %.",
+        ]
+    elif s["kind"] == "crossings":
+        lines += [
+            "| span | paper mean abs. error (sd) | ours mean (sd) | ours max | within 10 % "
+            "| status ok | runs |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for span, st in s["spans"].items():
+            pv = paper.get(span)
+            ptxt = "–" if pv is None else f"{pv[0]:g} %" + (f" ({pv[1]:g})" if pv[1] is not None else "")
+            lines.append(
+                f"| {span} | {ptxt} | {st['mean']:.2f} % ({st['sd']:.2f}) | {st['max']:.2f} % | "
+                f"{st['within10']:.0f} % | {st['ok']} | {st['runs']} |"
+            )
+    else:
+        lines += [
+            "| span | speed [m/s] | paper minimum ξ / stiffness | ours |",
+            "|---|---|---|---|",
+        ]
+        for m in s["minima"]:
+            pv = paper.get(m["span"])
+            ptxt = "–" if pv is None else f"{pv[0]:g} % / {pv[1]:+g} %"
+            lines.append(
+                f"| {m['span']} | {m['speed']:g} | {ptxt} "
+                f"| {m['damping']:.1f} % / {m['stiffness_change']:+.1f} % |"
+            )
+    lines.append("")
+    if base == name and name in NOTES:
+        lines += [NOTES[name], ""]
+    elif base != name:
+        lines += [
+            f"Honest variant of {base}: the identifier's model (20 elements, 8192 Hz, Wilson-θ) differs "
+            "from the one that made the data." + _twin_comparison(s, twin_of),
+            "",
+        ]
+    if figure_file:
+        lines += [f"![{name}]({figure_file})", ""]
+    return lines
+
+
+def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
+    """Write ``out_dir/report.md`` from every ``out_dir/*/summary.json`` (paper order first)."""
+    root = Path(out_dir)
+    summaries: dict[str, dict[str, Any]] = {}
+    for p in sorted(root.glob("*/summary.json")):
+        s = json.loads(p.read_text())
+        summaries[s["name"]] = s
+    order = [n for n in PAPER_STUDIES if n in summaries] + sorted(
+        n for n in summaries if n not in PAPER_STUDIES
+    )
+    lines = ["# Parametric study report", "", *header]
+    lines += [
+        "",
+        "## Time per study",
+        "",
+        "| study | figure | runs | computed | from cache | wall [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    total = 0.0
+    for n in order:
+        s = summaries[n]
+        total += s["wall_s"]
+        lines.append(
+            f"| [{n}](#{n.replace('.', '')}) | {s['figure'] or '–'} | {s['runs']} | {s['computed']} | "
+            f"{s['cached']} | {s['wall_s']:.1f} |"
+        )
+    lines += [f"| **total** | | | | | **{total:.1f}** |", ""]
+    for n in order:
+        png = root / n / f"{n}.png"
+        twin_of = summaries.get(_base(n)) if _base(n) != n else None
+        lines += _section(summaries[n], f"{n}/{n}.png" if png.exists() else None, twin_of)
+    path = root / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
