@@ -112,6 +112,7 @@ def test_refining_time_step_and_mesh_changes_axle_accelerations_little(short_sce
 def test_crossing_carries_its_truth_consistently(short_scenario: Scenario) -> None:
     cr = simulate_crossing(short_scenario.replace(snr=20.0, noise_seed=4))
     veh = short_scenario.vehicle
+    assert isinstance(veh, HalfCar)
     w = cr.window
     assert cr.position[cr.enter_index] >= 0 > cr.position[cr.enter_index - 1]
     assert cr.position[cr.exit_index] - veh.wheelbase > short_scenario.bridge.span

@@ -10,6 +10,7 @@ import pytest
 
 from vbi_core import ConfigError, DataError, RoadSpec, Scenario, load_crossing, simulate_crossing
 from vbi_core.cli import main
+from vbi_core.models.vehicle import HalfCar
 
 
 @pytest.mark.parametrize(
@@ -76,6 +77,7 @@ def test_ros2_parameter_file_builds_the_scenario(tmp_path: Path) -> None:
     assert sc.bridge.span == 25.0
     assert sc.bridge.second_moment == pytest.approx(1.3901)
     assert sc.bridge.damping_ratio == 0.02
+    assert isinstance(sc.vehicle, HalfCar)
     assert sc.vehicle.k1 == 7.96e6
     assert (sc.road.road_class, sc.road.seed, sc.speed, sc.approach) == ("C", 9, 15.0, 20.0)
 

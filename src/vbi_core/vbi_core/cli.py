@@ -23,6 +23,8 @@ from .config.scenario import Scenario
 from .errors import ConfigError, VbiError
 from .identification import IdentificationOptions, error_surface, identify_damping
 from .identification.record import AxleRecord
+from .models.bridge import BRIDGE_PRESETS
+from .models.vehicle_model import VEHICLE_MODELS
 from .pipeline.config import PIPELINE_KEYS
 from .simulation.crossing import load_crossing
 from .simulation.interaction import simulate_crossing
@@ -43,10 +45,10 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
 def _simulate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("simulate", help="simulate one drive over the bridge and save it")
     p.add_argument("--config", type=Path, help="ROS 2 parameter file with the scenario")
-    p.add_argument("--bridge", choices=["15m", "25m", "35m"], help="bridge preset (paper Table 2)")
+    p.add_argument("--bridge", choices=list(BRIDGE_PRESETS), help="bridge preset (paper Table 2)")
     p.add_argument("--damping", type=float, help="bridge damping ratio, e.g. 0.03")
     p.add_argument("--speed", type=float, help="vehicle speed [m/s]")
-    p.add_argument("--vehicle", choices=["paper", "frequency_matched"], help="vehicle preset")
+    p.add_argument("--vehicle", choices=sorted(VEHICLE_MODELS["half_car"].presets), help="vehicle preset")
     p.add_argument("--road-class", choices=list("ABCDEFGH"), help="ISO 8608 road class")
     p.add_argument("--road", choices=["iso8608", "smooth", "file"], help="road profile kind")
     p.add_argument("--profile-file", help="measured profile: distance [m], elevation [m]")

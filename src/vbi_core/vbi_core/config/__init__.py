@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from .files import default_config_path, flatten_parameters, load_parameters, read_yaml
-from .scenario import ROAD_KINDS, VEHICLE_PRESETS, RoadSpec, Scenario
+from .scenario import ROAD_KINDS, RoadSpec, Scenario
 
 __all__ = [
     "ROAD_KINDS",
-    "VEHICLE_PRESETS",
     "RoadSpec",
     "Scenario",
     "default_config_path",

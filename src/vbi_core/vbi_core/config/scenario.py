@@ -8,6 +8,7 @@ Configuration files are in the ROS 2 parameter-file format, shared with the node
           preset: "15m"          # or span/youngs_modulus/second_moment/mass_per_length
           damping_ratio: 0.03
         vehicle:
+          model: "half_car"      # a registered vehicle model (vbi_core.models.vehicle_model)
           preset: "paper"        # or "frequency_matched", plus any HalfCar field
         road:
           kind: "iso8608"        # "smooth", "file"
@@ -34,7 +35,7 @@ from .._validate import (
     positive,
     positive_int,
 )
-from ..dynamics.wilson import WILSON_THETA
+from ..dynamics import INTEGRATORS, WILSON_THETA
 from ..errors import ConfigError
 from ..models.bridge import BRIDGE_PRESETS, Bridge
 from ..models.road import (
@@ -46,13 +47,13 @@ from ..models.road import (
     smooth_profile,
 )
 from ..models.vehicle import STANDARD_GRAVITY, HalfCar
+from ..models.vehicle_model import VEHICLE_MODELS, VehicleModel
 from .files import flatten_parameters, load_parameters
 
-__all__ = ["ROAD_KINDS", "VEHICLE_PRESETS", "RoadSpec", "Scenario"]
+__all__ = ["ROAD_KINDS", "RoadSpec", "Scenario"]
 
 RoadKind = Literal["iso8608", "smooth", "file"]
 ROAD_KINDS: tuple[str, ...] = ("iso8608", "smooth", "file")
-VEHICLE_PRESETS: tuple[str, ...] = ("paper", "frequency_matched")
 
 
 @dataclass(frozen=True)
@@ -168,7 +169,7 @@ class Scenario:
     """
 
     bridge: Bridge = field(default_factory=Bridge)
-    vehicle: HalfCar = field(default_factory=HalfCar)
+    vehicle: VehicleModel = field(default_factory=HalfCar)
     road: RoadSpec = field(default_factory=RoadSpec)
     speed: float = 20.0
     approach: float = 100.0
@@ -183,7 +184,7 @@ class Scenario:
     integrator: str = "wilson"
 
     def __post_init__(self) -> None:
-        one_of("integrator", self.integrator, ("wilson", "newmark"))
+        one_of("integrator", self.integrator, tuple(INTEGRATORS))
         positive("speed", self.speed)
         if self.speed > 100.0:
             raise ConfigError(f"speed must be in (0, 100] m/s (got {self.speed!r})")
@@ -226,7 +227,9 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain-data form (round-trips through :meth:`from_dict`)."""
-        return dataclasses.asdict(self)
+        out = dataclasses.asdict(self)
+        out["vehicle"] = {"model": vehicle_model_name(self.vehicle), **out["vehicle"]}
+        return out
 
     @classmethod
     def from_dict(cls, params: Mapping[str, Any]) -> Scenario:
@@ -246,7 +249,7 @@ class Scenario:
             else:
                 raise ConfigError(f"unknown parameter {key!r}")
         bridge = _build(Bridge, "bridge", groups["bridge"], presets=BRIDGE_PRESETS, default="15m")
-        vehicle = _build(HalfCar, "vehicle", groups["vehicle"], presets=VEHICLE_PRESETS, default="paper")
+        vehicle = _build_vehicle(groups["vehicle"])
         road = _build(RoadSpec, "road", groups["road"])
         top = groups[""]
         allowed = {f.name for f in dataclasses.fields(cls)} - {"bridge", "vehicle", "road"}
@@ -270,12 +273,32 @@ class Scenario:
         return cls.from_dict(params)
 
 
+def vehicle_model_name(vehicle: VehicleModel) -> str:
+    """The registered name of a vehicle's model class (``half_car`` for :class:`HalfCar`)."""
+    for name, entry in VEHICLE_MODELS.items():
+        if type(vehicle) is entry.cls:
+            return name
+    raise ConfigError(f"vehicle model {type(vehicle).__name__} is not registered (register_vehicle_model)")
+
+
+def _build_vehicle(values: dict[str, Any]) -> VehicleModel:
+    """``vehicle.model`` (registry name) and ``vehicle.preset`` give the base, the rest override."""
+    values = dict(values)
+    model = values.pop("model", "half_car")
+    if model not in VEHICLE_MODELS:
+        raise ConfigError(
+            f"vehicle.model must be one of {', '.join(map(repr, VEHICLE_MODELS))} (got {model!r})"
+        )
+    entry = VEHICLE_MODELS[model]
+    return _build(entry.cls, "vehicle", values, presets=entry.presets, default=entry.default_preset)
+
+
 def _build(
     kind: type[Any],
     group: str,
     values: dict[str, Any],
     *,
-    presets: Mapping[str, Any] | tuple[str, ...] | None = None,
+    presets: Mapping[str, Any] | None = None,
     default: str | None = None,
 ) -> Any:
     values = dict(values)
@@ -285,7 +308,7 @@ def _build(
         name = values.pop("preset", default)
         if name not in presets:
             raise ConfigError(f"{group}.preset must be one of {', '.join(map(repr, presets))} (got {name!r})")
-        base = Bridge.preset(str(name)) if kind is Bridge else getattr(HalfCar, str(name))()
+        base = Bridge.preset(str(name)) if kind is Bridge else presets[str(name)]()
     else:
         base = kind()
     unknown = sorted(set(values) - allowed)

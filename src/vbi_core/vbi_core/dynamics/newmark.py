@@ -1,7 +1,7 @@
 """Newmark's average-acceleration method: a second integrator for the honest checks.
 
 Data generated with another integrator than the identifier's Wilson-θ avoid the "inverse crime"
-(SPEC §3). Same interface as :class:`~vbi_core.wilson.WilsonTheta` for the simulator's fast path.
+(SPEC §3). Registered as ``"newmark"`` (:mod:`~vbi_core.dynamics.recurrence`).
 
 Reference: N. M. Newmark, "A method of computation for structural dynamics", J. Eng. Mech. Div.
 ASCE 85 (1959) 67-94; β = 1/4, γ = 1/2 (unconditionally stable, no algorithmic damping).
@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import in_closed_interval, positive
-from ..dynamics.wilson import LinearRecurrence, _square_matrices, filters_from_operators
+from .recurrence import LinearStepIntegrator, register_integrator, square_matrices
 
 __all__ = ["Newmark"]
 
@@ -23,7 +23,7 @@ Float = np.float64
 
 
 @dataclass(frozen=True)
-class Newmark:
+class Newmark(LinearStepIntegrator):
     """Newmark-β with time step ``dt`` [s]; the default is the average-acceleration rule."""
 
     dt: float
@@ -39,7 +39,7 @@ class Newmark:
         self, m: ArrayLike, c: ArrayLike, k: ArrayLike
     ) -> tuple[NDArray[Float], NDArray[Float], NDArray[Float]]:
         """The step ``x[n+1] = A x[n] + B0 f[n] + B1 f[n+1]``, ``x = (u, v, a)`` (B0 = 0)."""
-        m_, c_, k_ = _square_matrices(m, c, k)
+        m_, c_, k_ = square_matrices(m, c, k)
         n = m_.shape[0]
         dt, be, ga = self.dt, self.beta, self.gamma
         eye = np.eye(n)
@@ -74,13 +74,5 @@ class Newmark:
             np.stack([o[2][:, 0] for o in ops]),
         )
 
-    def sdof_filters(self, omega: ArrayLike, xi: ArrayLike) -> tuple[NDArray[Float], NDArray[Float]]:
-        """IIR filters load → (displacement, velocity) of unit-mass oscillators from rest."""
-        return filters_from_operators(*self.sdof_operators(omega, xi))
 
-    def recurrence(self, m: ArrayLike, c: ArrayLike, k: ArrayLike) -> LinearRecurrence:
-        """:class:`LinearRecurrence` of :meth:`operator` on the scaled state ``(u, v Δt, a Δt²)``."""
-        big_a, b0, b1 = self.operator(m, c, k)
-        n = big_a.shape[0] // 3
-        scale = np.repeat([1.0, 1.0 / self.dt, 1.0 / self.dt**2], n)
-        return LinearRecurrence(big_a, b0, b1, scale=scale)
+register_integrator("newmark", lambda dt, **_: Newmark(dt))

@@ -29,8 +29,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, in_closed_interval, positive
 from ..errors import DataError
+from .recurrence import LinearStepIntegrator, register_integrator, square_matrices
 
-__all__ = ["WILSON_THETA", "LinearRecurrence", "WilsonResult", "WilsonTheta"]
+__all__ = ["WILSON_THETA", "WilsonResult", "WilsonTheta"]
 
 #: The value of θ used by the paper (section 2.3) for unconditional stability.
 WILSON_THETA = 1.420815
@@ -55,7 +56,7 @@ class WilsonResult:
 
 
 @dataclass(frozen=True)
-class WilsonTheta:
+class WilsonTheta(LinearStepIntegrator):
     """The Wilson-θ method with time step ``dt`` [s] and parameter ``theta`` (≥ 1).
 
     θ = 1 is the linear-acceleration method (conditionally stable); θ ≥ 1.37 is unconditionally
@@ -98,7 +99,7 @@ class WilsonTheta:
         A : ndarray, shape (3n, 3n)
         B0, B1 : ndarray, shape (3n, n)
         """
-        m_, c_, k_ = _square_matrices(m, c, k)
+        m_, c_, k_ = square_matrices(m, c, k)
         n = m_.shape[0]
         a0, a1, a2, a3, a4, a5, a6, a7, a8 = self._constants()
         th, dt = self.theta, self.dt
@@ -159,31 +160,6 @@ class WilsonTheta:
         b1 = (a4 * th * kinv)[:, None] * rows
         return big_a, b0, b1
 
-    def sdof_filters(self, omega: ArrayLike, xi: ArrayLike) -> tuple[NDArray[Float], NDArray[Float]]:
-        """Transfer functions load → (displacement, velocity) of unit-mass oscillators.
-
-        From rest with ``f[0] = 0``, the Wilson-θ recurrence of :meth:`sdof_operators` is the
-        3rd-order IIR filter ``H(z) = e^T (zI − A)^{-1} (B0 + z B1)``; its coefficients follow from
-        the characteristic polynomial of ``A`` and the Faddeev–LeVerrier form of the adjugate,
-        ``adj(zI − A) = z² I + z (A − tr A I) + (A² − tr A · A + c₁ I)``. Use with
-        :func:`scipy.signal.lfilter` (the direct form is accurate to ~1e-11 here).
-
-        Returns
-        -------
-        b : ndarray, shape (k, 2, 4)
-            Numerators in powers of ``z^-1`` for the displacement (row 0) and velocity (row 1).
-        a : ndarray, shape (k, 4)
-            Common denominator ``[1, −tr A, c₁, −det A]``.
-        """
-        return filters_from_operators(*self.sdof_operators(omega, xi))
-
-    def recurrence(self, m: ArrayLike, c: ArrayLike, k: ArrayLike) -> LinearRecurrence:
-        """:class:`LinearRecurrence` of :meth:`operator`, on the state ``(u, v Δt, a Δt²)``."""
-        big_a, b0, b1 = self.operator(m, c, k)
-        n = big_a.shape[0] // 3
-        scale = np.repeat([1.0, 1.0 / self.dt, 1.0 / self.dt**2], n)
-        return LinearRecurrence(big_a, b0, b1, scale=scale)
-
     def integrate(
         self,
         m: ArrayLike,
@@ -216,7 +192,7 @@ class WilsonTheta:
         -------
         WilsonResult
         """
-        m_, c_, k_ = _square_matrices(m, c, k)
+        m_, c_, k_ = square_matrices(m, c, k)
         n = m_.shape[0]
         f_ = finite_array("f", f)
         if f_.ndim == 1 and n == 1:
@@ -273,116 +249,4 @@ class WilsonTheta:
         return WilsonResult(u=u, v=v, a=acc)
 
 
-class LinearRecurrence:
-    """Fast evaluation of ``x[n+1] = A x[n] + B0 f[n] + B1 f[n+1]`` for all ``n``.
-
-    ``A = Z T Z^H`` (complex Schur, ``T`` upper triangular, ``Z`` unitary); in ``y = Z^H x`` the
-    components are solved from the last to the first, each a scalar first-order recurrence
-    ``y_k[n+1] = T_kk y_k[n] + s_k[n]`` evaluated by :func:`scipy.signal.lfilter`. The unitary
-    transform keeps this well conditioned where eigenvalues nearly coincide. The decomposition is
-    done once, so one instance serves many load histories.
-
-    Parameters
-    ----------
-    a : ndarray, shape (m, m)
-    b0, b1 : ndarray, shape (m, p)
-    scale : ndarray, shape (m,), optional
-        Typical magnitude of each state component; the recurrence runs on ``x / scale``. States
-        of mixed units (displacement, velocity, acceleration) need it: without it the unitary
-        transform mixes them and the small ones lose their relative precision.
-    """
-
-    def __init__(
-        self,
-        a: NDArray[Float],
-        b0: NDArray[Float],
-        b1: NDArray[Float],
-        *,
-        scale: NDArray[Float] | None = None,
-    ) -> None:
-        s = np.ones(a.shape[0]) if scale is None else np.asarray(scale, dtype=float)
-        self._scale = s
-        a_s = a * (s[None, :] / s[:, None])
-        t, z = scipy.linalg.schur(np.asarray(a_s, dtype=complex), output="complex")
-        self._t = t
-        self._z = z
-        self._zh = z.conj().T
-        self._g0 = (self._zh @ (b0 / s[:, None])).T
-        self._g1 = (self._zh @ (b1 / s[:, None])).T
-
-    @property
-    def size(self) -> int:
-        """State dimension ``m``."""
-        return int(self._t.shape[0])
-
-    def run(self, f: NDArray[Float], x0: NDArray[Float]) -> NDArray[Float]:
-        """States for loads ``f`` (n_steps, p) from ``x0`` (m,); returns (n_steps, m)."""
-        n_steps = f.shape[0]
-        m = self.size
-        out = np.empty((n_steps, m))
-        out[0] = x0
-        if n_steps == 1:
-            return out
-        # component-major layout (m, n_steps): every row operation is contiguous
-        h = self._g0.T @ f[:-1].T + self._g1.T @ f[1:].T
-        y0 = self._zh @ (x0 / self._scale)
-        y = np.empty((m, n_steps - 1), dtype=complex)
-        t = self._t
-        for kk in range(m - 1, -1, -1):
-            s = h[kk]
-            if kk + 1 < m:
-                prev = np.concatenate([y0[kk + 1 :, None], y[kk + 1 :, :-1]], axis=1)  # y[n] for n < N-1
-                s = s + t[kk, kk + 1 :] @ prev
-            lam = t[kk, kk]
-            y[kk] = scipy.signal.lfilter([1.0], [1.0, -lam], s, zi=[lam * y0[kk]])[0]
-        out[1:] = (self._z @ y).real.T * self._scale
-        return out
-
-
-def filters_from_operators(
-    big_a: NDArray[Float], b0: NDArray[Float], b1: NDArray[Float]
-) -> tuple[NDArray[Float], NDArray[Float]]:
-    """IIR filters (displacement, velocity rows) of batched 3-state recurrences from rest.
-
-    ``H(z) = e^T (zI − A)^{-1} (B0 + z B1)`` with the characteristic polynomial of ``A`` as
-    denominator and the Faddeev–LeVerrier adjugate
-    ``adj(zI − A) = z² I + z (A − tr A I) + (A² − tr A · A + c₁ I)`` in the numerator.
-
-    Parameters
-    ----------
-    big_a : ndarray, shape (k, 3, 3)
-    b0, b1 : ndarray, shape (k, 3)
-
-    Returns
-    -------
-    b : ndarray, shape (k, 2, 4)
-    a : ndarray, shape (k, 4)
-    """
-    eye = np.eye(3)
-    tr = np.trace(big_a, axis1=1, axis2=2)
-    a2 = big_a @ big_a
-    c1 = 0.5 * (tr**2 - np.trace(a2, axis1=1, axis2=2))
-    m1 = big_a - tr[:, None, None] * eye
-    m2 = a2 - tr[:, None, None] * big_a + c1[:, None, None] * eye
-    num = np.empty((big_a.shape[0], 2, 4))
-    for row in (0, 1):
-        num[:, row, 0] = b1[:, row]
-        num[:, row, 1] = b0[:, row] + np.einsum("kj,kj->k", m1[:, row], b1)
-        num[:, row, 2] = np.einsum("kj,kj->k", m1[:, row], b0) + np.einsum("kj,kj->k", m2[:, row], b1)
-        num[:, row, 3] = np.einsum("kj,kj->k", m2[:, row], b0)
-    den = np.stack([np.ones_like(tr), -tr, c1, -np.linalg.det(big_a)], axis=-1)
-    return num, den
-
-
-def _square_matrices(
-    m: ArrayLike, c: ArrayLike, k: ArrayLike
-) -> tuple[NDArray[Float], NDArray[Float], NDArray[Float]]:
-    mats = []
-    for name, val in (("M", m), ("C", c), ("K", k)):
-        arr = finite_array(name, np.atleast_2d(np.asarray(val, dtype=float)))
-        mats.append(arr)
-    n = mats[0].shape[0]
-    for name, arr in zip("MCK", mats, strict=True):
-        if arr.shape != (n, n):
-            raise DataError(f"{name} must be square of size {n} (got {arr.shape})")
-    return mats[0], mats[1], mats[2]
+register_integrator("wilson", lambda dt, theta=WILSON_THETA, **_: WilsonTheta(dt, theta))

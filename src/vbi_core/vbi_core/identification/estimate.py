@@ -21,7 +21,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ..models.bridge import Bridge
-from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VehicleModel
 from .inversion import ProfileInversion
 from .objectives import Objective, make_objective
 from .options import IdentificationOptions
@@ -116,7 +116,7 @@ class DampingEstimate:
 
 def identify_damping(
     record: AxleRecord,
-    vehicle: HalfCar,
+    vehicle: VehicleModel,
     bridge: Bridge,
     *,
     initial_state: ArrayLike | None = None,
@@ -129,7 +129,7 @@ def identify_damping(
     record : AxleRecord
         Axle accelerations and front-axle position, from before the front axle enters (at least
         10 suspension time constants) until the rear axle has left the bridge.
-    vehicle : HalfCar
+    vehicle : VehicleModel
         The vehicle model (assumed known, paper 2.1).
     bridge : Bridge
         The bridge model (span, E, J, μ, stiffness factor, mesh); its damping ratio is ignored.

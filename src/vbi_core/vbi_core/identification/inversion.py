@@ -20,8 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import finite_array, positive
 from ..errors import DataError
 from ..models.measurement import lowpass as lowpass_filter
-from ..models.vehicle import HalfCar
-from .options import ASSUMED_STATE, IdentificationOptions
+from ..models.vehicle_model import VehicleModel
+from .options import IdentificationOptions
 from .record import AxleRecord
 
 __all__ = ["ProfileInversion"]
@@ -35,18 +35,20 @@ class ProfileInversion:
     Parameters
     ----------
     record : AxleRecord
-    vehicle : HalfCar
+    vehicle : VehicleModel
+        E.g. :class:`~vbi_core.models.vehicle.HalfCar`.
     span : float
         Bridge span [m].
     initial_state : array_like, shape (4,), optional
-        ``(y_s, θ_s, ẏ_s, θ̇_s)`` at the first sample; default :data:`ASSUMED_STATE`.
+        The vehicle's ``(q, q̇)`` at the first sample (the half-car's ``(y_s, θ_s, ẏ_s, θ̇_s)``);
+        default the vehicle's ``assumed_state`` (paper 4.6.3).
     options : IdentificationOptions
     """
 
     def __init__(
         self,
         record: AxleRecord,
-        vehicle: HalfCar,
+        vehicle: VehicleModel,
         span: float,
         initial_state: ArrayLike | None = None,
         options: IdentificationOptions | None = None,
@@ -56,10 +58,13 @@ class ProfileInversion:
         self.vehicle = vehicle
         self.span = positive("bridge span", span)
         state0 = finite_array(
-            "initial_state", ASSUMED_STATE if initial_state is None else initial_state, ndim=1
+            "initial_state", vehicle.assumed_state if initial_state is None else initial_state, ndim=1
         )
-        if state0.shape != (4,):
-            raise DataError(f"initial_state must be (y_s, θ_s, ẏ_s, θ̇_s), shape (4,) (got {state0.shape})")
+        n_state = 2 * vehicle.n_dof
+        if state0.shape != (n_state,):
+            raise DataError(
+                f"initial_state must be the vehicle's (q, q̇), shape ({n_state},) (got {state0.shape})"
+            )
         self.initial_state = state0
         fs = record.sampling_rate
         self.dt = 1.0 / fs
@@ -70,27 +75,17 @@ class ProfileInversion:
         acc = record.acceleration
         if opts.lowpass > 0.0:
             acc = lowpass_filter(acc, fs, opts.lowpass)
-        # step 1 (eq. 8): axle accelerations = T q̈
-        t = vehicle.contact_matrix
-        q_acc = np.linalg.solve(t, acc.T).T
-        # step 2 (eqs. 1, 2, 5): T^T F = −M q̈,  R = P − F
-        self.tyre_force = -np.linalg.solve(t.T, vehicle.mass_matrix @ q_acc.T).T
-        self.contact_force = np.array(vehicle.static_axle_loads(opts.gravity)) - self.tyre_force
-        # step 3: body motion, linear acceleration between samples
-        dt = self.dt
-        q_vel = state0[2:] + np.concatenate(
-            [[np.zeros(2)], np.cumsum(0.5 * dt * (q_acc[1:] + q_acc[:-1]), axis=0)]
-        )
-        incr = dt * q_vel[:-1] + dt**2 / 6.0 * (q_acc[1:] + 2.0 * q_acc[:-1])
-        q = state0[:2] + np.concatenate([[np.zeros(2)], np.cumsum(incr, axis=0)])
-        self.body_state = np.hstack([q, q_vel])
-        self.w_v = self._total_displacement(vehicle, q @ t.T, q_vel @ t.T)
+        motion = vehicle.wheel_motion(acc, self.dt, state0, opts.gravity)  # steps 1-3
+        self.tyre_force = motion.tyre_force
+        self.contact_force = motion.contact_force
+        self.body_state = motion.body_state
+        self.w_v = motion.wheel_displacement
         self._w_v_corrected: NDArray[Float] | None = None
 
     def _check_coverage(self) -> None:
         veh, span = self.vehicle, self.span
         xf = self.record.position
-        settle = 10.0 * max(veh.c1 / veh.k1, veh.c2 / veh.k2) * self.record.speed
+        settle = veh.settling_time * self.record.speed
         if xf[0] > -settle:
             raise DataError(
                 f"the record must start at least {settle:.3g} m before the bridge (10 time constants "
@@ -102,26 +97,6 @@ class ProfileInversion:
                 f"the record ends before the rear axle leaves the bridge (rear axle at "
                 f"{xf[-1] - veh.wheelbase:.3g} m, span {span:g} m): incomplete crossing"
             )
-
-    def _total_displacement(
-        self, vehicle: HalfCar, z: NDArray[Float], z_rate: NDArray[Float]
-    ) -> NDArray[Float]:
-        """Eq. (3) as ``C ẇ + K w = K z + C ż − F_t``, exact for inputs linear between samples."""
-        dt = self.dt
-        out = np.empty_like(z)
-        for i, (k, c) in enumerate(((vehicle.k1, vehicle.c1), (vehicle.k2, vehicle.c2))):
-            u = (k * z[:, i] + c * z_rate[:, i] - self.tyre_force[:, i]) / c
-            a = k / c
-            e = np.exp(-a * dt)
-            i0 = (1.0 - e) / a
-            i1 = (dt / a - (1.0 - e) / a**2) / dt
-            w0 = z[0, i] - self.tyre_force[0, i] / k  # spring relation; the damper term decays
-            # w[n+1] = e w[n] + (i0 − i1) u[n] + i1 u[n+1]
-            out[0, i] = w0
-            out[1:, i] = scipy.signal.lfilter(
-                [i1, i0 - i1], [1.0, -e], u[1:], zi=[e * w0 + (i0 - i1) * u[0]]
-            )[0]
-        return out
 
     @property
     def w_v_corrected(self) -> NDArray[Float]:

@@ -9,7 +9,7 @@ import numpy as np
 from .._validate import in_open_interval, non_negative, one_of, positive, positive_int
 from ..dynamics.wilson import WILSON_THETA
 from ..errors import ConfigError
-from ..models.vehicle import STANDARD_GRAVITY
+from ..models.vehicle import STANDARD_GRAVITY, HalfCar
 from .objectives import OBJECTIVES
 
 __all__ = ["ASSUMED_STATE", "PAPER_GRID", "IdentificationOptions"]
@@ -19,8 +19,9 @@ Float = np.float64
 
 #: The paper's grid: 0.5 % to 6 % in steps of 0.1 % (56 values).
 PAPER_GRID: tuple[float, ...] = tuple(np.round(np.arange(5, 61) * 1e-3, 6))
-#: Assumed initial state of paper 4.6.3: bounce 2 mm, the rest zero (y_s, θ_s, ẏ_s, θ̇_s).
-ASSUMED_STATE: tuple[float, float, float, float] = (2e-3, 0.0, 0.0, 0.0)
+#: Assumed initial state of paper 4.6.3 for the half-car: bounce 2 mm, the rest zero
+#: (y_s, θ_s, ẏ_s, θ̇_s); each vehicle model has its own ``assumed_state``.
+ASSUMED_STATE: tuple[float, ...] = HalfCar().assumed_state
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import in_open_interval
 from ..models.bridge import Bridge
-from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VehicleModel
 from .inversion import ProfileInversion
 from .options import IdentificationOptions
 from .record import AxleRecord
@@ -47,7 +47,7 @@ class ProfileEstimate:
 
 def estimated_profiles(
     record: AxleRecord,
-    vehicle: HalfCar,
+    vehicle: VehicleModel,
     bridge: Bridge,
     damping: float,
     *,

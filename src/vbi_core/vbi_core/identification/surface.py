@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import finite_array
 from ..errors import ConfigError
 from ..models.bridge import Bridge
-from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VehicleModel
 from .inversion import ProfileInversion
 from .objectives import RError, make_objective
 from .options import PAPER_GRID, IdentificationOptions
@@ -47,7 +47,7 @@ class ErrorSurface:
 
 def error_surface(
     record: AxleRecord,
-    vehicle: HalfCar,
+    vehicle: VehicleModel,
     bridge: Bridge,
     *,
     kind: Literal["bridge", "suspension"],

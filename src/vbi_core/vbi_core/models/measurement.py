@@ -25,8 +25,10 @@ def noise_sigma(signal: ArrayLike, snr: float) -> NDArray[Float]:
     return np.atleast_1d(np.std(x, axis=0) / positive("snr", snr))
 
 
-def add_noise(signal: ArrayLike, snr: float, *, seed: int) -> tuple[NDArray[Float], NDArray[Float]]:
-    """Add zero-mean Gaussian noise with ``std = std(signal)/snr`` to each column.
+def add_noise(
+    signal: ArrayLike, snr: float, *, seed: int, reference: ArrayLike | None = None
+) -> tuple[NDArray[Float], NDArray[Float]]:
+    """Add zero-mean Gaussian noise with ``std = std(reference)/snr`` to each column.
 
     Parameters
     ----------
@@ -35,6 +37,9 @@ def add_noise(signal: ArrayLike, snr: float, *, seed: int) -> tuple[NDArray[Floa
         Signal-to-noise ratio of standard deviations (the paper's 20 → 5 % noise).
     seed : int
         Seed of the noise generator.
+    reference : array_like, shape (m, n_channels), optional
+        The signal whose standard deviation sets the noise level (SPEC §1: the true signal on
+        the bridge); default ``signal`` itself.
 
     Returns
     -------
@@ -43,7 +48,7 @@ def add_noise(signal: ArrayLike, snr: float, *, seed: int) -> tuple[NDArray[Floa
         The standard deviation used for each channel.
     """
     x = finite_array("signal", signal)
-    sigma = noise_sigma(x, snr)
+    sigma = noise_sigma(x if reference is None else reference, snr)
     rng = np.random.default_rng(seed)
     return x + rng.standard_normal(x.shape) * (sigma if x.ndim > 1 else sigma[0]), sigma
 

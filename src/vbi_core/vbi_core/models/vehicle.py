@@ -9,11 +9,14 @@ motion above each axle, ``z = T q`` with ``T = [[1, D1], [1, -D2]]`` (axle 1 mov
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
+import scipy.signal
 from numpy.typing import NDArray
 
 from .._validate import positive
+from .vehicle_model import WheelMotion, register_vehicle_model
 
 __all__ = ["STANDARD_GRAVITY", "HalfCar"]
 
@@ -50,6 +53,9 @@ class HalfCar:
     c1: float = 10.0e3
     c2: float = 20.0e3
 
+    #: Generalised coordinates ``q = (y_s, θ_s)``: bounce [m] and pitch [rad].
+    n_dof: ClassVar[int] = 2
+
     def __post_init__(self) -> None:
         for name in ("body_mass", "pitch_inertia", "d1", "d2", "k1", "k2"):
             positive(f"vehicle.{name}", getattr(self, name))
@@ -69,6 +75,16 @@ class HalfCar:
     def with_stiffness_factor(self, factor_k1: float = 1.0, factor_k2: float = 1.0) -> HalfCar:
         """A copy with K1 and K2 multiplied (suspension-stiffness error studies, paper 4.7.2)."""
         return replace(self, k1=self.k1 * factor_k1, k2=self.k2 * factor_k2)
+
+    @property
+    def assumed_state(self) -> tuple[float, ...]:
+        """Assumed initial state of paper 4.6.3: bounce 2 mm, the rest zero (y_s, θ_s, ẏ_s, θ̇_s)."""
+        return (2e-3, 0.0, 0.0, 0.0)
+
+    @property
+    def settling_time(self) -> float:
+        """10 suspension time constants ``C_i/K_i`` [s]: the start of the wheel ODE has decayed."""
+        return 10.0 * max(self.c1 / self.k1, self.c2 / self.k2)
 
     @property
     def wheelbase(self) -> float:
@@ -151,3 +167,65 @@ class HalfCar:
     def axle_accelerations(self, q_acc: NDArray[Float]) -> NDArray[Float]:
         """Axle accelerations of eq. (8), ``ÿ_s + D1 θ̈_s`` and ``ÿ_s − D2 θ̈_s`` [m/s²], (n, 2)."""
         return q_acc @ self.contact_matrix.T
+
+    def wheel_motion(
+        self, acceleration: NDArray[Float], dt: float, initial_state: NDArray[Float], gravity: float
+    ) -> WheelMotion:
+        """Steps 1-3 of the paper (section 3) for this half-car.
+
+        1. Axle accelerations → body accelerations (eq. 8 inverted): ``a = T q̈``.
+        2. Eqs. (1), (2), (5): ``T^T F_t = −M q̈`` and ``R = P − F_t``.
+        3. The body motion by integrating ``q̈`` (linear between samples, the β = 1/6 rule), then
+           eq. (3) as ``C ẇ + K w = K z + C ż − F_t`` for each wheel, solved exactly for inputs
+           linear between samples (the paper uses Runge–Kutta).
+
+        Parameters
+        ----------
+        acceleration : ndarray, shape (n, 2)
+            Axle accelerations [m/s²], front then rear, gravity removed.
+        dt : float
+            Sampling interval [s].
+        initial_state : ndarray, shape (4,)
+            ``(y_s, θ_s, ẏ_s, θ̇_s)`` at the first sample.
+        gravity : float
+            ``g`` [m/s²] for the static loads.
+        """
+        t = self.contact_matrix
+        q_acc = np.linalg.solve(t, acceleration.T).T
+        tyre = np.asarray(-np.linalg.solve(t.T, self.mass_matrix @ q_acc.T).T, dtype=np.float64)
+        contact = np.array(self.static_axle_loads(gravity)) - tyre
+        state0 = initial_state
+        q_vel = state0[2:] + np.concatenate(
+            [[np.zeros(2)], np.cumsum(0.5 * dt * (q_acc[1:] + q_acc[:-1]), axis=0)]
+        )
+        incr = dt * q_vel[:-1] + dt**2 / 6.0 * (q_acc[1:] + 2.0 * q_acc[:-1])
+        q = state0[:2] + np.concatenate([[np.zeros(2)], np.cumsum(incr, axis=0)])
+        w_v = self._total_displacement(q @ t.T, q_vel @ t.T, tyre, dt)
+        return WheelMotion(tyre, contact, np.hstack([q, q_vel]), w_v)
+
+    def _total_displacement(
+        self, z: NDArray[Float], z_rate: NDArray[Float], tyre: NDArray[Float], dt: float
+    ) -> NDArray[Float]:
+        """Eq. (3) as ``C ẇ + K w = K z + C ż − F_t``, exact for inputs linear between samples."""
+        out = np.empty_like(z)
+        for i, (k, c) in enumerate(((self.k1, self.c1), (self.k2, self.c2))):
+            u = (k * z[:, i] + c * z_rate[:, i] - tyre[:, i]) / c
+            a = k / c
+            e = np.exp(-a * dt)
+            i0 = (1.0 - e) / a
+            i1 = (dt / a - (1.0 - e) / a**2) / dt
+            w0 = z[0, i] - tyre[0, i] / k  # spring relation; the damper term decays
+            # w[n+1] = e w[n] + (i0 − i1) u[n] + i1 u[n+1]
+            out[0, i] = w0
+            out[1:, i] = scipy.signal.lfilter(
+                [i1, i0 - i1], [1.0, -e], u[1:], zi=[e * w0 + (i0 - i1) * u[0]]
+            )[0]
+        return out
+
+
+register_vehicle_model(
+    "half_car",
+    HalfCar,
+    presets={"paper": HalfCar.paper, "frequency_matched": HalfCar.frequency_matched},
+    default_preset="paper",
+)

@@ -24,33 +24,36 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from ..config.scenario import Scenario
-from ..dynamics.newmark import Newmark
+from ..dynamics.recurrence import LinearStepIntegrator, make_integrator
 from ..dynamics.wilson import WilsonTheta
-from ..errors import ConvergenceError
+from ..errors import ConfigError, ConvergenceError
 from ..models.fe_beam import FEBeam
-from ..models.measurement import noise_sigma
-from ..models.vehicle import HalfCar
+from ..models.measurement import add_noise
+from ..models.vehicle_model import VehicleModel
 from .crossing import Crossing
 
 __all__ = ["ModalBeamSolver", "VehicleSolver", "simulate_crossing"]
 
 Float = np.float64
 Method = Literal["fast", "loop"]
-Integrator = WilsonTheta | Newmark
 
 
 class VehicleSolver:
-    """Half-car response to prescribed motion under the wheels (Wilson-θ).
+    """Vehicle response to prescribed motion under the wheels (any registered vehicle model).
 
     Parameters
     ----------
-    vehicle : HalfCar
-    wilson : WilsonTheta or Newmark
+    vehicle : VehicleModel
+    wilson : LinearStepIntegrator
+        Wilson-θ, Newmark or another registered integrator.
     method : {"fast", "loop"}
-        ``"fast"``: the Wilson-θ recurrence by :meth:`WilsonTheta.recurrence`; ``"loop"``: step by step.
+        ``"fast"``: the integrator's recurrence (:meth:`LinearStepIntegrator.recurrence`);
+        ``"loop"``: Wilson-θ step by step (the reference).
     """
 
-    def __init__(self, vehicle: HalfCar, wilson: Integrator, *, method: Method = "fast") -> None:
+    def __init__(
+        self, vehicle: VehicleModel, wilson: LinearStepIntegrator, *, method: Method = "fast"
+    ) -> None:
         self.vehicle = vehicle
         self.wilson = wilson
         self.method = method
@@ -60,7 +63,7 @@ class VehicleSolver:
     def solve(
         self, w: NDArray[Float], w_rate: NDArray[Float], x0: NDArray[Float] | None = None
     ) -> NDArray[Float]:
-        """State ``(q, q̇, q̈)`` (n, 6) for contact motion ``w``, ``ẇ`` (n, 2) from ``x0`` (6,).
+        """State ``(q, q̇, q̈)`` (n, 3 n_dof) for contact motion ``w``, ``ẇ`` (n, 2) from ``x0``.
 
         ``x0 = None`` starts at rest in static equilibrium on the initial contact displacement.
         """
@@ -70,11 +73,13 @@ class VehicleSolver:
             # at rest on the initial road height: K q = load (with ẇ = 0), zero velocity
             q0 = np.linalg.solve(k, self.vehicle.road_load(w[:1], np.zeros((1, 2)))[0])
             acc0 = np.linalg.solve(m, load[0] - k @ q0)
-            x0 = np.concatenate([q0, np.zeros(2), acc0])
+            x0 = np.concatenate([q0, np.zeros(q0.size), acc0])
         if self._rec is not None:
             return self._rec.run(load, x0)
-        assert isinstance(self.wilson, WilsonTheta)
-        res = self.wilson.integrate(m, c, k, load, x0[:2], x0[2:4], a0=x0[4:], method="loop")
+        nd = self.vehicle.n_dof
+        res = _loop_reference(self.wilson).integrate(
+            m, c, k, load, x0[:nd], x0[nd : 2 * nd], a0=x0[2 * nd :], method="loop"
+        )
         return np.hstack([res.u, res.v, res.a])
 
 
@@ -89,7 +94,7 @@ class ModalBeamSolver:
     Parameters
     ----------
     beam : FEBeam
-    wilson : WilsonTheta or Newmark
+    wilson : LinearStepIntegrator
     positions : ndarray, shape (n, n_wheels)
         Road distance of each wheel at every sample [m]; at sample 0 no wheel may be on the beam.
     speed : float
@@ -100,7 +105,7 @@ class ModalBeamSolver:
     def __init__(
         self,
         beam: FEBeam,
-        wilson: Integrator,
+        wilson: LinearStepIntegrator,
         positions: NDArray[Float],
         speed: float,
         *,
@@ -162,8 +167,9 @@ class ModalBeamSolver:
         phi = beam.mode_shapes
         m = beam.mass_matrix
         nodal = modal_force.T @ phi.T @ m  # nodal loads f = M Φ p, as Φ^T M Φ = I
-        assert isinstance(self.wilson, WilsonTheta)
-        res = self.wilson.integrate(m, beam.damping_matrix, beam.stiffness_matrix, nodal, method="loop")
+        res = _loop_reference(self.wilson).integrate(
+            m, beam.damping_matrix, beam.stiffness_matrix, nodal, method="loop"
+        )
         return (res.u @ m @ phi).T, (res.v @ m @ phi).T  # Φ^{-1} = Φ^T M
 
 
@@ -196,9 +202,9 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
     r = road(xw)
     r_rate = v * road.slope(xw)
     loads = np.array(veh.static_axle_loads(sc.gravity))
-    wilson: Integrator = WilsonTheta(dt, sc.theta) if sc.integrator == "wilson" else Newmark(dt)
-    if method == "loop" and not isinstance(wilson, WilsonTheta):
-        raise ValueError("method='loop' is the Wilson-θ reference; use integrator='wilson'")
+    wilson = make_integrator(sc.integrator, dt, theta=sc.theta)
+    if method == "loop":
+        _loop_reference(wilson)
 
     enter = int(np.searchsorted(pos, 0.0, side="left"))
     exit_ = min(int(np.searchsorted(pos - wb, span, side="right")), n - 1)
@@ -230,11 +236,10 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
                 "raise max_iterations or check the scenario"
             )
     forces = _contact_forces(veh, loads, state, r + w_b, r_rate + w_rate)
-    acc = veh.axle_accelerations(state[:, 4:6])
+    nd = veh.n_dof
+    acc = veh.axle_accelerations(state[:, 2 * nd : 3 * nd])
     if sc.snr > 0.0:
-        sigma = noise_sigma(acc[enter : exit_ + 1], sc.snr)
-        rng = np.random.default_rng(sc.noise_seed)
-        measured = acc + rng.standard_normal(acc.shape) * sigma
+        measured, sigma = add_noise(acc, sc.snr, seed=sc.noise_seed, reference=acc[enter : exit_ + 1])
     else:
         sigma = np.zeros(2)
         measured = acc.copy()
@@ -249,7 +254,7 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
         bridge_displacement=w_b,
         midspan_displacement=mid,
         profile=r,
-        body_state=state[:, :4].copy(),
+        body_state=state[:, : 2 * nd].copy(),
         enter_index=enter,
         exit_index=exit_,
         iterations=iterations,
@@ -257,8 +262,16 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
     )
 
 
+def _loop_reference(integrator: LinearStepIntegrator) -> WilsonTheta:
+    """The Wilson-θ integrator of ``method="loop"`` (the step-by-step reference)."""
+    if not isinstance(integrator, WilsonTheta):
+        raise ConfigError("method='loop' is the Wilson-θ reference; use integrator='wilson'")
+    return integrator
+
+
 def _contact_forces(
-    veh: HalfCar, loads: NDArray[Float], state: NDArray[Float], w: NDArray[Float], w_rate: NDArray[Float]
+    veh: VehicleModel, loads: NDArray[Float], state: NDArray[Float], w: NDArray[Float], w_rate: NDArray[Float]
 ) -> NDArray[Float]:
     """``R_i = P_i − F_t,i`` (eqs. 3, 5) [N], (n, 2)."""
-    return loads - veh.tyre_forces(state[:, 0:2], state[:, 2:4], w, w_rate)
+    nd = veh.n_dof
+    return loads - veh.tyre_forces(state[:, :nd], state[:, nd : 2 * nd], w, w_rate)

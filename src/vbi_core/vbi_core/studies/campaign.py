@@ -17,11 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from ..studies.cases import Case, CaseResult, Result, SurfaceResult
-from ..studies.definitions import Study
-from ..studies.figures import plot_crossings, plot_surfaces, plot_traces
-from ..studies.report import summarise
-from ..studies.runner import Backend, ProgressBar, ResultCache, execute
+from .cases import Case, CaseResult, Result, SurfaceResult
+from .definitions import Study
+from .figures import plot_crossings, plot_surfaces, plot_traces
+from .report import summarise
+from .runner import Backend, ProgressBar, ResultCache, execute
 
 __all__ = ["run_study", "write_table"]
 

@@ -22,8 +22,10 @@ from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
 from ..identification.record import AxleRecord
 from ..models.bridge import Bridge
-from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VEHICLE_MODELS
 from ..simulation.interaction import simulate_crossing
+
+HALF_CAR = VEHICLE_MODELS["half_car"]
 
 __all__ = [
     "Case",
@@ -80,7 +82,7 @@ class Case:
 
     def __post_init__(self) -> None:
         one_of("initial_conditions", self.initial_conditions, ("known", "assumed"))
-        one_of("vehicle", self.vehicle, ("paper", "frequency_matched"))
+        one_of("vehicle", self.vehicle, tuple(HALF_CAR.presets))
         positive("speed", self.speed)
         positive_int("refinement", self.refinement, maximum=8)
 
@@ -88,7 +90,7 @@ class Case:
         """The identifier's model of the drive (bridge mesh, sampling rate)."""
         return Scenario(
             bridge=Bridge.preset(self.span, damping_ratio=self.damping),
-            vehicle=getattr(HalfCar, self.vehicle)(),
+            vehicle=HALF_CAR.presets[self.vehicle](),
             road=RoadSpec(road_class=self.road_class, seed=self.seed, pothole=self.pothole),
             speed=self.speed,
             snr=self.snr,

@@ -36,7 +36,7 @@ from ..config.files import read_yaml
 from ..errors import ConfigError
 from ..models.bridge import BRIDGE_PRESETS
 from ..models.road import ISO8608_CLASSES
-from ..studies.cases import STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
+from .cases import HALF_CAR, STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
 
 __all__ = ["PAPER_STUDIES", "Study", "load_study", "select"]
 
@@ -106,7 +106,7 @@ class Study:
         one_of("kind", self.kind, ("crossings", "surface", "traces"))
         one_of("initial_conditions", self.initial_conditions, ("known", "assumed"))
         one_of("integrator", self.integrator, ("wilson", "newmark"))
-        one_of("vehicle", self.vehicle, ("paper", "frequency_matched"))
+        one_of("vehicle", self.vehicle, tuple(HALF_CAR.presets))
         one_of("search", self.search, ("bridge", "suspension"))
         positive_int("refinement", self.refinement, maximum=8)
         for field in ("spans", "speeds", "dampings", "road_classes", "snrs", "seeds"):

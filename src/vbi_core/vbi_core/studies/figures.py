@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..studies.cases import Case, CaseResult, SurfaceResult
+from .cases import Case, CaseResult, SurfaceResult
 
 __all__ = ["ERROR_BINS", "plot_crossings", "plot_surfaces", "plot_traces"]
 

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..studies.cases import CaseResult, Result, SurfaceResult
-from ..studies.definitions import PAPER_STUDIES, Study
+from .cases import CaseResult, Result, SurfaceResult
+from .definitions import PAPER_STUDIES, Study
 
 __all__ = ["PAPER", "render_report", "summarise"]
 

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Literal, TextIO
 
 from ..errors import ConfigError
-from ..studies.cases import CaseResult, Job, Result, SurfaceCase, SurfaceResult, run_job
+from .cases import CaseResult, Job, Result, SurfaceCase, SurfaceResult, run_job
 
 __all__ = ["Backend", "ProgressBar", "ResultCache", "RunSummary", "execute", "job_key"]
 
