@@ -75,7 +75,7 @@ def test_shape_functions_interpolate_nodal_values_and_vanish_off_the_beam() -> N
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("span", -15.0, r"bridge\.span must be > 0"),
+        ("span", -15.0, r"bridge\.span must be in \[1, 500\] m \(got -15.0\)"),
         ("damping_ratio", 0.0, r"bridge\.damping_ratio must be in \(0, 1\)"),
         ("damping_ratio", 1.2, r"bridge\.damping_ratio must be in \(0, 1\)"),
         ("n_elements", 1, r"bridge\.n_elements must be an integer in \[2, 2000\]"),

@@ -252,7 +252,7 @@ def test_bad_options_are_rejected(kw: dict[str, object], message: str) -> None:
 
 
 def test_bridge_model_with_nonpositive_properties_is_rejected() -> None:
-    with pytest.raises(ValueError, match=r"bridge\.second_moment must be > 0"):
+    with pytest.raises(ValueError, match=r"bridge\.second_moment must be in \[1e-06, 10000\] m\^4"):
         Bridge(second_moment=-1.0)
 
 

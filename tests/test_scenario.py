@@ -16,13 +16,13 @@ from vbi_core.models.vehicle import HalfCar
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"speed": 0.0}, r"speed must be > 0"),
-        ({"speed": -5.0}, r"speed must be > 0"),
-        ({"speed": 150.0}, r"speed must be in \(0, 100\] m/s"),
-        ({"approach": 2.0}, r"approach must be >= the wheelbase 3 m"),
+        ({"speed": 0.0}, r"speed must be in \[0.1, 100\] m/s \(got 0.0\)"),
+        ({"speed": -5.0}, r"speed must be in \[0.1, 100\] m/s"),
+        ({"speed": 150.0}, r"speed must be in \[0.1, 100\] m/s"),
+        ({"approach": 2.0}, r"approach must be in \[3, 10000\] m"),
         ({"sampling_rate": 500.0}, r"sampling_rate must be >= 800 Hz"),
-        ({"snr": -1.0}, r"snr must be >= 0"),
-        ({"tolerance": 0.0}, r"tolerance must be in \(0, 1\)"),
+        ({"snr": -1.0}, r"snr must be in \[0, 1e\+06\]"),
+        ({"tolerance": 0.0}, r"tolerance must be in \[1e-09, 0.1\]"),
         ({"theta": 1.2}, r"theta must be in \[1.37, 3\]"),
     ],
 )

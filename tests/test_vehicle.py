@@ -42,5 +42,5 @@ def test_static_deflection_under_equal_road_lift_is_rigid_body_translation() -> 
 
 
 def test_zero_body_mass_is_rejected_with_its_name() -> None:
-    with pytest.raises(ValueError, match=r"vehicle\.body_mass must be > 0"):
+    with pytest.raises(ValueError, match=r"vehicle\.body_mass must be in \[10, 1e\+06\] kg"):
         HalfCar(body_mass=0.0)

@@ -28,12 +28,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .._validate import (
-    in_closed_interval,
-    in_open_interval,
-    non_negative,
     one_of,
-    positive,
-    positive_int,
 )
 from ..dynamics import INTEGRATORS, WILSON_THETA
 from ..errors import ConfigError
@@ -48,12 +43,13 @@ from ..models.road import (
 )
 from ..models.vehicle import STANDARD_GRAVITY, HalfCar
 from ..models.vehicle_model import VEHICLE_MODELS, VehicleModel
+from ..parameters import PARAMETERS, check
 from .files import flatten_parameters, load_parameters
 
 __all__ = ["ROAD_KINDS", "RoadSpec", "Scenario"]
 
 RoadKind = Literal["iso8608", "smooth", "file"]
-ROAD_KINDS: tuple[str, ...] = ("iso8608", "smooth", "file")
+ROAD_KINDS: tuple[str, ...] = PARAMETERS["road.kind"].choices or ()
 
 
 @dataclass(frozen=True)
@@ -94,18 +90,15 @@ class RoadSpec:
     dx: float = 0.005
 
     def __post_init__(self) -> None:
-        one_of("road.kind", self.kind, ROAD_KINDS)
+        for name in ("kind", "road_class", "seed", "n_min", "n_max", "file", "pothole", "pothole_end"):
+            check(f"road.{name}", getattr(self, name))
         one_of("road.road_class", self.road_class, tuple(ISO8608_CLASSES))
-        positive_int("road.seed", self.seed, minimum=0)
-        positive("road.n_min", self.n_min)
         if not self.n_max > self.n_min:
             raise ConfigError(f"road.n_max must be > road.n_min = {self.n_min:g} (got {self.n_max!r})")
         if self.kind == "file" and not self.file:
             raise ConfigError("road.file must name a profile file when road.kind is 'file'")
-        non_negative("road.footprint", self.footprint)
-        positive("road.dx", self.dx)
-        if not isinstance(self.pothole, bool):
-            raise ConfigError(f"road.pothole must be true or false (got {self.pothole!r})")
+        check("road.footprint", self.footprint)
+        check("road.dx", self.dx)
 
     def build(self, x0: float, x1: float) -> RoadProfile:
         """The profile over road distances ``[x0, x1]`` [m]."""
@@ -184,25 +177,19 @@ class Scenario:
     integrator: str = "wilson"
 
     def __post_init__(self) -> None:
-        one_of("integrator", self.integrator, tuple(INTEGRATORS))
-        positive("speed", self.speed)
-        if self.speed > 100.0:
-            raise ConfigError(f"speed must be in (0, 100] m/s (got {self.speed!r})")
-        positive("approach", self.approach)
+        one_of("integrator", check("integrator", self.integrator), tuple(INTEGRATORS))  # type: ignore[arg-type]
+        check("speed", self.speed)
+        check("approach", self.approach)
         wb = self.vehicle.wheelbase
         if not self.approach >= wb:
             raise ConfigError(
                 f"approach must be >= the wheelbase {wb:g} m so both axles start on the road "
                 f"(got {self.approach!r})"
             )
-        non_negative("run_out", self.run_out)
-        positive("sampling_rate", self.sampling_rate)
-        non_negative("snr", self.snr)
-        positive_int("noise_seed", self.noise_seed, minimum=0)
-        positive("gravity", self.gravity)
-        in_open_interval("tolerance", self.tolerance, 0.0, 1.0)
-        positive_int("max_iterations", self.max_iterations, maximum=10000)
-        in_closed_interval("theta", self.theta, 1.37, 3.0)
+        for name in ("run_out", "sampling_rate", "snr", "noise_seed", "gravity", "tolerance"):
+            check(name, getattr(self, name))
+        check("max_iterations", self.max_iterations)
+        check("theta", self.theta)
         f_min = self.minimum_sampling_rate
         if self.sampling_rate < f_min:
             raise ConfigError(

@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from .._validate import one_of
+from ..parameters import check
 from .drive import DriveMessages
 from .messages import TOPICS, topic_name, typestore
 
@@ -33,7 +33,7 @@ class BagRecorder:
     """
 
     def __init__(self, path: str | Path, *, storage: Literal["mcap", "sqlite3"] | str = "mcap") -> None:
-        one_of("storage", storage, ("mcap", "sqlite3"))
+        check("storage", storage)
         plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
         self.path = Path(path)
         self._writer = Writer(self.path, version=9, storage_plugin=plugin)

@@ -10,8 +10,9 @@ from typing import Literal
 
 import numpy as np
 
-from .._validate import in_open_interval, positive, positive_int
+from .._validate import positive_int
 from ..errors import ConfigError
+from ..parameters import check
 
 __all__ = ["BRIDGE_PRESETS", "Bridge", "BridgePreset"]
 
@@ -56,13 +57,16 @@ class Bridge:
     n_elements: int = 20
 
     def __post_init__(self) -> None:
-        positive("bridge.span", self.span)
-        positive("bridge.youngs_modulus", self.youngs_modulus)
-        positive("bridge.second_moment", self.second_moment)
-        positive("bridge.mass_per_length", self.mass_per_length)
-        in_open_interval("bridge.damping_ratio", self.damping_ratio, 0.0, 1.0)
-        positive("bridge.stiffness_factor", self.stiffness_factor)
-        positive_int("bridge.n_elements", self.n_elements, minimum=2, maximum=2000)
+        for name in (
+            "span",
+            "youngs_modulus",
+            "second_moment",
+            "mass_per_length",
+            "damping_ratio",
+            "stiffness_factor",
+            "n_elements",
+        ):
+            check(f"bridge.{name}", getattr(self, name))
 
     @classmethod
     def preset(cls, name: str, **overrides: float | int) -> Bridge:

@@ -16,6 +16,7 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from .._validate import positive
+from ..parameters import check
 from .vehicle_model import WheelMotion, register_vehicle_model
 
 __all__ = ["STANDARD_GRAVITY", "HalfCar"]
@@ -57,10 +58,8 @@ class HalfCar:
     n_dof: ClassVar[int] = 2
 
     def __post_init__(self) -> None:
-        for name in ("body_mass", "pitch_inertia", "d1", "d2", "k1", "k2"):
-            positive(f"vehicle.{name}", getattr(self, name))
-        for name in ("c1", "c2"):
-            positive(f"vehicle.{name}", getattr(self, name))
+        for name in ("body_mass", "pitch_inertia", "d1", "d2", "k1", "k2", "c1", "c2"):
+            check(f"vehicle.{name}", getattr(self, name))
 
     @classmethod
     def paper(cls) -> HalfCar:

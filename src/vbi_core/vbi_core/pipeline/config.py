@@ -8,13 +8,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._validate import in_closed_interval, non_negative, one_of, positive_int
 from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification.options import IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.messages import TOPICS, topic_name
+from ..parameters import check
 
 __all__ = ["PIPELINE_KEYS", "PipelineConfig"]
 
@@ -55,14 +55,11 @@ class PipelineConfig:
     seed_step: int = 1
 
     def __post_init__(self) -> None:
+        check("namespace", self.namespace)
         if not self.namespace.startswith("/"):
             raise ConfigError(f"namespace must start with '/' (got {self.namespace!r})")
-        in_closed_interval("pre_roll", self.pre_roll, 0.05, 5.0)
-        non_negative("lowpass", self.lowpass)
-        positive_int("crossings", self.crossings, maximum=100000)
-        in_closed_interval("real_time_factor", self.real_time_factor, 0.0, 1000.0)
-        one_of("storage", self.storage, ("mcap", "sqlite3"))
-        positive_int("seed_step", self.seed_step, minimum=0)
+        for name in ("pre_roll", "lowpass", "crossings", "real_time_factor", "storage", "seed_step"):
+            check(name, getattr(self, name))
 
     @property
     def bridge_start(self) -> float:

@@ -8,9 +8,6 @@ Runs are plain, picklable, frozen data with a JSON form, so they can be cached b
 from __future__ import annotations
 
 import dataclasses
-import os
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
@@ -35,7 +32,6 @@ __all__ = [
     "SurfaceCase",
     "SurfaceResult",
     "run_case",
-    "run_cases",
     "run_job",
 ]
 
@@ -313,28 +309,3 @@ def run_job(job: Job) -> Result:
         if isinstance(job, SurfaceCase):
             return run_surface(job)
         return run_case(job)
-
-
-def run_cases(
-    cases: Iterable[Case],
-    *,
-    workers: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
-) -> list[CaseResult]:
-    """Run cases on ``workers`` processes (default: all cores), results in input order."""
-    todo: Sequence[Case] = list(cases)
-    n = workers or os.cpu_count() or 1
-    if n <= 1:
-        out = []
-        for i, c in enumerate(todo):
-            out.append(run_case(c))
-            if progress:
-                progress(i + 1, len(todo))
-        return out
-    results: list[CaseResult] = []
-    with ProcessPoolExecutor(max_workers=n) as pool:
-        for i, res in enumerate(pool.map(run_case, todo, chunksize=1)):
-            results.append(res)
-            if progress:
-                progress(i + 1, len(todo))
-    return results
