@@ -191,3 +191,9 @@ def test_no_source_file_is_over_400_lines() -> None:
         if (n := len(p.read_text().splitlines())) > 400
     }
     assert not long, long
+
+
+def test_the_parameter_docs_are_generated_from_the_table() -> None:
+    from vbi_core.parameters import markdown_table
+
+    assert (ROOT / "docs" / "parameters.md").read_text().endswith(markdown_table())
