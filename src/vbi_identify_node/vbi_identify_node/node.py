@@ -26,7 +26,7 @@ from sensor_msgs.msg import Imu
 from vbi_core import VbiError
 from vbi_core.identification import DampingEstimate as Estimate
 from vbi_core.io.assembler import AssembledCrossing
-from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE, decode_imu_lenient, decode_odometry_lenient
+from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.offline import identify_crossing, rejected
 from vbi_interfaces.msg import DampingEstimate
 from vbi_sim_node.node import (
@@ -155,16 +155,7 @@ class IdentifyNode(Node):
                 self._jobs.append(self._pool.submit(self._identify, crossing, now))
             return
         try:
-            bad = 0
-            for axle, batch in ((0, front), (1, rear)):
-                if batch:
-                    s, a, n_bad = decode_imu_lenient(batch)
-                    bad += n_bad
-                    self.assembler.add_imu(axle, s, a)
-            if odom:
-                st, x, v, n_bad = decode_odometry_lenient(odom)
-                bad += n_bad
-                self.assembler.add_odometry(st, x, v)
+            bad = self.assembler.add_serialized(front, rear, odom)
             if bad:
                 self.malformed += bad
                 self.get_logger().warning(

@@ -10,6 +10,7 @@ no usable odometry is emitted with its problems listed, never as if complete.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 from .._validate import non_negative, positive
 from ..errors import DataError
 from ..identification.record import AxleRecord
+from .messages import decode_imu_lenient, decode_odometry_lenient
 
 __all__ = ["AssembledCrossing", "CrossingAssembler"]
 
@@ -180,6 +182,24 @@ class CrossingAssembler:
                 self._passes.append(_Pass())
                 start = i
         self._passes[-1].add(st[start:], xs[start:])
+
+    def add_serialized(self, front: Sequence[bytes], rear: Sequence[bytes], odometry: Sequence[bytes]) -> int:
+        """Serialised Imu (front, rear) and Odometry messages, decoded in batches and added.
+
+        Malformed messages are skipped (the crossing they belong to shows the gap and is
+        rejected); returns how many were skipped.
+        """
+        bad = 0
+        for axle, batch in ((0, front), (1, rear)):
+            if batch:
+                s, a, n_bad = decode_imu_lenient(batch)
+                bad += n_bad
+                self.add_imu(axle, s, a)
+        if odometry:
+            st, x, v, n_bad = decode_odometry_lenient(odometry)
+            bad += n_bad
+            self.add_odometry(st, x, v)
+        return bad
 
     # ------------------------------------------------------------------ cutting
     def poll(self) -> list[AssembledCrossing]:

@@ -16,7 +16,7 @@ from ..errors import DataError
 from .assembler import AssembledCrossing, CrossingAssembler
 from .mcap_salvage import MAGIC as MCAP_MAGIC
 from .mcap_salvage import McapSalvage
-from .messages import IMU_TYPE, ODOM_TYPE, decode_imu_lenient, decode_odometry_lenient, topic_name, typestore
+from .messages import IMU_TYPE, ODOM_TYPE, topic_name, typestore
 
 __all__ = ["read_bag_crossings"]
 
@@ -106,21 +106,13 @@ def _assemble(
     source: Iterator[tuple[str, bytes]], wanted: dict[str, str], path: str | Path, asm: CrossingAssembler
 ) -> Iterator[AssembledCrossing]:
     """Feed ``(topic, serialised message)`` pairs to ``asm`` in batches."""
-    front, rear, odom_topic = wanted
-    topics = {front: 0, rear: 1}
-    batch: dict[str, list[bytes]] = {t: [] for t in (*topics, odom_topic)}
+    front, rear, odom = wanted
+    batch: dict[str, list[bytes]] = {front: [], rear: [], odom: []}
 
     def flush() -> Iterator[AssembledCrossing]:
-        for topic, axle in topics.items():
-            if batch[topic]:
-                # malformed messages are skipped: the crossing shows the gap and is rejected
-                s, a, _ = decode_imu_lenient(batch[topic])
-                asm.add_imu(axle, s, a)
-                batch[topic] = []
-        if batch[odom_topic]:
-            st, x, v, _ = decode_odometry_lenient(batch[odom_topic])
-            asm.add_odometry(st, x, v)
-            batch[odom_topic] = []
+        asm.add_serialized(batch[front], batch[rear], batch[odom])
+        for msgs in batch.values():
+            msgs.clear()
         yield from asm.poll()
 
     n_read = 0
