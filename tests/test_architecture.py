@@ -7,6 +7,7 @@ import ast
 import dataclasses
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -197,3 +198,29 @@ def test_the_parameter_docs_are_generated_from_the_table() -> None:
     from vbi_core.parameters import markdown_table
 
     assert (ROOT / "docs" / "parameters.md").read_text().endswith(markdown_table())
+
+
+def test_a_registered_study_kind_runs_end_to_end(tmp_path: Path) -> None:
+    from vbi_core.studies.campaign import run_study
+    from vbi_core.studies.definitions import Study
+    from vbi_core.studies.kinds import STUDY_KINDS, StudyKind, register_study_kind
+
+    def first_only(study: Study) -> list[Any]:
+        return list(study.cases()[:1])
+
+    def plot_text(study: Study, results: Any, path: Path, title: str) -> None:
+        path.write_text(f"{title}: {len(results)} run(s)\n")
+
+    saved = dict(STUDY_KINDS)
+    try:
+        register_study_kind(StudyKind("first_only", first_only, plot_text))
+        study = Study(name="toy", kind="first_only", spans=("15m",), speeds=(30.0, 20.0), dampings=(0.03,))
+        summary = run_study(study, tmp_path, backend="serial", progress=False)
+    finally:
+        STUDY_KINDS.clear()
+        STUDY_KINDS.update(saved)
+    assert summary["runs"] == 1
+    assert (tmp_path / "toy" / "toy.png").read_text() == "toy: 1 run(s)\n"
+    rows = (tmp_path / "toy" / "results.csv").read_text().splitlines()
+    assert len(rows) == 2  # header and the one run
+    assert summary["spans"]["15m"]["mean"] < 0.5  # error of ξ [% of the truth], noise-free

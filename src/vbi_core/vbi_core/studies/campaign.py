@@ -17,9 +17,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from .cases import Case, CaseResult, Result, SurfaceResult
+from .cases import Result
 from .definitions import Study
-from .figures import plot_crossings, plot_surfaces, plot_traces
+from .kinds import STUDY_KINDS
 from .report import summarise
 from .runner import Backend, ProgressBar, ResultCache, execute
 
@@ -64,15 +64,7 @@ def run_study(
     title = f"{study.figure + ': ' if study.figure else ''}{study.title or study.name}"
     if figures:
         png = folder / f"{study.name}.png"
-        if study.kind == "surface":
-            plot_surfaces([r for r in results if isinstance(r, SurfaceResult)], png, title=title)
-        elif study.kind == "traces":
-            first = results[0]
-            assert isinstance(first, CaseResult)
-            assert isinstance(first.case, Case)
-            plot_traces(first.case, png, title=title)
-        else:
-            plot_crossings([r for r in results if isinstance(r, CaseResult)], png, title=title)
+        STUDY_KINDS[study.kind].plot(study, results, png, title)
     summary = summarise(study, results, wall=run.wall, computed=run.computed, cached=run.cached)
     (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary

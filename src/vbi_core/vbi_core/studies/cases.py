@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import asdict, dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal, Protocol
 
 import numpy as np
 
@@ -81,6 +81,15 @@ class Case:
         one_of("vehicle", self.vehicle, tuple(HALF_CAR.presets))
         positive("speed", self.speed)
         positive_int("refinement", self.refinement, maximum=8)
+
+    def run(self) -> CaseResult:
+        """Simulate the crossing and identify its damping (:func:`run_case`)."""
+        return run_case(self)
+
+    @staticmethod
+    def load_result(data: dict[str, Any]) -> CaseResult:
+        """The result from its :meth:`CaseResult.to_dict` form (the runner's cache)."""
+        return CaseResult.from_dict(data)
 
     def scenario(self) -> Scenario:
         """The identifier's model of the drive (bridge mesh, sampling rate)."""
@@ -214,6 +223,15 @@ class SurfaceCase:
         if max(self.damping_grid) >= 1.0:
             raise ConfigError(f"damping_grid must lie in (0, 1) (got max {max(self.damping_grid)!r})")
 
+    def run(self) -> SurfaceResult:
+        """Simulate the crossing and map its error surface (:func:`run_surface`)."""
+        return run_surface(self)
+
+    @staticmethod
+    def load_result(data: dict[str, Any]) -> SurfaceResult:
+        """The result from its :meth:`SurfaceResult.to_dict` form (the runner's cache)."""
+        return SurfaceResult.from_dict(data)
+
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
@@ -292,12 +310,36 @@ def run_surface(case: SurfaceCase) -> SurfaceResult:
     )
 
 
-Job = Case | SurfaceCase
-Result = CaseResult | SurfaceResult
+class Result(Protocol):
+    """What the runner, the cache and the tables need of a run's result."""
+
+    @property
+    def case(self) -> Any:
+        """The job that produced it."""
+        ...
+
+    def to_dict(self) -> dict[str, Any]: ...
+
+    def row(self) -> dict[str, object]:
+        """One row of the study's ``results.csv``."""
+        ...
+
+
+class Job(Protocol):
+    """One run of a study: a frozen, picklable dataclass (its fields are the cache key)."""
+
+    __dataclass_fields__: ClassVar[dict[str, Any]]
+
+    def run(self) -> Result: ...
+
+    @staticmethod
+    def load_result(data: dict[str, Any]) -> Result:
+        """Inverse of the result's ``to_dict`` (the runner's cache)."""
+        ...
 
 
 def run_job(job: Job) -> Result:
-    """Run a :class:`Case` or a :class:`SurfaceCase` with single-threaded BLAS.
+    """Run a job (a :class:`Case`, a :class:`SurfaceCase`, ...) with single-threaded BLAS.
 
     One BLAS thread makes every reduction's rounding, hence the result, the same bit for bit in
     any process (Dask workers default to one thread; a free-threaded BLAS would not), and avoids
@@ -306,6 +348,4 @@ def run_job(job: Job) -> Result:
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
-        if isinstance(job, SurfaceCase):
-            return run_surface(job)
-        return run_case(job)
+        return job.run()

@@ -37,10 +37,10 @@ from ..errors import ConfigError
 from ..models.bridge import BRIDGE_PRESETS
 from ..models.road import ISO8608_CLASSES
 from .cases import HALF_CAR, STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
+from .kinds import STUDY_KINDS
 
 __all__ = ["PAPER_STUDIES", "Study", "load_study", "select"]
 
-StudyKind = Literal["crossings", "surface", "traces"]
 PAPER_SPEEDS: tuple[float, ...] = tuple(float(v) for v in range(10, 31))
 FIG11_DAMPINGS: tuple[float, ...] = tuple(round(0.01 + 0.005 * i, 4) for i in range(9))
 
@@ -83,7 +83,7 @@ class Study:
 
     name: str
     title: str = ""
-    kind: StudyKind = "crossings"
+    kind: str = "crossings"
     figure: str = ""
     spans: tuple[str, ...] = ("15m", "25m", "35m")
     speeds: tuple[float, ...] = PAPER_SPEEDS
@@ -103,7 +103,7 @@ class Study:
     def __post_init__(self) -> None:
         if not self.name or not all(ch.isalnum() or ch in "-_" for ch in self.name):
             raise ConfigError(f"study name must be letters, digits, '-' or '_' (got {self.name!r})")
-        one_of("kind", self.kind, ("crossings", "surface", "traces"))
+        one_of("kind", self.kind, tuple(STUDY_KINDS))
         one_of("initial_conditions", self.initial_conditions, ("known", "assumed"))
         one_of("integrator", self.integrator, ("wilson", "newmark"))
         one_of("vehicle", self.vehicle, tuple(HALF_CAR.presets))
@@ -155,18 +155,8 @@ class Study:
         ]
 
     def jobs(self) -> list[Job]:
-        """The runs: one :class:`Case` per crossing, or one :class:`SurfaceCase` per crossing."""
-        if self.kind == "surface":
-            return [
-                SurfaceCase(
-                    crossing=c,
-                    search=self.search,
-                    stiffness_grid=self.stiffness_grid,
-                    damping_grid=self.damping_grid,
-                )
-                for c in self.cases()
-            ]
-        return list(self.cases())
+        """The runs of the study's grid, as its kind makes them (:mod:`~vbi_core.studies.kinds`)."""
+        return STUDY_KINDS[self.kind].jobs(self)
 
     def reduced(self) -> Study:
         """The same study on a small grid (first span, fastest speed, two damping ratios,

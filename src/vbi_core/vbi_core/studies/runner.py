@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Literal, TextIO
 
 from ..errors import ConfigError
-from .cases import CaseResult, Job, Result, SurfaceCase, SurfaceResult, run_job
+from .cases import Job, Result, run_job
 
 __all__ = ["Backend", "ProgressBar", "ResultCache", "RunSummary", "execute", "job_key"]
 
@@ -61,9 +61,7 @@ class ResultCache:
         path = self._path(job)
         try:
             data = json.loads(path.read_text())
-            result: Result = (
-                SurfaceResult.from_dict(data) if isinstance(job, SurfaceCase) else CaseResult.from_dict(data)
-            )
+            result = job.load_result(data)
         except (OSError, ValueError, KeyError, TypeError):
             return None
         return result if result.case == job else None
