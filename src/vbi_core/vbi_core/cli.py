@@ -19,12 +19,14 @@ import numpy as np
 import yaml
 
 from .config.files import default_config_path, flatten_parameters, load_parameters
-from .config.scenario import Scenario
+from .config.scenario import ROAD_KINDS, Scenario
 from .errors import ConfigError, VbiError
 from .identification import IdentificationOptions, error_surface, identify_damping
 from .identification.record import AxleRecord
 from .models.bridge import BRIDGE_PRESETS
+from .models.road import ISO8608_CLASSES
 from .models.vehicle_model import VEHICLE_MODELS
+from .parameters import PARAMETERS
 from .pipeline.config import PIPELINE_KEYS
 from .simulation.crossing import load_crossing
 from .simulation.interaction import simulate_crossing
@@ -42,22 +44,32 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
     return out
 
 
+def _help(key: str) -> str:
+    """CLI help of a parameter, from the one parameter table."""
+    p = PARAMETERS[key]
+    unit = f" [{p.unit}]" if p.unit else ""
+    allowed = f"; {p.range_text}" if p.range_text else ""
+    return f"{p.description}{unit}{allowed} (= --set {key}=VALUE)".replace("%", "%%")
+
+
 def _simulate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("simulate", help="simulate one drive over the bridge and save it")
     p.add_argument("--config", type=Path, help="ROS 2 parameter file with the scenario")
-    p.add_argument("--bridge", choices=list(BRIDGE_PRESETS), help="bridge preset (paper Table 2)")
-    p.add_argument("--damping", type=float, help="bridge damping ratio, e.g. 0.03")
-    p.add_argument("--speed", type=float, help="vehicle speed [m/s]")
-    p.add_argument("--vehicle", choices=sorted(VEHICLE_MODELS["half_car"].presets), help="vehicle preset")
-    p.add_argument("--road-class", choices=list("ABCDEFGH"), help="ISO 8608 road class")
-    p.add_argument("--road", choices=["iso8608", "smooth", "file"], help="road profile kind")
-    p.add_argument("--profile-file", help="measured profile: distance [m], elevation [m]")
-    p.add_argument("--seed", type=int, help="road profile seed")
-    p.add_argument("--pothole", action="store_true", default=None, help="add the paper's pothole")
-    p.add_argument("--snr", type=float, help="measurement SNR (0 = noise-free)")
-    p.add_argument("--elements", type=int, help="number of beam elements")
-    p.add_argument("--approach", type=float, help="approach length before the bridge [m]")
-    p.add_argument("--fs", type=float, help="sampling rate [Hz]")
+    p.add_argument("--bridge", choices=list(BRIDGE_PRESETS), help=_help("bridge.preset"))
+    p.add_argument("--damping", type=float, help=_help("bridge.damping_ratio"))
+    p.add_argument("--speed", type=float, help=_help("speed"))
+    p.add_argument(
+        "--vehicle", choices=sorted(VEHICLE_MODELS["half_car"].presets), help=_help("vehicle.preset")
+    )
+    p.add_argument("--road-class", choices=list(ISO8608_CLASSES), help=_help("road.road_class"))
+    p.add_argument("--road", choices=ROAD_KINDS, help=_help("road.kind"))
+    p.add_argument("--profile-file", help=_help("road.file"))
+    p.add_argument("--seed", type=int, help=_help("road.seed"))
+    p.add_argument("--pothole", action="store_true", default=None, help=_help("road.pothole"))
+    p.add_argument("--snr", type=float, help=_help("snr"))
+    p.add_argument("--elements", type=int, help=_help("bridge.n_elements"))
+    p.add_argument("--approach", type=float, help=_help("approach"))
+    p.add_argument("--fs", type=float, help=_help("sampling_rate"))
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="any parameter")
     p.add_argument("--out", type=Path, default=Path("crossing.npz"), help="output .npz file")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")

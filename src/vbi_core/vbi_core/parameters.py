@@ -174,7 +174,7 @@ _TABLE: tuple[Parameter, ...] = (
     _p("vehicle.c2", "rear suspension damping", "N s/m", minimum=1.0, maximum=1e8),
     # the road
     _p("road.kind", "road profile", kind="str", choices=("iso8608", "smooth", "file")),
-    _p("road.road_class", "ISO 8608 class A-H (vbi_core.models.road.ISO8608_CLASSES)", kind="str"),
+    _p("road.road_class", "ISO 8608 road class, A-H", kind="str"),
     _p("road.seed", "road profile seed", kind="int", minimum=0, maximum=2**31 - 1),
     _p(
         "road.n_min",
