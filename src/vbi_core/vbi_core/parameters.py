@@ -126,7 +126,16 @@ def _p(name: str, description: str, unit: str = "", **kw: object) -> Parameter:
 
 _TABLE: tuple[Parameter, ...] = (
     # the drive (Scenario)
-    _p("speed", "vehicle speed", "m/s", minimum=0.1, maximum=100.0),
+    _p(
+        "speed", "vehicle speed (at the bridge entrance when accelerating)", "m/s", minimum=0.1, maximum=100.0
+    ),
+    _p(
+        "acceleration",
+        "constant longitudinal acceleration over the drive (< 0: braking)",
+        "m/s^2",
+        minimum=-10.0,
+        maximum=10.0,
+    ),
     _p(
         "approach",
         "front-axle distance before the bridge at the start; the bridge entrance is at odom x = approach",

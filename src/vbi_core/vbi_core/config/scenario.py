@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from .._validate import (
     one_of,
 )
@@ -137,7 +139,11 @@ class Scenario:
     vehicle : HalfCar
     road : RoadSpec
     speed : float
-        Vehicle speed [m/s], in (0, 100].
+        Vehicle speed [m/s]; with ``acceleration`` the speed at the bridge entrance (road
+        distance 0).
+    acceleration : float
+        Constant longitudinal acceleration over the whole drive [m/s²] (negative: braking), so
+        that ``v(x)² = speed² + 2 acceleration x``; 0 is the paper's constant speed.
     approach : float
         Front-axle distance before the bridge at the start [m] (≥ the wheelbase).
     run_out : float
@@ -165,6 +171,7 @@ class Scenario:
     vehicle: VehicleModel = field(default_factory=HalfCar)
     road: RoadSpec = field(default_factory=RoadSpec)
     speed: float = 20.0
+    acceleration: float = 0.0
     approach: float = 100.0
     run_out: float = 1.0
     sampling_rate: float = 8192.0
@@ -179,6 +186,7 @@ class Scenario:
     def __post_init__(self) -> None:
         one_of("integrator", check("integrator", self.integrator), tuple(INTEGRATORS))  # type: ignore[arg-type]
         check("speed", self.speed)
+        check("acceleration", self.acceleration)
         check("approach", self.approach)
         wb = self.vehicle.wheelbase
         if not self.approach >= wb:
@@ -190,6 +198,15 @@ class Scenario:
             check(name, getattr(self, name))
         check("max_iterations", self.max_iterations)
         check("theta", self.theta)
+        if self.acceleration != 0.0:
+            lowest = min(self.speed_at(-self.approach), self.speed_at(self.end_distance))
+            if not lowest >= 0.5 * self.speed:
+                raise ConfigError(
+                    f"acceleration {self.acceleration:g} m/s^2 changes the speed too much over the drive: "
+                    f"{self.speed:g} m/s at the bridge, {lowest:.3g} m/s at one end (at least half the "
+                    "bridge speed is allowed; shorten approach/run_out or lower the acceleration)"
+                )
+            check("speed", self.max_speed)
         f_min = self.minimum_sampling_rate
         if self.sampling_rate < f_min:
             raise ConfigError(
@@ -200,13 +217,30 @@ class Scenario:
 
     @property
     def minimum_sampling_rate(self) -> float:
-        """10 × the highest frequency content: road ``v n_max`` and bridge mode 2 [Hz]."""
-        return 10.0 * max(self.speed * self.road.n_max, self.bridge.analytical_frequency(2))
+        """10 × the highest frequency content: road ``v_max n_max`` and bridge mode 2 [Hz]."""
+        return 10.0 * max(self.max_speed * self.road.n_max, self.bridge.analytical_frequency(2))
+
+    @property
+    def end_distance(self) -> float:
+        """Road distance of the front axle at the end of the drive [m]."""
+        return self.bridge.span + self.vehicle.wheelbase + self.run_out
+
+    def speed_at(self, x: float) -> float:
+        """Speed at road distance ``x`` [m/s] (``v² = speed² + 2 a x``; NaN where it stops)."""
+        v2 = self.speed**2 + 2.0 * self.acceleration * x
+        return float(np.sqrt(v2)) if v2 > 0.0 else float("nan")
+
+    @property
+    def max_speed(self) -> float:
+        """Highest speed of the drive [m/s]."""
+        return max(self.speed_at(-self.approach), self.speed_at(self.end_distance))
 
     @property
     def duration(self) -> float:
         """Simulated time [s]."""
-        return (self.approach + self.bridge.span + self.vehicle.wheelbase + self.run_out) / self.speed
+        if self.acceleration == 0.0:
+            return (self.approach + self.end_distance) / self.speed
+        return (self.speed_at(self.end_distance) - self.speed_at(-self.approach)) / self.acceleration
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with top-level fields changed."""

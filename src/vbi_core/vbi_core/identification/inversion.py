@@ -106,15 +106,51 @@ class ProfileInversion:
         return self._w_v_corrected
 
     def linear_correction(self, w_v: NDArray[Float]) -> NDArray[Float]:
-        """Correct ``w_v,2`` by the linear function of position that makes both wheels agree at
-        the entrance and exit supports (where the bridge displacement is zero)."""
+        """Correct ``w_v,2`` so that both wheels agree at the entrance and exit supports (where
+        the bridge displacement is zero): paper 4.6.3, generalised to a varying speed.
+
+        A wrong initial state of the body integration adds to each wheel's ``w_v`` a drift
+        affine in time, so the two wheels' difference at road position ``x`` is off by
+        ``A + B t_1(x) + C t_2(x)`` (``t_i(x)``: when wheel ``i`` is at ``x``). At constant speed
+        this is affine in ``x``, fixed by the two supports: the paper's linear correction
+        ``w_v,2 += Δ0 + (ΔL − Δ0) x_2 / L``. When the speed varies (the wheels' time lag changes
+        over the bridge by more than 1e-6 of itself), the two supports fix ``A + B t_1 + C t_2``
+        up to one parameter, which the approach road before the bridge fixes by least squares
+        (there the two wheels' difference is zero too).
+        """
         xf, xr = self.x[:, 0], self.x[:, 1]
         span = self.span
         d0 = np.interp(0.0, xf, w_v[:, 0]) - np.interp(0.0, xr, w_v[:, 1])
         d1 = np.interp(span, xf, w_v[:, 0]) - np.interp(span, xr, w_v[:, 1])
         out = w_v.copy()
-        out[:, 1] += d0 + (d1 - d0) * xr / span
+        t = self.record.time
+        ends = np.array([0.0, span])
+        t1_ends, t2_ends = np.interp(ends, xf, t), np.interp(ends, xr, t)
+        lag = t2_ends - t1_ends
+        approach = self._approach_samples()
+        if abs(lag[1] - lag[0]) <= 1e-6 * lag[0] or approach.size < 16:
+            out[:, 1] += d0 + (d1 - d0) * xr / span
+            return out
+        # constrained least squares: min |d_app − G c|² subject to H c = (Δ0, ΔL), c = (A, B, C)
+        x_app = xf[approach]
+        d_app = w_v[approach, 0] - np.interp(x_app, xr, w_v[:, 1])
+        g = np.stack([np.ones(x_app.size), t[approach], np.interp(x_app, xr, t)], axis=1)
+        h = np.stack([np.ones(2), t1_ends, t2_ends], axis=1)
+        kkt = np.block([[2.0 * g.T @ g, h.T], [h, np.zeros((2, 2))]])
+        rhs = np.concatenate([2.0 * g.T @ d_app, [d0, d1]])
+        c = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:3]
+        # added to the rear wheel's samples: its own time, and when the front wheel was there
+        out[:, 1] += c[0] + c[1] * np.interp(xr, xf, t) + c[2] * t
         return out
+
+    def _approach_samples(self) -> NDArray[np.intp]:
+        """Front samples before the bridge whose position the rear wheel also covers, after the
+        wheel-displacement ODE has settled (the vehicle's ``settling_time`` from the start)."""
+        xf, xr = self.x[:, 0], self.x[:, 1]
+        t = self.record.time
+        settled = t >= t[0] + self.vehicle.settling_time
+        first = xr[np.argmax(settled)]
+        return np.flatnonzero((xf >= first) & (xf <= 0.0))
 
     def comparison(self) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[Float]]:
         """Front samples on the bridge and, for each, the rear samples bracketing that position.

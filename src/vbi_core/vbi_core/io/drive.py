@@ -57,7 +57,8 @@ def drive_messages(
     if idx[-1] != stamps.size - 1:
         idx = np.r_[idx, stamps.size - 1]
     x_road = crossing.position + bridge_start
-    odom = [encode_odometry(int(stamps[i]), float(x_road[i]), sc.speed) for i in idx]
+    speed = crossing.speed
+    odom = [encode_odometry(int(stamps[i]), float(x_road[i]), float(speed[i])) for i in idx]
     ts = typestore()
     t = ts.types
     mids = []

@@ -94,6 +94,14 @@ class Crossing:
             ]
         )
 
+    @property
+    def speed(self) -> NDArray[Float]:
+        """Vehicle speed at every sample [m/s], shape (n,) (``v² = v_bridge² + 2 a x``)."""
+        sc = self.scenario
+        if sc.acceleration == 0.0:
+            return np.full(self.time.size, sc.speed)
+        return np.sqrt(np.maximum(sc.speed**2 + 2.0 * sc.acceleration * self.position, 0.0))
+
     def save(self, path: str | Path) -> Path:
         """Write an ``.npz`` with every array and the scenario as JSON; returns the path."""
         p = Path(path)

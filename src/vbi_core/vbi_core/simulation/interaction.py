@@ -97,8 +97,8 @@ class ModalBeamSolver:
     wilson : LinearStepIntegrator
     positions : ndarray, shape (n, n_wheels)
         Road distance of each wheel at every sample [m]; at sample 0 no wheel may be on the beam.
-    speed : float
-        Wheel speed [m/s] (for the convective term ``v ∂w/∂x``).
+    speed : float or ndarray, shape (n,)
+        Wheel speed [m/s], constant or at every sample (for the convective term ``v ∂w/∂x``).
     method : {"fast", "loop"}
     """
 
@@ -107,7 +107,7 @@ class ModalBeamSolver:
         beam: FEBeam,
         wilson: LinearStepIntegrator,
         positions: NDArray[Float],
-        speed: float,
+        speed: float | NDArray[Float],
         *,
         method: Method = "fast",
     ) -> None:
@@ -194,13 +194,22 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
     wb, span, v = veh.wheelbase, bridge.span, sc.speed
     x_start = -sc.approach
     x_end = span + wb + sc.run_out
-    n = int(np.ceil((x_end - x_start) / (v * dt) - 1e-9)) + 1
-    t = np.arange(n, dtype=np.float64) * dt
-    pos = x_start + v * t
+    if sc.acceleration == 0.0:
+        n = int(np.ceil((x_end - x_start) / (v * dt) - 1e-9)) + 1
+        t = np.arange(n, dtype=np.float64) * dt
+        pos = x_start + v * t
+        speed: float | NDArray[Float] = v
+    else:  # constant acceleration a from v0 at x_start: x = x_start + v0 t + a t²/2
+        acc_x = sc.acceleration
+        v0 = sc.speed_at(x_start)
+        n = int(np.ceil(sc.duration / dt - 1e-9)) + 1
+        t = np.arange(n, dtype=np.float64) * dt
+        pos = x_start + v0 * t + 0.5 * acc_x * t**2
+        speed = (v0 + acc_x * t)[:, None]
     xw = np.stack([pos, pos - wb], axis=1)
     road = sc.road.build(x_start - wb - 1.0, x_end + 1.0)
     r = road(xw)
-    r_rate = v * road.slope(xw)
+    r_rate = speed * road.slope(xw)
     loads = np.array(veh.static_axle_loads(sc.gravity))
     wilson = make_integrator(sc.integrator, dt, theta=sc.theta)
     if method == "loop":
@@ -211,7 +220,9 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
     i0 = max(enter - 1, 0)
 
     vsolver = VehicleSolver(veh, wilson, method=method)
-    bsolver = ModalBeamSolver(FEBeam(bridge), wilson, xw[i0:], v, method=method)
+    bsolver = ModalBeamSolver(
+        FEBeam(bridge), wilson, xw[i0:], v if np.isscalar(speed) else np.ravel(speed)[i0:], method=method
+    )
     state = vsolver.solve(r, r_rate)
     w_b = np.zeros((n, 2))
     w_rate = np.zeros((n, 2))

@@ -1,0 +1,69 @@
+"""A vehicle that brakes or accelerates over the bridge: simulated sample by sample, identified as
+well as at a constant speed (the linear correction generalised to a varying wheel lag)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vbi_core import AxleRecord, Bridge, ConfigError, RoadSpec, Scenario, identify_damping, simulate_crossing
+from vbi_core.identification import ProfileInversion
+
+
+def _drive(acceleration: float, *, span: str = "25m", approach: float = 30.0) -> Scenario:
+    return Scenario(
+        bridge=Bridge.preset(span, damping_ratio=0.03),
+        road=RoadSpec(road_class="A", seed=2),
+        speed=20.0,
+        acceleration=acceleration,
+        approach=approach,
+    )
+
+
+def test_positions_and_speeds_follow_constant_acceleration_kinematics() -> None:
+    sc = _drive(-2.0)
+    cr = simulate_crossing(sc)
+    # v² = v_bridge² + 2 a x at every sample, and x(t) is the integral of v(t) (closed forms)
+    np.testing.assert_allclose(cr.speed**2, 20.0**2 - 4.0 * cr.position, rtol=1e-12)
+    np.testing.assert_allclose(
+        np.diff(cr.position) * sc.sampling_rate, 0.5 * (cr.speed[1:] + cr.speed[:-1]), rtol=1e-9
+    )
+    assert cr.speed[0] == pytest.approx(np.sqrt(400.0 + 4.0 * 30.0), rel=1e-12)
+    assert sc.duration <= cr.time[-1] < sc.duration + 1.0 / sc.sampling_rate
+
+
+@pytest.mark.parametrize("acceleration", [-2.0, 2.0])
+def test_braking_or_accelerating_over_the_bridge_is_identified_within_one_percent(
+    acceleration: float,
+) -> None:
+    # honest data: 2x elements and half the time step, decimated to the identifier's rate
+    sc = _drive(acceleration)
+    fine = sc.replace(
+        bridge=dataclasses.replace(sc.bridge, n_elements=40), sampling_rate=2 * sc.sampling_rate
+    )
+    record, _ = AxleRecord.from_crossing(simulate_crossing(fine), decimate=2, pre_roll=1.0)
+    est = identify_damping(record, sc.vehicle, sc.bridge)
+    assert est.status == "ok"
+    assert est.damping_refined == pytest.approx(0.03, rel=0.01)
+
+
+def test_the_paper_s_position_correction_fails_when_the_speed_varies(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the reason for the generalised correction: applied as at constant speed (a linear function
+    # of position), the braking drive's estimate is far off
+    sc = _drive(-2.0)
+    record, _ = AxleRecord.from_crossing(simulate_crossing(sc), pre_roll=1.0)
+    good = identify_damping(record, sc.vehicle, sc.bridge)
+    no_approach = np.empty(0, dtype=np.intp)
+    monkeypatch.setattr(ProfileInversion, "_approach_samples", lambda self: no_approach)
+    bad = identify_damping(record, sc.vehicle, sc.bridge)
+    assert good.damping_refined == pytest.approx(0.03, rel=0.005)
+    assert abs(bad.damping_refined - 0.03) > 0.1 * 0.03
+
+
+def test_an_acceleration_that_would_stop_the_vehicle_is_rejected() -> None:
+    with pytest.raises(ConfigError, match=r"acceleration -6 m/s\^2 changes the speed too much"):
+        _drive(-6.0, approach=10.0)
