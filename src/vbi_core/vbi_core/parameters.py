@@ -168,7 +168,7 @@ _TABLE: tuple[Parameter, ...] = (
         exclusive_minimum=True,
         exclusive_maximum=True,
     ),
-    _p("bridge.stiffness_factor", "multiplies EJ", minimum=0.01, maximum=100.0),
+    _p("bridge.stiffness_factor", "multiplies EJ", minimum=0.01, maximum=1e4),
     _p("bridge.n_elements", "Hermite beam elements", kind="int", minimum=2, maximum=2000),
     # the vehicle (half-car)
     _p("vehicle.model", "vehicle model (a registered one: half_car)", kind="str"),
