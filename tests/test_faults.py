@@ -238,7 +238,7 @@ def test_a_node_started_with_a_bad_parameter_exits_2_naming_it(
 
 
 def test_discovery_stays_on_localhost_unless_configured(monkeypatch: pytest.MonkeyPatch) -> None:
-    from vbi_sim_node.node import localhost_by_default
+    from vbi_ros.entry import localhost_by_default
 
     monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE", raising=False)
     localhost_by_default()

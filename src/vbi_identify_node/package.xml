@@ -11,9 +11,10 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>vbi_interfaces</exec_depend>
   <exec_depend>vbi_core</exec_depend>
-  <exec_depend>vbi_sim_node</exec_depend>
+  <exec_depend>vbi_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

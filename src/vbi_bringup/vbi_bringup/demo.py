@@ -48,7 +48,8 @@ def run(argv: list[str] | None = None) -> int:
     from rclpy.parameter import Parameter
 
     from vbi_identify_node.node import IdentifyNode
-    from vbi_sim_node.node import STARTUP_ERRORS, SimNode, localhost_by_default, startup_failed
+    from vbi_ros.entry import STARTUP_ERRORS, localhost_by_default, startup_failed
+    from vbi_sim_node.node import SimNode
 
     from .recorder import RecorderNode, default_bag_path
 

@@ -14,9 +14,10 @@ from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 
 from vbi_core.io.messages import typestore
-from vbi_sim_node.node import run_node
+from vbi_ros.entry import run_node, spin_once_until
+from vbi_ros.qos import profile_for
 
-from .recorder import LATCHED, LATCHED_TOPICS, QOS, message_class
+from .recorder import message_class
 
 
 class PlayerNode(Node):
@@ -41,9 +42,7 @@ class PlayerNode(Node):
         self.reader = AnyReader([self.path], default_typestore=typestore())
         self.reader.open()
         self.pubs = {
-            c.topic: self.create_publisher(
-                message_class(c.msgtype), c.topic, LATCHED if c.topic.endswith(LATCHED_TOPICS) else QOS
-            )
+            c.topic: self.create_publisher(message_class(c.msgtype), c.topic, profile_for(c.topic))
             for c in self.reader.connections
         }
         self.done = threading.Event()
@@ -77,14 +76,11 @@ class PlayerNode(Node):
             self.done.set()
 
 
-def _spin_until_played(executor: Any, node: PlayerNode) -> None:
-    while rclpy.ok() and not node.done.is_set():
-        executor.spin_once(timeout_sec=0.1)
-
-
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`~vbi_sim_node.node.run_node`)."""
-    run_node("vbi_player", PlayerNode, _spin_until_played, args)
+    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`)."""
+    run_node(
+        "vbi_player", PlayerNode, lambda executor, node: spin_once_until(executor, node.done.is_set), args
+    )
 
 
 if __name__ == "__main__":

@@ -12,21 +12,12 @@ from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from vbi_core.io.bag_writer import BagRecorder
 from vbi_core.pipeline.config import PipelineConfig
-from vbi_sim_node.node import TypeWatch, run_node, spin_in_slices
-
-QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
-LATCHED = QoSProfile(
-    reliability=ReliabilityPolicy.RELIABLE,
-    history=HistoryPolicy.KEEP_LAST,
-    depth=100,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
-#: topics whose publishers keep their history for late joiners
-LATCHED_TOPICS = ("truth/damping", "damping_estimate", "diagnostics")
+from vbi_ros.entry import run_node, spin_in_slices
+from vbi_ros.qos import profile_for
+from vbi_ros.type_watch import TypeWatch
 
 
 def message_class(msgtype: str) -> Any:
@@ -62,8 +53,9 @@ class RecorderNode(Node):
         self.type_watch = TypeWatch(self, topics)
         for topic, msgtype in topics.items():
             self.bag.add_topic(topic, msgtype)
-            qos = LATCHED if topic.endswith(LATCHED_TOPICS) else QOS
-            self.create_subscription(message_class(msgtype), topic, self._writer(topic), qos, raw=True)
+            self.create_subscription(
+                message_class(msgtype), topic, self._writer(topic), profile_for(topic), raw=True
+            )
         self.get_logger().info(f"recording {len(self.bag.counts)} topics to {self.path}")
 
     def _writer(self, topic: str) -> Any:
@@ -87,7 +79,7 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`~vbi_sim_node.node.run_node`); SIGINT and SIGTERM
+    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`); SIGINT and SIGTERM
     close the bag."""
     run_node("vbi_recorder", RecorderNode, lambda executor, _: spin_in_slices(executor), args)
 

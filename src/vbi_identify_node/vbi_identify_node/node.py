@@ -20,7 +20,6 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 
 from vbi_core import VbiError
@@ -29,23 +28,12 @@ from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE, decode_imu_lenient, decode_odometry_lenient
 from vbi_core.pipeline.offline import identify_crossing, rejected
 from vbi_interfaces.msg import DampingEstimate
-from vbi_sim_node.node import (
-    TypeWatch,
-    config_from_parameters,
-    declare_pipeline_parameters,
-    run_node,
-    spin_in_slices,
-)
+from vbi_ros.entry import run_node, spin_in_slices
+from vbi_ros.parameters import declare_pipeline_parameters
+from vbi_ros.qos import LATCHED_QOS, ODOM_QOS, SENSOR_QOS
+from vbi_ros.time import time_from_seconds
+from vbi_ros.type_watch import TypeWatch
 
-SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
-ODOM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000)
-# estimates are kept for late joiners (a recorder that matched after the first crossing)
-OUT_QOS = QoSProfile(
-    reliability=ReliabilityPolicy.RELIABLE,
-    history=HistoryPolicy.KEEP_LAST,
-    depth=100,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
 #: Seconds without any message after which an open crossing is closed (as incomplete if it is).
 IDLE_CLOSE_S = 3.0
 STATUS = {
@@ -55,13 +43,6 @@ STATUS = {
 }
 
 
-def _time(t_s: float) -> Time:
-    if not math.isfinite(t_s):
-        return Time()
-    ns = round(t_s * 1e9)
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
 def to_message(
     est: Estimate, crossing: AssembledCrossing | None, bridge_name: str, stamp: Time
 ) -> DampingEstimate:
@@ -69,8 +50,8 @@ def to_message(
     msg = DampingEstimate()
     msg.header.stamp = stamp
     msg.header.frame_id = bridge_name
-    msg.crossing_start = _time(est.enter_time)
-    msg.crossing_end = _time(est.exit_time)
+    msg.crossing_start = time_from_seconds(est.enter_time)
+    msg.crossing_end = time_from_seconds(est.exit_time)
     msg.speed = float(est.speed)
     msg.samples = crossing.samples if crossing else 0
     msg.damping = float(est.damping)
@@ -91,8 +72,7 @@ class IdentifyNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("vbi_identify_node", **kwargs)
-        specs = declare_pipeline_parameters(self)
-        self.cfg = cfg = config_from_parameters(self, specs)
+        self.cfg = cfg = declare_pipeline_parameters(self)
         self.assembler = cfg.assembler()
         self._lock = threading.Lock()
         self._front: list[bytes] = []
@@ -110,8 +90,8 @@ class IdentifyNode(Node):
         self.create_subscription(Imu, cfg.topic("axle_front/imu"), self._on_front, SENSOR_QOS, raw=True)
         self.create_subscription(Imu, cfg.topic("axle_rear/imu"), self._on_rear, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, cfg.topic("odom"), self._on_odom, ODOM_QOS, raw=True)
-        self.pub = self.create_publisher(DampingEstimate, cfg.topic("damping_estimate"), OUT_QOS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, cfg.topic("diagnostics"), OUT_QOS)
+        self.pub = self.create_publisher(DampingEstimate, cfg.topic("damping_estimate"), LATCHED_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, cfg.topic("diagnostics"), LATCHED_QOS)
         self.create_timer(0.05, self._process)
         self.type_watch = TypeWatch(
             self,
@@ -249,7 +229,7 @@ class IdentifyNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`~vbi_sim_node.node.run_node`)."""
+    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`)."""
     run_node("vbi_identify_node", IdentifyNode, lambda executor, _: spin_in_slices(executor), args)
 
 

@@ -13,161 +13,30 @@ At ``real_time_factor`` 0 it publishes as fast as it can, in chunks, yielding be
 
 from __future__ import annotations
 
-import os
-import sys
 import threading
 import time
-from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
 from vbi_core import VbiError, simulate_crossing
-from vbi_core.config.files import load_parameters
 from vbi_core.io.drive import drive_messages
 from vbi_core.pipeline.config import PipelineConfig
-from vbi_core.pipeline.parameters import ParameterSpec, parameter_specs
+from vbi_ros.entry import run_node, spin_once_until
+from vbi_ros.parameters import declare_pipeline_parameters
+from vbi_ros.qos import CLOCK_QOS, LATCHED_QOS, ODOM_QOS, SENSOR_QOS
+from vbi_ros.time import time_from_ns
 
-SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
-ODOM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000)
-LATCHED_QOS = QoSProfile(
-    reliability=ReliabilityPolicy.RELIABLE,
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
 CHUNK = 256  # samples published between yields when as fast as possible
-#: Errors that stop a node before it runs (bad configuration or parameter): a message, exit code 2.
-STARTUP_ERRORS = (VbiError, InvalidParameterValueException, InvalidParameterTypeException)
-
-
-def localhost_by_default() -> None:
-    """Keep discovery on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise."""
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-
-
-def startup_failed(name: str, err: Exception) -> SystemExit:
-    """Print ``name: error: …`` and return the exit to raise (code 2)."""
-    print(f"{name}: error: {err}", file=sys.stderr)
-    return SystemExit(2)
-
-
-def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
-    """ROS 2 descriptor of a :class:`ParameterSpec` (description, unit, range)."""
-    d = ParameterDescriptor(description=spec.description + (f" [{spec.unit}]" if spec.unit else ""))
-    if spec.minimum is not None and spec.maximum is not None and not isinstance(spec.default, bool):
-        if isinstance(spec.default, int):
-            d.integer_range = [IntegerRange(from_value=int(spec.minimum), to_value=int(spec.maximum), step=0)]
-        elif isinstance(spec.default, float):
-            d.floating_point_range = [
-                FloatingPointRange(from_value=spec.minimum, to_value=spec.maximum, step=0.0)
-            ]
-    return d
-
-
-def declare_pipeline_parameters(node: Node) -> dict[str, ParameterSpec]:
-    """Declare every pipeline parameter with its descriptor; returns the specs by name."""
-    specs = {s.name: s for s in parameter_specs()}
-    for spec in specs.values():
-        node.declare_parameter(spec.name, spec.default, descriptor(spec))
-    return specs
-
-
-def config_from_parameters(node: Node, specs: dict[str, ParameterSpec]) -> PipelineConfig:
-    """Built-in default, then ``config_file``, then every parameter set to a non-default value."""
-    path = node.get_parameter("config_file").value
-    params: dict[str, Any] = load_parameters(path) if path else {}
-    for name, spec in specs.items():
-        if name == "config_file":
-            continue
-        value = node.get_parameter(name).value
-        if value != spec.default:
-            params[name] = value
-    return PipelineConfig.from_file(None, params)
-
-
-N = TypeVar("N", bound=Node)
-
-
-def run_node(
-    name: str, make: Callable[[], N], spin: Callable[[Any, N], None], args: list[str] | None = None
-) -> None:
-    """Entry point of every vbi node (ros2/demos template): localhost discovery by default, init,
-    make the node, spin it with ``spin(executor, node)`` on an EventsExecutor; SIGINT/SIGTERM end
-    it quietly, a bad configuration or parameter at start-up prints ``name: error: …`` and exits 2;
-    ``destroy_node`` releases what the node holds."""
-    localhost_by_default()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = make()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        spin(executor, node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except STARTUP_ERRORS as err:
-        if node is None:
-            raise startup_failed(name, err) from err
-        raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
-def spin_in_slices(executor: Any, slice_s: float = 0.2) -> None:
-    """Spin until shutdown without a thread of this process needing the GIL meanwhile.
-
-    EventsExecutor.spin() would not return on SIGINT/SIGTERM; spinning towards a future that
-    never completes, ``slice_s`` at a time, keeps its C++ event loop (twice the throughput of
-    spin_once) and checks for shutdown in between.
-    """
-    never = Future()
-    while rclpy.ok():
-        executor.spin_until_future_complete(never, timeout_sec=slice_s)
-
-
-class TypeWatch:
-    """Warn about publishers of another message type on the topics a node subscribes to.
-
-    DDS never matches them, so their messages would be silently ignored; this names them (once
-    per topic and type). Checked every ``period`` seconds by a timer of ``node``.
-    """
-
-    def __init__(self, node: Node, topics: dict[str, str], period: float = 2.0) -> None:
-        self.node = node
-        self.topics = dict(topics)
-        self.conflicts: list[str] = []
-        self._seen: set[tuple[str, str]] = set()
-        node.create_timer(period, self.check)
-
-    def check(self) -> None:
-        for topic, want in self.topics.items():
-            for info in self.node.get_publishers_info_by_topic(topic):
-                got = info.topic_type
-                if got != want and (topic, got) not in self._seen:
-                    self._seen.add((topic, got))
-                    text = (
-                        f"topic {topic} has a publisher of {got} (node {info.node_name}), expected {want}: "
-                        "its messages are not received"
-                    )
-                    self.conflicts.append(text)
-                    self.node.get_logger().error(text)
 
 
 class SimNode(Node):
@@ -175,7 +44,6 @@ class SimNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("vbi_sim_node", **kwargs)
-        self._specs = declare_pipeline_parameters(self)
         self.declare_parameter(
             "exit_when_done",
             False,
@@ -197,7 +65,7 @@ class SimNode(Node):
                 integer_range=[IntegerRange(from_value=0, to_value=100, step=1)],
             ),
         )
-        self.cfg = config_from_parameters(self, self._specs)
+        self.cfg = declare_pipeline_parameters(self)
         self.add_on_set_parameters_callback(self._validate_change)
         cfg = self.cfg
         self.pub_front = self.create_publisher(Imu, cfg.topic("axle_front/imu"), SENSOR_QOS)
@@ -207,7 +75,7 @@ class SimNode(Node):
             Vector3Stamped, cfg.topic("truth/midspan_displacement"), ODOM_QOS
         )
         self.pub_truth = self.create_publisher(Float64, cfg.topic("truth/damping"), LATCHED_QOS)
-        self.pub_clock = self.create_publisher(Clock, "/clock", QoSProfile(depth=100))
+        self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.done = threading.Event()
         self.published = 0
         self._stop = threading.Event()
@@ -286,10 +154,7 @@ class SimNode(Node):
                 while j < len(odom_idx) and odom_idx[j] <= s:
                     self.pub_odom.publish(msgs.odom[j])
                     self.pub_mid.publish(msgs.midspan[j])
-                    sec, nsec = divmod(int(stamps[odom_idx[j]]), 1_000_000_000)
-                    clk = Clock()
-                    clk.clock.sec, clk.clock.nanosec = sec, nsec
-                    self.pub_clock.publish(clk)
+                    self.pub_clock.publish(Clock(clock=time_from_ns(int(stamps[odom_idx[j]]))))
                     j += 1
             self.published += stop - i
             i = stop
@@ -305,16 +170,9 @@ class SimNode(Node):
         super().destroy_node()
 
 
-def _spin_once_loop(executor: Any, node: SimNode) -> None:
-    # spin_once in a loop: EventsExecutor.spin() holds the GIL, starving the node's publishing
-    # thread and the signal handlers
-    while rclpy.ok():
-        executor.spin_once(timeout_sec=0.1)
-
-
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`run_node`)."""
-    run_node("vbi_sim_node", SimNode, _spin_once_loop, args)
+    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`)."""
+    run_node("vbi_sim_node", SimNode, lambda executor, _: spin_once_until(executor), args)
 
 
 if __name__ == "__main__":

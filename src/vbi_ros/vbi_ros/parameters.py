@@ -1,0 +1,101 @@
+"""The pipeline parameters of every node, declared from the core's table, and the configuration
+they give.
+
+Precedence, always: a value given at start-up (``-p key:=value``, ``--params-file``, a launch
+file's ``parameters``, ``parameter_overrides=``) beats the ``config_file``, which beats the built-in
+default. Each parameter is declared *typed but without a default*, so rclpy initialises it only
+from a start-up value; that is how a start-up value equal to the built-in default is still told
+apart from no value. The others are then set to their effective value (from the file or the
+built-in default; a preset's values are the preset's), so ``ros2 param get`` shows the
+configuration the node runs.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from vbi_core.config.files import flatten_parameters, load_parameters
+from vbi_core.errors import ConfigError
+from vbi_core.pipeline.config import PIPELINE_KEYS, PipelineConfig
+from vbi_core.pipeline.parameters import ParameterSpec, parameter_specs
+
+__all__ = ["declare_pipeline_parameters", "descriptor", "effective_values", "startup_values"]
+
+CONFIG_FILE = "config_file"
+
+
+def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """ROS 2 descriptor of a :class:`ParameterSpec` (description, unit, range)."""
+    d = ParameterDescriptor(description=spec.description + (f" [{spec.unit}]" if spec.unit else ""))
+    if spec.minimum is not None and spec.maximum is not None and not isinstance(spec.default, bool):
+        if isinstance(spec.default, int):
+            d.integer_range = [IntegerRange(from_value=int(spec.minimum), to_value=int(spec.maximum), step=0)]
+        elif isinstance(spec.default, float):
+            d.floating_point_range = [
+                FloatingPointRange(from_value=spec.minimum, to_value=spec.maximum, step=0.0)
+            ]
+    return d
+
+
+def startup_values(node: Node, specs: dict[str, ParameterSpec]) -> dict[str, Any]:
+    """The parameters of ``specs`` given a value at start-up (declared by
+    :func:`declare_pipeline_parameters` and not set since)."""
+    out = {}
+    for name in specs:
+        try:
+            out[name] = node.get_parameter(name).value
+        except ParameterUninitializedException:
+            continue
+    return out
+
+
+def effective_values(cfg: PipelineConfig, params: dict[str, Any]) -> dict[str, Any]:
+    """Flat parameter values of ``cfg`` (the scenario's and the pipeline keys); the presets, which
+    the configuration resolves, as given in ``params``."""
+    out: dict[str, Any] = {k: v for k, v in params.items() if k.endswith(".preset")}
+    out.update(flatten_parameters(cfg.scenario.to_dict()))
+    out.update({key: getattr(cfg, key) for key in PIPELINE_KEYS})
+    return out
+
+
+def _as_declared(spec: ParameterSpec, value: Any) -> Any:
+    if value is None:
+        return spec.default
+    # a YAML file may write a float parameter as an integer (speed: 20)
+    if isinstance(spec.default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def declare_pipeline_parameters(node: Node) -> PipelineConfig:
+    """Declare every pipeline parameter (``vbi_core.pipeline.parameter_specs()``) with its
+    descriptor and return the configuration: start-up values, then ``config_file``, then the
+    built-in defaults. Afterwards every parameter holds the value the node runs with.
+
+    Raises :class:`~vbi_core.errors.ConfigError` (or rclpy's parameter exceptions for a start-up
+    value of the wrong type or out of range) for a configuration the node cannot run.
+    """
+    specs = {s.name: s for s in parameter_specs()}
+    path = str(node.declare_parameter(CONFIG_FILE, "", descriptor(specs.pop(CONFIG_FILE))).value)
+    for spec in specs.values():
+        node.declare_parameter(spec.name, Parameter.Type.from_parameter_value(spec.default), descriptor(spec))
+    given = startup_values(node, specs)
+    params: dict[str, Any] = load_parameters(path) if path else {}
+    params.update(given)
+    cfg = PipelineConfig.from_file(None, params)
+    effective = effective_values(cfg, params)
+    rest = [
+        Parameter(name, value=_as_declared(spec, effective.get(name, spec.default)))
+        for name, spec in specs.items()
+        if name not in given
+    ]
+    for param, result in zip(rest, node.set_parameters(rest), strict=True):
+        if not result.successful:
+            where = f"config file {path!r}" if param.name in params else "built-in default"
+            raise ConfigError(f"{where}: parameter {param.name}: {result.reason}")
+    return cfg

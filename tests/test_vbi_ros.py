@@ -1,0 +1,123 @@
+"""vbi_ros, the helpers every node uses: parameter precedence (command line, then config_file,
+then the built-in default), time stamps, QoS profiles."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+
+def _config(tmp_path: Path, body: str) -> Path:
+    path = tmp_path / "scenario.yaml"
+    path.write_text("/**:\n  ros__parameters:\n" + "".join(f"    {line}\n" for line in body.splitlines()))
+    return path
+
+
+@pytest.fixture
+def start_identifier(ros_env: dict[str, str]) -> Iterator[Any]:
+    """``start(*ros_args, overrides=[...])``: an IdentifyNode of a context initialised with the
+    command line ``--ros-args *ros_args`` (rclpy parses it as for a node's process)."""
+    from vbi_identify_node.node import IdentifyNode
+
+    made: list[tuple[Any, Any]] = []
+
+    def start(*ros_args: str, overrides: list[Any] | None = None) -> Any:
+        ctx = rclpy.context.Context()
+        rclpy.init(context=ctx, args=["vbi_identify_node", "--ros-args", *ros_args])
+        node = IdentifyNode(context=ctx, parameter_overrides=overrides or [])
+        made.append((ctx, node))
+        return node
+
+    yield start
+    for ctx, node in made:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
+def test_a_command_line_value_equal_to_the_built_in_default_beats_the_config_file(
+    start_identifier: Any, tmp_path: Path
+) -> None:
+    cfg = _config(tmp_path, "speed: 15.0\ncrossings: 3")
+    node = start_identifier("-p", f"config_file:={cfg}", "-p", "speed:=20.0", "-p", "crossings:=1")
+    assert node.cfg.scenario.speed == 20.0  # 20.0 is the built-in default
+    assert node.cfg.crossings == 1  # so is 1
+    assert node.get_parameter("speed").value == 20.0
+
+
+def test_the_config_file_beats_the_built_in_default_and_the_parameters_show_what_runs(
+    start_identifier: Any, tmp_path: Path
+) -> None:
+    cfg = _config(tmp_path, "speed: 15\nbridge:\n  preset: 25m")
+    node = start_identifier("-p", f"config_file:={cfg}", "-p", "bridge.damping_ratio:=0.05")
+    assert node.cfg.scenario.speed == 15.0
+    assert node.get_parameter("speed").value == 15.0  # a float, as declared, from `15` in the file
+    assert node.get_parameter("bridge.preset").value == "25m"
+    assert node.get_parameter("bridge.span").value == node.cfg.scenario.bridge.span == 25.0  # the preset's
+    assert node.get_parameter("bridge.damping_ratio").value == 0.05
+    assert node.get_parameter("real_time_factor").value == 1.0  # the built-in default
+
+
+def test_parameter_overrides_and_a_params_file_count_as_given_at_start_up(
+    start_identifier: Any, tmp_path: Path
+) -> None:
+    from rclpy.parameter import Parameter
+
+    cfg = _config(tmp_path, "speed: 15.0\napproach: 30.0\nlowpass: 50.0")
+    ros_params = tmp_path / "ros_params.yaml"
+    ros_params.write_text("/**:\n  ros__parameters:\n    approach: 100.0\n")
+    node = start_identifier(
+        "--params-file",
+        str(ros_params),
+        overrides=[Parameter("config_file", value=str(cfg)), Parameter("speed", value=20.0)],
+    )
+    assert node.cfg.scenario.speed == 20.0  # parameter_overrides= (the demo's --set)
+    assert node.cfg.scenario.approach == 100.0  # --params-file (what a launch file passes)
+    assert node.cfg.lowpass == 50.0  # the config file, given nothing else
+
+
+def test_the_simulator_started_with_a_config_file_and_p_speed_20_runs_20(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    cfg = _config(tmp_path, "speed: 15.0\napproach: 5.0\nbridge:\n  n_elements: 10")
+    args = [
+        sys.executable, "-m", "vbi_sim_node.node", "--ros-args",
+        "-p", f"config_file:={cfg}", "-p", "speed:=20.0",
+        "-p", "subscribers:=0", "-p", "real_time_factor:=0.0", "-p", "exit_when_done:=true",
+    ]  # fmt: skip
+    res = subprocess.run(args, env={**os.environ, **ros_env}, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "crossing 1/1:" in res.stderr, res.stderr
+    assert ", 20 m/s" in res.stderr, res.stderr
+
+
+def test_time_stamps_from_nanoseconds_and_seconds_round_trip() -> None:
+    from vbi_ros.time import ns_from_time, seconds_from_time, time_from_ns, time_from_seconds
+
+    for ns in (0, 1, 999_999_999, 1_000_000_000, 1_000_000_000_123, -1):
+        t = time_from_ns(ns)
+        assert 0 <= t.nanosec < 1_000_000_000
+        assert ns_from_time(t) == ns
+    assert (time_from_ns(-1).sec, time_from_ns(-1).nanosec) == (-1, 999_999_999)
+    t = time_from_seconds(12.5)
+    assert (t.sec, t.nanosec) == (12, 500_000_000)
+    assert seconds_from_time(t) == 12.5
+    assert time_from_seconds(float("nan")) == time_from_seconds(float("inf")) == time_from_ns(0)
+
+
+def test_latched_topics_are_recorded_and_replayed_with_the_latched_profile() -> None:
+    from rclpy.qos import DurabilityPolicy
+
+    from vbi_ros.qos import LATCHED_QOS, SENSOR_QOS, profile_for
+
+    assert profile_for("/vbi/damping_estimate") is LATCHED_QOS
+    assert profile_for("/vbi/truth/damping") is LATCHED_QOS
+    assert profile_for("/vbi/axle_front/imu") is SENSOR_QOS
+    assert LATCHED_QOS.durability == DurabilityPolicy.TRANSIENT_LOCAL
