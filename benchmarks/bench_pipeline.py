@@ -52,7 +52,7 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
     bag = work / f"bag_rtf{rtf:g}"
     params = {**SETTINGS, "crossings": crossings}
     ident = spawn("vbi_identify_node.node", params, env, work / "ident.log")
-    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, env, work / "rec.log")
+    rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, env, work / "rec.log")
     t0 = time.monotonic()
     sim = spawn(
         "vbi_sim_node.node",

@@ -55,7 +55,7 @@ def main() -> None:
         bag = work / "bag"
         procs = {
             "identifier": spawn("vbi_identify_node.node", params, env, work / "ident.log"),
-            "recorder": spawn("vbi_bringup.recorder", {"bag": str(bag)}, env, work / "rec.log"),
+            "recorder": spawn("vbi_tools.recorder", {"bag": str(bag)}, env, work / "rec.log"),
         }
         t0 = time.monotonic()
         procs["sim"] = spawn(

@@ -50,7 +50,7 @@ def _stop_recorder_mid_stream(
 ) -> tuple[Path, int | None]:
     """Record a 3.9 s drive, stop the recorder 1.5 s into it with ``stop``; (bag, its exit code)."""
     bag = tmp_path / "bag"
-    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
+    rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     sim = None
     try:
         sim = spawn(
@@ -127,7 +127,7 @@ def test_identifier_killed_mid_crossing_and_restarted_rejects_the_partial_crossi
     2.5 s into the first, with the front axle 10 m onto the bridge, and restarted at once."""
     bag = tmp_path / "bag"
     slow = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0, "crossings": 3}
-    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
+    rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     first = spawn("vbi_identify_node.node", slow, ros_env, tmp_path / "ident1.log")
     sim = second = None
     try:
@@ -168,9 +168,9 @@ def test_live_identifier_rejects_damaged_crossings_and_goes_on(context: Any, tmp
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from vbi_bringup.player import PlayerNode
-    from vbi_bringup.recorder import RecorderNode
     from vbi_identify_node.node import IdentifyNode
+    from vbi_tools.player import PlayerNode
+    from vbi_tools.recorder import RecorderNode
 
     cfg = PipelineConfig.from_file(None, SETTINGS)
     good = drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)
@@ -302,8 +302,8 @@ def test_a_publisher_of_the_wrong_type_on_a_pipeline_topic_is_named(context: Any
     from rclpy.qos import QoSProfile
     from std_msgs.msg import Float64
 
-    from vbi_bringup.recorder import RecorderNode
     from vbi_identify_node.node import IdentifyNode
+    from vbi_tools.recorder import RecorderNode
 
     ident = IdentifyNode(context=context)
     rec = RecorderNode(context=context, parameter_overrides=[Parameter("bag", value=str(tmp_path / "bag"))])

@@ -13,7 +13,8 @@ from typing import Any
 
 import pytest
 
-LAUNCH_FILE = Path(__file__).parents[1] / "src" / "vbi_bringup" / "launch" / "pipeline.launch.py"
+BRINGUP = Path(__file__).parents[1] / "src" / "vbi_bringup"
+LAUNCH_FILE = BRINGUP / "launch" / "pipeline.launch.py"
 
 
 class _Recorded:
@@ -25,9 +26,10 @@ def _load_with_stubs(monkeypatch: pytest.MonkeyPatch) -> Any:
     mods = {
         "launch": {"LaunchDescription": _Recorded},
         "launch.actions": {"DeclareLaunchArgument": _Recorded},
-        "launch.substitutions": {"LaunchConfiguration": _Recorded},
+        "launch.substitutions": {"LaunchConfiguration": _Recorded, "PathJoinSubstitution": _Recorded},
         "launch_ros": {},
         "launch_ros.actions": {"Node": _Recorded},
+        "launch_ros.substitutions": {"FindPackageShare": _Recorded},
     }
     for name, attrs in mods.items():
         m = types.ModuleType(name)
@@ -52,7 +54,7 @@ def test_launch_file_starts_installed_nodes_with_parameters_they_declare(
     assert {(n.kwargs["package"], n.kwargs["executable"]) for n in nodes} == {
         ("vbi_sim_node", "vbi_sim_node"),
         ("vbi_identify_node", "vbi_identify_node"),
-        ("vbi_bringup", "vbi_recorder"),
+        ("vbi_tools", "vbi_recorder"),
     }
     scripts = {ep.name: ep for ep in importlib.metadata.entry_points(group="console_scripts")}
     for node in nodes:
@@ -75,3 +77,20 @@ def test_launch_file_starts_installed_nodes_with_parameters_they_declare(
             if hasattr(instance, "close"):
                 instance.close()
             instance.destroy_node()
+
+
+def test_the_launch_files_default_config_is_the_installed_default_parameter_file(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    desc = _load_with_stubs(monkeypatch)
+    (actions,) = desc.args
+    (config,) = [a for a in actions if a.args == ("config",)]
+    (parts,) = config.kwargs["default_value"].args
+    share, *rest = parts
+    assert share.args == ("vbi_bringup",)  # FindPackageShare("vbi_bringup")
+    assert (BRINGUP / Path(*rest)).is_file()
+    # installed as share/vbi_bringup/<rest> by setup.py
+    assert (
+        '(os.path.join("share", PACKAGE, "config"), glob("config/*.yaml"))'
+        in (BRINGUP / "setup.py").read_text()
+    )

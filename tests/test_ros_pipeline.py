@@ -42,9 +42,9 @@ def test_nodes_in_one_process_identify_every_crossing_and_record_everything(
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from vbi_bringup.recorder import RecorderNode
     from vbi_identify_node.node import IdentifyNode
     from vbi_sim_node.node import SimNode
+    from vbi_tools.recorder import RecorderNode
 
     bag = tmp_path / "bag"
     ident = IdentifyNode(context=context, parameter_overrides=_params({}))
@@ -93,7 +93,7 @@ def test_nodes_as_separate_processes_and_bag_replay_give_the_same_estimate(
     bag = tmp_path / "bag"
     one = {**SETTINGS, "crossings": 1}
     ident = spawn("vbi_identify_node.node", one, ros_env, tmp_path / "ident.log")
-    rec = spawn("vbi_bringup.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
+    rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     try:
         sim = spawn(
             "vbi_sim_node.node",
@@ -129,11 +129,11 @@ def test_bag_played_back_into_the_identifier_gives_the_offline_estimate(context:
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from vbi_bringup.player import PlayerNode
     from vbi_core import simulate_crossing
     from vbi_core.io.bag_writer import write_drive_bag
     from vbi_core.io.drive import drive_messages
     from vbi_identify_node.node import IdentifyNode
+    from vbi_tools.player import PlayerNode
 
     cfg = PipelineConfig.from_file(None, {**SETTINGS, "crossings": 1})
     write_drive_bag(

@@ -3,13 +3,14 @@
 <package format="3">
   <name>vbi_bringup</name>
   <version>0.1.0</version>
-  <description>Recorder, bag player, demo and launch file of the vbi pipeline</description>
+  <description>Bringup of the vbi pipeline: the launch file and the one-process demo</description>
   <maintainer email="dev@vbi.local">vbi developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>vbi_sim_node</exec_depend>
   <exec_depend>vbi_identify_node</exec_depend>
+  <exec_depend>vbi_tools</exec_depend>
   <exec_depend>vbi_interfaces</exec_depend>
   <exec_depend>vbi_core</exec_depend>
   <exec_depend>vbi_ros</exec_depend>

@@ -16,17 +16,17 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         (os.path.join("share", PACKAGE), ["package.xml"]),
         (os.path.join("share", PACKAGE, "launch"), glob("launch/*.launch.py")),
+        # a copy of vbi_core's built-in default (tests/test_ros_packages.py keeps them equal)
+        (os.path.join("share", PACKAGE, "config"), glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="vbi developers",
     maintainer_email="dev@vbi.local",
-    description="Recorder, bag player, demo and launch file of the vbi pipeline",
+    description="Bringup of the vbi pipeline: the launch file and the one-process demo",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "vbi_recorder = vbi_bringup.recorder:main",
-            "vbi_player = vbi_bringup.player:main",
             "vbi_demo = vbi_bringup.demo:main",
         ],
     },

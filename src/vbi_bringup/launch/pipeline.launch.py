@@ -1,20 +1,25 @@
 """Launch the pipeline with a full ROS 2 install: ros2 launch vbi_bringup pipeline.launch.py
 
-Arguments: config (ROS 2 parameter file, default: the built-in scenario), bag (directory).
+Arguments: config (ROS 2 parameter file, default: share/vbi_bringup/config/default_scenario.yaml,
+the built-in scenario), bag (directory).
 """
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackageShare
 
 
 def generate_launch_description() -> LaunchDescription:
     config = LaunchConfiguration("config")
     params = [{"config_file": config}]
+    default_config = PathJoinSubstitution(
+        [FindPackageShare("vbi_bringup"), "config", "default_scenario.yaml"]
+    )
     return LaunchDescription(
         [
-            DeclareLaunchArgument("config", default_value="", description="ROS 2 parameter file"),
+            DeclareLaunchArgument("config", default_value=default_config, description="ROS 2 parameter file"),
             DeclareLaunchArgument("bag", default_value="", description="bag directory to create"),
             Node(
                 package="vbi_identify_node",
@@ -23,7 +28,7 @@ def generate_launch_description() -> LaunchDescription:
                 output="screen",
             ),
             Node(
-                package="vbi_bringup",
+                package="vbi_tools",
                 executable="vbi_recorder",
                 parameters=[{"bag": LaunchConfiguration("bag")}],
                 output="screen",

@@ -1,1 +1,1 @@
-"""vbi_bringup: see the package's node modules."""
+"""vbi_bringup: the pipeline put together: the launch file and the one-process demo (vbi_demo)."""

@@ -50,8 +50,7 @@ def run(argv: list[str] | None = None) -> int:
     from vbi_identify_node.node import IdentifyNode
     from vbi_ros.entry import STARTUP_ERRORS, localhost_by_default, startup_failed
     from vbi_sim_node.node import SimNode
-
-    from .recorder import RecorderNode, default_bag_path
+    from vbi_tools.recorder import RecorderNode, default_bag_path
 
     localhost_by_default()
     rclpy.init()
