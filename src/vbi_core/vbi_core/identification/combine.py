@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -25,6 +26,8 @@ class CombinedEstimate:
     mean, std : float
         Mean and sample standard deviation of the accepted estimates [-].
     n_used, n_low_confidence, n_rejected : int
+    interval : tuple of float
+        90 % interval of the combined damping ratio [-] (NaN where not computed).
     """
 
     damping: float
@@ -35,6 +38,7 @@ class CombinedEstimate:
     n_low_confidence: int
     n_rejected: int
     estimates: tuple[float, ...] = field(default=())
+    interval: tuple[float, float] = (math.nan, math.nan)
 
 
 def combine_estimates(estimates: Sequence[DampingEstimate]) -> CombinedEstimate:

@@ -13,7 +13,7 @@ vehicle and bridge; nothing from the simulator's internal truth.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..models.bridge import Bridge
 from ..models.vehicle_model import VehicleModel
+from .calibration_result import VehicleCalibration
 from .inversion import ProfileInversion
 from .objectives import Objective, make_objective
 from .options import IdentificationOptions
@@ -60,6 +61,15 @@ class DampingEstimate:
         Mean speed of the record [m/s].
     enter_time, exit_time : float
         Front axle entering and rear axle leaving the bridge [s].
+    std : float
+        Standard error of the refined estimate [-] (NaN where not computed).
+    interval : tuple of float
+        90 % interval of the damping ratio ``(low, high)`` [-] (NaN where not computed).
+    noise : tuple of float
+        Accelerometer noise standard deviation estimated from the record, front and rear
+        [m/s²] (NaN where not computed).
+    calibration : VehicleCalibration
+        What the approach-road calibration found (``status="off"`` when not run).
     """
 
     damping: float
@@ -74,6 +84,10 @@ class DampingEstimate:
     speed: float
     enter_time: float
     exit_time: float
+    std: float = math.nan
+    interval: tuple[float, float] = (math.nan, math.nan)
+    noise: tuple[float, float] = (math.nan, math.nan)
+    calibration: VehicleCalibration = field(default_factory=VehicleCalibration)
 
     @classmethod
     def rejected(
@@ -111,6 +125,10 @@ class DampingEstimate:
             "speed": self.speed,
             "enter_time": self.enter_time,
             "exit_time": self.exit_time,
+            "std": self.std,
+            "interval": list(self.interval),
+            "noise": list(self.noise),
+            "calibration": self.calibration.to_dict(),
         }
 
 
