@@ -44,3 +44,42 @@ def test_static_deflection_under_equal_road_lift_is_rigid_body_translation() -> 
 def test_zero_body_mass_is_rejected_with_its_name() -> None:
     with pytest.raises(ValueError, match=r"vehicle\.body_mass must be in \[10, 1e\+06\] kg"):
         HalfCar(body_mass=0.0)
+
+
+def test_axle_loads_give_body_mass_and_centre_of_gravity_by_static_balance() -> None:
+    from vbi_core import Scenario
+
+    # paper 2.1 inverted: the Table 1 vehicle's printed loads give back its mass and D1, D2
+    car = HalfCar.from_axle_loads(61778.0, 114730.0, wheelbase=3.0, gravity=9.806)
+    assert car.body_mass == pytest.approx(18000.0, rel=1e-4)
+    assert (car.d1, car.d2) == pytest.approx((1.95, 1.05), rel=1e-4)
+    # from a config file: the loads come back as the static axle loads, the rest stays
+    sc = Scenario.from_dict(
+        {
+            "vehicle.front_axle_load": 50e3,
+            "vehicle.rear_axle_load": 90e3,
+            "vehicle.wheelbase": 4.2,
+            "vehicle.k1": 1.5e6,
+        }
+    )
+    assert isinstance(sc.vehicle, HalfCar)
+    assert sc.vehicle.static_axle_loads(sc.gravity) == pytest.approx((50e3, 90e3), rel=1e-12)
+    assert (sc.vehicle.wheelbase, sc.vehicle.k1, sc.vehicle.k2) == pytest.approx((4.2, 1.5e6, 5e6))
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"vehicle.front_axle_load": 5e4}, r"go together \(both > 0 N\)"),
+        (
+            {"vehicle.front_axle_load": 5e4, "vehicle.rear_axle_load": 5e4, "vehicle.d1": 2.0},
+            r"give one or the other",
+        ),
+        ({"vehicle.front_axle_load": -1.0}, r"vehicle\.front_axle_load must be in \[0, 1e\+07\] N"),
+    ],
+)
+def test_inconsistent_axle_loads_are_refused_with_the_reason(params: dict[str, float], message: str) -> None:
+    from vbi_core import ConfigError, Scenario
+
+    with pytest.raises(ConfigError, match=message):
+        Scenario.from_dict(params)

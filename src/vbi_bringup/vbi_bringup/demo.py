@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import yaml
+from vbi_core.config.files import parse_yaml
 
 
 def _overrides(args: argparse.Namespace) -> list[Any]:
@@ -29,7 +29,7 @@ def _overrides(args: argparse.Namespace) -> list[Any]:
         out.append(Parameter("real_time_factor", value=float(args.rtf)))
     for item in args.set:
         key, _, raw = item.partition("=")
-        out.append(Parameter(key, value=yaml.safe_load(raw)))
+        out.append(Parameter(key, value=parse_yaml(raw)))
     return out
 
 

@@ -16,9 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from .config.files import default_config_path, flatten_parameters, load_parameters
+from .config.files import default_config_path, flatten_parameters, load_parameters, parse_yaml
 from .config.scenario import ROAD_KINDS, Scenario
 from .errors import ConfigError, VbiError
 from .identification import IdentificationOptions, error_surface, identify_damping
@@ -40,7 +39,7 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise ConfigError(f"--set expects KEY=VALUE (got {item!r})")
-        out[key.strip()] = yaml.safe_load(raw)
+        out[key.strip()] = parse_yaml(raw)
     return out
 
 

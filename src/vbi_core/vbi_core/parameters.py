@@ -181,6 +181,28 @@ _TABLE: tuple[Parameter, ...] = (
     _p("vehicle.k2", "rear axle stiffness (tyre and suspension)", "N/m", minimum=1e3, maximum=1e9),
     _p("vehicle.c1", "front suspension damping", "N s/m", minimum=1.0, maximum=1e8),
     _p("vehicle.c2", "rear suspension damping", "N s/m", minimum=1.0, maximum=1e8),
+    _p(
+        "vehicle.front_axle_load",
+        "weighed static load on the front axle; with the rear one it sets body_mass, "
+        "d1 and d2 (0 = not given)",
+        "N",
+        minimum=0.0,
+        maximum=1e7,
+    ),
+    _p(
+        "vehicle.rear_axle_load",
+        "weighed static load on the rear axle (0 = not given)",
+        "N",
+        minimum=0.0,
+        maximum=1e7,
+    ),
+    _p(
+        "vehicle.wheelbase",
+        "axle spacing d1 + d2 with the axle loads (0 = the preset's)",
+        "m",
+        minimum=0.0,
+        maximum=40.0,
+    ),
     # the road
     _p("road.kind", "road profile", kind="str", choices=("iso8608", "smooth", "file")),
     _p("road.road_class", "ISO 8608 road class, A-H", kind="str"),

@@ -1,6 +1,6 @@
 """Configuration files in the ROS 2 parameter-file format, shared by the nodes and the CLI.
 
-Parsed with :func:`yaml.safe_load`, which executes nothing::
+Parsed with a :class:`yaml.SafeLoader` (nothing is executed; ``1e6`` is a float as in YAML 1.2)::
 
     /**:
       ros__parameters:
@@ -13,6 +13,7 @@ Nested mappings and dotted keys (``bridge.damping_ratio``) are equivalent.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -22,7 +23,24 @@ import yaml
 
 from ..errors import ConfigError
 
-__all__ = ["default_config_path", "flatten_parameters", "load_parameters", "read_yaml"]
+__all__ = ["default_config_path", "flatten_parameters", "load_parameters", "parse_yaml", "read_yaml"]
+
+
+class _Loader(yaml.SafeLoader):
+    """:class:`yaml.SafeLoader` that also reads ``1e6`` and ``3.4e10`` as floats, as YAML 1.2 and
+    ROS 2's own parameter-file parser do (YAML 1.1 wants ``1.0e+6``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str) -> Any:
+    """Parse YAML text safely (nothing is executed; exponent floats as in YAML 1.2)."""
+    return yaml.load(text, Loader=_Loader)
 
 
 def default_config_path() -> Path:
@@ -46,7 +64,7 @@ def read_yaml(path: str | Path, what: str) -> Any:
     """Parse a YAML file with :func:`yaml.safe_load` (executes nothing); clear errors naming ``what``."""
     p = Path(path)
     try:
-        return yaml.safe_load(p.read_text())
+        return parse_yaml(p.read_text())
     except OSError as err:
         raise ConfigError(f"cannot read {what} {str(p)!r}: {err.strerror}") from err
     except yaml.YAMLError as err:

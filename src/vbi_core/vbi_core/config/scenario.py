@@ -270,7 +270,7 @@ class Scenario:
             else:
                 raise ConfigError(f"unknown parameter {key!r}")
         bridge = _build(Bridge, "bridge", groups["bridge"], presets=BRIDGE_PRESETS, default="15m")
-        vehicle = _build_vehicle(groups["vehicle"])
+        vehicle = _build_vehicle(groups["vehicle"], gravity=groups[""].get("gravity", STANDARD_GRAVITY))
         road = _build(RoadSpec, "road", groups["road"])
         top = groups[""]
         allowed = {f.name for f in dataclasses.fields(cls)} - {"bridge", "vehicle", "road"}
@@ -302,16 +302,44 @@ def vehicle_model_name(vehicle: VehicleModel) -> str:
     raise ConfigError(f"vehicle model {type(vehicle).__name__} is not registered (register_vehicle_model)")
 
 
-def _build_vehicle(values: dict[str, Any]) -> VehicleModel:
-    """``vehicle.model`` (registry name) and ``vehicle.preset`` give the base, the rest override."""
+def _build_vehicle(values: dict[str, Any], *, gravity: float) -> VehicleModel:
+    """``vehicle.model`` (registry name) and ``vehicle.preset`` give the base, the rest override;
+    weighed axle loads (``vehicle.front_axle_load``, ``vehicle.rear_axle_load``, optional
+    ``vehicle.wheelbase``) set the half-car's body mass and centre of gravity."""
     values = dict(values)
+    loads = [check(f"vehicle.{k}", values.pop(k, 0.0)) for k in ("front_axle_load", "rear_axle_load")]
+    wheelbase = check("vehicle.wheelbase", values.pop("wheelbase", 0.0))
     model = values.pop("model", "half_car")
     if model not in VEHICLE_MODELS:
         raise ConfigError(
             f"vehicle.model must be one of {', '.join(map(repr, VEHICLE_MODELS))} (got {model!r})"
         )
     entry = VEHICLE_MODELS[model]
-    return _build(entry.cls, "vehicle", values, presets=entry.presets, default=entry.default_preset)
+    vehicle = _build(entry.cls, "vehicle", values, presets=entry.presets, default=entry.default_preset)
+    if not any(loads) and not wheelbase:
+        return vehicle
+    if model != "half_car" or not all(loads):
+        raise ConfigError(
+            "vehicle.front_axle_load and vehicle.rear_axle_load go together (both > 0 N), with the "
+            f"half_car model (got {loads[0]:g} N and {loads[1]:g} N, model {model!r})"
+        )
+    given = sorted({"body_mass", "d1", "d2"} & set(values))
+    if given:
+        raise ConfigError(
+            f"vehicle.{', vehicle.'.join(given)} and the axle loads both set the body mass and centre of "
+            "gravity: give one or the other"
+        )
+    assert isinstance(vehicle, HalfCar)
+    others = {f.name: getattr(vehicle, f.name) for f in dataclasses.fields(vehicle)}
+    for k in ("body_mass", "d1", "d2"):
+        others.pop(k)
+    return HalfCar.from_axle_loads(
+        float(loads[0]),  # type: ignore[arg-type]
+        float(loads[1]),  # type: ignore[arg-type]
+        wheelbase=float(wheelbase) or vehicle.wheelbase,  # type: ignore[arg-type]
+        gravity=float(gravity),
+        **others,
+    )
 
 
 def _build(

@@ -67,6 +67,33 @@ class HalfCar:
         return cls()
 
     @classmethod
+    def from_axle_loads(
+        cls,
+        front: float,
+        rear: float,
+        *,
+        wheelbase: float,
+        gravity: float = STANDARD_GRAVITY,
+        **fields: float,
+    ) -> HalfCar:
+        """The half-car whose body mass and centre of gravity follow from weighed axle loads.
+
+        ``m_s = (P1 + P2)/g``, ``D1 = L P2/(P1 + P2)``, ``D2 = L P1/(P1 + P2)`` (the static
+        balance of paper section 2.1 inverted), with ``L`` the wheelbase [m]; ``fields`` set the
+        other parameters (``pitch_inertia``, ``k1`` ...).
+
+        Examples
+        --------
+        >>> car = HalfCar.from_axle_loads(61778.0, 114730.0, wheelbase=3.0)
+        >>> round(car.body_mass), round(car.d1, 3)
+        (18000, 1.95)
+        """
+        total = positive("front + rear axle load", front + rear)
+        return cls(
+            body_mass=total / gravity, d1=wheelbase * rear / total, d2=wheelbase * front / total, **fields
+        )
+
+    @classmethod
     def frequency_matched(cls) -> HalfCar:
         """The vehicle of paper section 4.8 (4.61 Hz pitch, 5.66 Hz bounce)."""
         return cls(k1=7.96e6, k2=1.48e7)

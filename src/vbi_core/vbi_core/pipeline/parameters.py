@@ -36,6 +36,7 @@ def parameter_specs() -> list[ParameterSpec]:
     cfg = PipelineConfig.from_file(None)
     flat: dict[str, object] = {"config_file": ""}
     flat.update(flatten_parameters(cfg.scenario.to_dict()))
+    flat.update({"vehicle.front_axle_load": 0.0, "vehicle.rear_axle_load": 0.0, "vehicle.wheelbase": 0.0})
     flat["bridge.preset"] = "15m"
     flat["vehicle.preset"] = VEHICLE_MODELS[str(flat["vehicle.model"])].default_preset
     for key in PIPELINE_KEYS:
