@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from corpus.bags import BAD_DRIVES, corpus_bag, shifted, write_bag
+from corpus.bags import BAD_DRIVES, ODD_DRIVES, corpus_bag, odd_bag, shifted, write_bag
 
 from vbi_core import ConfigError, DataError, simulate_crossing
 from vbi_core.cli import main as vbi
@@ -82,6 +82,23 @@ def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified
     assert good.complete
     assert good_est.status == "ok"
     assert good_est.damping_refined == pytest.approx(0.03, abs=3e-4)
+
+
+@pytest.mark.parametrize("case", sorted(ODD_DRIVES))
+def test_odd_but_valid_data_are_identified(
+    case: str, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages
+) -> None:
+    """Issue 14: an inverted sensor, data in g, a frame id changing length, a second publisher
+    in the approach, a clock restart, a stop before the bridge: every crossing is identified,
+    and what was corrected is said in the reason."""
+    bag, n = odd_bag(tmp_path / case, case, drive, cfg)
+    results = identify_bag(bag, cfg)
+    assert [e.status for _, e in results] == ["ok"] * n, [c.problems for c, _ in results]
+    for _, est in results:
+        assert est.damping_refined == pytest.approx(0.03, abs=3e-4)
+    assert ODD_DRIVES[case][1] in results[0][1].reason
+    if not ODD_DRIVES[case][1]:
+        assert results[0][1].reason == ""
 
 
 def _truncated(tmp_path: Path, drive: DriveMessages, storage: str) -> tuple[Path, PipelineConfig]:
@@ -175,8 +192,7 @@ def test_imu_without_odometry_is_buffered_for_ten_seconds_only(
         asm.add_imu(0, sf + k * 3_000_000_000, af)
         asm.add_imu(1, sf + k * 3_000_000_000, af)
         assert asm.poll() == []
-    held = sum(a.size for a in asm._front.stamps) + sum(a.size for a in asm._rear.stamps)
-    assert held <= 2 * 10.0 * cfg.scenario.sampling_rate + 2
+    assert asm.held() <= 2 * 10.0 * cfg.scenario.sampling_rate + 2
     assert asm.discarded > 0
 
 
@@ -197,10 +213,7 @@ def test_fifty_crossings_keep_the_assembler_buffers_bounded(
             sel = (st >= sf[a]) & (st <= sf[min(a + 4095, sf.size - 1)])
             asm.add_odometry(st[sel] + off, x[sel], v[sel])
             n_ok += sum(c.complete for c in asm.poll())
-            held = sum(s.size for s in asm._front.stamps) + sum(
-                p.stamps.stamps[0].size for p in asm._passes if p.stamps.stamps
-            )
-            peak = max(peak, held)
+            peak = max(peak, asm.held() // 2)
     n_ok += sum(c.complete for c in asm.finish())
     assert n_ok == 50
     # never more than about one crossing's samples held, whatever the number of crossings

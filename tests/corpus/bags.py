@@ -138,6 +138,45 @@ def malformed_imu_messages(d: DriveMessages, cfg: PipelineConfig) -> DriveMessag
     return dataclasses.replace(d, front=front)
 
 
+def imu_at_8250_hz(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """The Imu (and odometry) clock runs 8250/8192 times too fast: data at 8250 Hz."""
+    return _restamped(d, lambda s: np.round(s * (8192.0 / 8250.0)).astype(np.int64))
+
+
+def odometry_stamps_swapped(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """Two odometry messages on the bridge with their stamps swapped (x still increasing)."""
+    st, x, v = decode_odometry(d.odom)
+    i = int(np.argmax(x > cfg.bridge_start + 5.0))
+    st[i], st[i + 1] = st[i + 1], st[i]
+    odom = [encode_odometry(int(t), float(xx), float(vv)) for t, xx, vv in zip(st, x, v, strict=True)]
+    return dataclasses.replace(d, odom=odom)
+
+
+def gravity_removed(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """z ≈ 0 at rest: the sensor driver already removed gravity (not REP 145)."""
+    return _imu(_imu(d, 0, lambda s, z: z.__isub__(G)), 1, lambda s, z: z.__isub__(G))
+
+
+def opposite_direction(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """The odometry counts down (from 50 m beyond the end): the drive goes the other way."""
+    return _odom(d, lambda st, x: x.__setitem__(slice(None), x[-1] + 50.0 - x))
+
+
+def odometry_noise(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """±0.2 m of uniform noise on every odometry position."""
+    rng = np.random.default_rng(3)
+    return _odom(d, lambda st, x: x.__iadd__(rng.uniform(-0.2, 0.2, x.size)))
+
+
+def sample_dropped_on_both_axles(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """The same sample lost on both axles: the axles still line up, one sample is missing."""
+    i = _on_bridge(d, cfg)
+    front: list[Any] = list(d.front)
+    rear: list[Any] = list(d.rear)
+    front[i] = rear[i] = None
+    return dataclasses.replace(d, front=front, rear=rear)
+
+
 #: case → (damage, text the first crossing's rejection must contain)
 BAD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], DriveMessages], str]] = {
     "nan_values": (nan_values, "3 non-finite front-axle acceleration value(s)"),
@@ -148,11 +187,38 @@ BAD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], DriveMessa
     "out_of_order_stamps": (out_of_order_stamps, "out-of-order stamps"),
     "misaligned_axles": (misaligned_axles, "axle streams do not line up"),
     "rear_stream_missing": (rear_stream_missing_on_the_bridge, "rear axle: 6635 samples, expected 11387"),
-    "zero_speed": (zero_speed_on_the_bridge, "odometry does not increase (zero or negative speed)"),
-    "negative_speed": (negative_speed_on_the_bridge, "odometry does not increase (zero or negative speed)"),
+    "zero_speed": (zero_speed_on_the_bridge, "odometry x stands still at 19 step(s) (zero speed)"),
+    "negative_speed": (negative_speed_on_the_bridge, "odometry x goes backwards by 0.5 m (negative speed)"),
     "ends_on_the_bridge": (ends_on_the_bridge, "ended before the rear axle left the bridge"),
     "malformed_imu_message": (malformed_imu_messages, "1 front-axle sample(s) missing"),
+    # issue 14
+    "imu_faster_than_configured": (
+        imu_at_8250_hz,
+        "front-axle Imu stamps show 8250 Hz but sampling_rate is 8192 Hz",
+    ),
+    "odometry_stamps_swapped": (
+        odometry_stamps_swapped,
+        "odometry stamps out of order or repeated at 1 message(s)",
+    ),
+    "gravity_removed": (gravity_removed, "gravity already removed?"),
+    "opposite_direction": (opposite_direction, "a drive in the opposite direction?"),
+    "odometry_noise": (odometry_noise, "odometry x is noisy: it goes backwards at"),
+    "sample_dropped_on_both_axles": (
+        sample_dropped_on_both_axles,
+        "1 front-axle sample(s) missing in 1 gap(s)",
+    ),
 }
+
+
+def _restamped(d: DriveMessages, stamps: Callable[[np.ndarray], np.ndarray]) -> DriveMessages:
+    """The drive with every stamp (messages and log times) mapped by ``stamps``."""
+    out = _imu(
+        _imu(d, 0, lambda s, z: s.__setitem__(slice(None), stamps(s))),
+        1,
+        lambda s, z: s.__setitem__(slice(None), stamps(s)),
+    )
+    out = _odom(out, lambda st, x: st.__setitem__(slice(None), stamps(st)))
+    return dataclasses.replace(out, stamps_ns=stamps(d.stamps_ns))
 
 
 def shifted(d: DriveMessages, offset_ns: int) -> DriveMessages:
@@ -187,10 +253,109 @@ def write_bag(path: Path, drives: list[DriveMessages], cfg: PipelineConfig) -> P
         for i in range(d.stamps_ns.size):
             s = int(d.stamps_ns[i])
             for name, msgs in zip(names[:2], (d.front, d.rear), strict=True):
-                if msgs[i] is not None:
-                    rec.write(cfg.topic(name), s, msgs[i])
+                at: Any = msgs[i]  # a message, None (never recorded) or a list (several publishers)
+                for m in at if isinstance(at, list) else [at]:
+                    if m is not None:
+                        rec.write(cfg.topic(name), s, m)
             while j < d.odom_index.size and d.odom_index[j] <= i:
                 rec.write(cfg.topic("odom"), s, d.odom[j])
                 j += 1
     rec.close()
     return path
+
+
+# ------------------------------------------------------------------ odd but valid data (issue 14)
+def inverted_sensors(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """Both sensors mounted upside down: z ≈ −g at rest."""
+    return [_imu(_imu(d, 0, lambda s, z: z.__imul__(-1.0)), 1, lambda s, z: z.__imul__(-1.0))]
+
+
+def data_in_g(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """Specific force written in g instead of m/s² (z ≈ 1 at rest)."""
+    return [_imu(_imu(d, 0, lambda s, z: z.__itruediv__(G)), 1, lambda s, z: z.__itruediv__(G))]
+
+
+def frame_id_changes_length(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """The front frame id becomes ``axle_front1`` on the bridge: another length, the same CDR size."""
+    i = _on_bridge(d, cfg)
+    stamps, acc = decode_imu(d.front[i:])
+    return [dataclasses.replace(d, front=[*d.front[:i], *encode_imu(stamps, acc[:, 2], "axle_front1")])]
+
+
+def rogue_publisher_before_the_bridge(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """A second publisher (frame id ``rogue``, same CDR size) on the front topic in the approach."""
+    stamps, acc = decode_imu(d.front[:2000:10])
+    rogue = encode_imu(stamps + 1000, acc[:, 2], "rogue")
+    front: list[Any] = list(d.front)
+    for k, m in enumerate(rogue):  # interleaved with the real messages (written at the same log time)
+        front[10 * k] = [front[10 * k], m]
+    return [dataclasses.replace(d, front=front)]
+
+
+def same_clock_twice(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """A second drive with the same clock (the simulator restarted while recording): the header
+    stamps start again from 0, the bag's log times go on."""
+    later = dataclasses.replace(d, stamps_ns=d.stamps_ns + int(d.stamps_ns[-1]) + 1_000_000_000)
+    return [d, later]
+
+
+def stop_before_the_entrance(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """A 3 s stop 0.4 s of driving before the entrance (the analysed window is intact)."""
+    st, x, v = decode_odometry(d.odom)
+    j = int(np.argmax(x >= cfg.bridge_start - 0.4 * cfg.scenario.speed))  # odometry index of the stop
+    i = int(d.odom_index[j])  # sample index
+    fs = cfg.scenario.sampling_rate
+    n_stop = round(3.0 * fs)
+    pause_ns = round(n_stop * 1e9 / fs)
+    _, a_f = decode_imu(d.front)
+    _, a_r = decode_imu(d.rear)
+    stamps = np.r_[
+        d.stamps_ns[:i],
+        d.stamps_ns[i] + np.round(np.arange(n_stop) * 1e9 / fs).astype(np.int64),
+        d.stamps_ns[i:] + pause_ns,
+    ]
+    zf = np.r_[a_f[:i, 2], np.full(n_stop, G), a_f[i:, 2]]
+    zr = np.r_[a_r[:i, 2], np.full(n_stop, G), a_r[i:, 2]]
+    stop_idx = np.arange(i, i + n_stop, round(fs / 100))
+    odom_index = np.r_[d.odom_index[:j], stop_idx, d.odom_index[j:] + n_stop]
+    odom_st = np.r_[st[:j], stamps[stop_idx], st[j:] + pause_ns]
+    odom_x = np.r_[x[:j], np.full(stop_idx.size, x[j]), x[j:]]
+    odom_v = np.r_[v[:j], np.zeros(stop_idx.size), v[j:]]
+    odom = [
+        encode_odometry(int(t), float(xx), float(vv))
+        for t, xx, vv in zip(odom_st, odom_x, odom_v, strict=True)
+    ]
+    mid = d.midspan[:1] * odom_index.size
+    return [
+        DriveMessages(
+            stamps,
+            encode_imu(stamps, zf, "axle_front"),
+            encode_imu(stamps, zr, "axle_rear"),
+            odom_index,
+            odom,
+            mid,
+            d.true_damping,
+        )
+    ]
+
+
+#: case → (the drives to record, text the first estimate's reason must contain); each crossing
+#: must be identified (``ok``, ξ = 3 %), and an intact drive follows
+ODD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], list[DriveMessages]], str]] = {
+    "inverted_sensors": (inverted_sensors, "(−g: sensor upside down?); its sign was corrected"),
+    "data_in_g": (data_in_g, "(data in g, not m/s²?); converted to m/s² with g = 9.806"),
+    "frame_id_changes_length": (frame_id_changes_length, ""),
+    "rogue_publisher_before_the_bridge": (rogue_publisher_before_the_bridge, ""),
+    "same_clock_twice": (same_clock_twice, ""),
+    "stop_before_the_entrance": (stop_before_the_entrance, ""),
+}
+
+
+def odd_bag(path: Path, case: str, good: DriveMessages, cfg: PipelineConfig) -> tuple[Path, int]:
+    """A bag with the odd drive(s) then an intact one; returns it and the number of crossings."""
+    drives = ODD_DRIVES[case][0](good, cfg)
+    end = max(int(d.stamps_ns[-1]) for d in drives)
+    second = shifted(good, end - int(good.stamps_ns[0]) + 1_000_000_000)
+    # the intact drive is recorded after the others (log times), its clock going on
+    write_bag(path, [*drives, second], cfg)
+    return path, len(drives) + 1

@@ -13,6 +13,7 @@ Nested mappings and dotted keys (``bridge.damping_ratio``) are equivalent.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -22,7 +23,7 @@ import yaml
 
 from ..errors import ConfigError
 
-__all__ = ["default_config_path", "flatten_parameters", "load_parameters", "read_yaml"]
+__all__ = ["default_config_path", "flatten_parameters", "load_parameters", "parse_yaml", "read_yaml"]
 
 
 def default_config_path() -> Path:
@@ -42,15 +43,74 @@ def flatten_parameters(params: Mapping[str, Any], prefix: str = "") -> dict[str,
     return out
 
 
+class _Loader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` reading numbers as ROS 2 does: ``1e7`` and ``1.5e6`` are floats
+    (YAML 1.1 wants a dot and a signed exponent, and would read them as strings); quoted
+    scalars stay strings."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+#: Largest YAML document accepted: nodes after expanding aliases, and nesting depth. A
+#: parameter file has a few dozen nodes; a 10-line alias bomb expands to billions.
+MAX_NODES = 100_000
+MAX_DEPTH = 64
+
+
+def _check_size(root: yaml.Node, what: str) -> None:
+    count = 0
+    stack: list[tuple[yaml.Node, int]] = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > MAX_NODES:
+            raise ConfigError(f"{what} expands to more than {MAX_NODES} YAML nodes (an alias bomb?)")
+        if depth > MAX_DEPTH:
+            raise ConfigError(f"{what} is nested more than {MAX_DEPTH} levels deep")
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((child, depth + 1) for child in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            for key, val in node.value:
+                stack.extend(((key, depth + 1), (val, depth + 1)))
+
+
+def parse_yaml(text: str, what: str) -> Any:
+    """Parse YAML text safely (executes nothing; bounded size and depth; ``1e7`` is a float).
+
+    Raises
+    ------
+    ConfigError
+        Not valid YAML, nested too deeply, or too large once aliases are expanded.
+    """
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_size(node, what)
+        return loader.construct_document(node)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{what} is not valid YAML: {err}") from err
+    except RecursionError as err:
+        raise ConfigError(f"{what} is nested too deeply to read") from err
+    finally:
+        loader.dispose()
+
+
 def read_yaml(path: str | Path, what: str) -> Any:
-    """Parse a YAML file with :func:`yaml.safe_load` (executes nothing); clear errors naming ``what``."""
+    """Parse a YAML file with :func:`parse_yaml` (executes nothing); clear errors naming ``what``."""
     p = Path(path)
     try:
-        return yaml.safe_load(p.read_text())
+        text = p.read_bytes().decode("utf-8")
     except OSError as err:
         raise ConfigError(f"cannot read {what} {str(p)!r}: {err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{what} {str(p)!r} is not valid YAML: {err}") from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{what} {str(p)!r} is not UTF-8 text ({err.reason} at byte {err.start})") from err
+    return parse_yaml(text, f"{what} {str(p)!r}")
 
 
 def load_parameters(path: str | Path, node: str | None = None) -> dict[str, Any]:

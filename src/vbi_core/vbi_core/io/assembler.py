@@ -11,7 +11,7 @@ no usable odometry is emitted with its problems listed, never as if complete.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,9 +19,13 @@ from numpy.typing import NDArray
 from .._validate import non_negative, positive
 from ..errors import DataError
 from ..identification.record import AxleRecord
+from .checks import odometry_problems, sample_problems, specific_force
 from .messages import decode_imu_lenient, decode_odometry_lenient
+from .streams import RESTART_NS, Pass, Stream
 
 __all__ = ["AssembledCrossing", "CrossingAssembler"]
+
+TOO_CLOSE = "odometry of this pass starts too close to (or on) the bridge"
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +44,8 @@ class AssembledCrossing:
         First and last sample time [ns].
     samples : int
         Front-axle samples received in the window.
+    notes : tuple of str
+        What was corrected in the data (e.g. an inverted sensor), for the estimate's reason.
     """
 
     index: int
@@ -48,53 +54,11 @@ class AssembledCrossing:
     start_ns: int
     end_ns: int
     samples: int
+    notes: tuple[str, ...] = ()
 
     @property
     def complete(self) -> bool:
         return self.record is not None and not self.problems
-
-
-@dataclass
-class _Stream:
-    stamps: list[NDArray[np.int64]] = field(default_factory=list)
-    values: list[NDArray[np.float64]] = field(default_factory=list)
-
-    def add(self, stamps: NDArray[np.int64], values: NDArray[np.float64]) -> None:
-        if stamps.size:
-            self.stamps.append(np.asarray(stamps, dtype=np.int64))
-            self.values.append(np.asarray(values, dtype=np.float64))
-
-    def take(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-        if not self.stamps:
-            return np.empty(0, dtype=np.int64), np.empty(0)
-        s = np.concatenate(self.stamps)
-        v = np.concatenate(self.values)
-        self.stamps, self.values = [s], [v]
-        return s, v
-
-    def drop_before(self, t_ns: int) -> None:
-        s, v = self.take()
-        keep = s >= t_ns
-        self.stamps, self.values = ([s[keep]], [v[keep]]) if keep.any() else ([], [])
-
-
-@dataclass
-class _Pass:
-    stamps: _Stream = field(default_factory=_Stream)
-    closed: bool = False  # a newer pass has begun
-    done: bool = False  # its crossing was emitted
-    last_x: float = -np.inf
-
-    def add(self, t: NDArray[np.int64], x: NDArray[np.float64]) -> None:
-        if t.size:
-            self.stamps.add(t, x)
-            self.last_x = float(x[-1])
-
-    def arrays(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-        return self.stamps.take()
-
-    def drop_before(self, t_ns: int) -> None:
-        self.stamps.drop_before(t_ns)
 
 
 class CrossingAssembler:
@@ -111,7 +75,8 @@ class CrossingAssembler:
     sampling_rate : float
         Nominal Imu rate [Hz].
     gravity : float
-        Subtracted from the Imu z specific force [m/s²].
+        Subtracted from the Imu z specific force [m/s²] (REP 145: +g at rest); an inverted
+        sensor or data in g are recognised, corrected and noted (:mod:`~vbi_core.io.checks`).
     pre_roll : float
         Seconds kept before the front axle enters [s].
     post : float
@@ -147,10 +112,11 @@ class CrossingAssembler:
         self.max_acceleration = positive("max_acceleration", max_acceleration)
         #: Imu samples discarded because no odometry placed them (bounded buffers).
         self.discarded = 0
-        self._front = _Stream()
-        self._rear = _Stream()
+        self._front = Stream()
+        self._rear = Stream()
         # passes: odometry of each pass (x restarts at every pass); the last is the open one
-        self._passes: list[_Pass] = [_Pass()]
+        self._passes: list[Pass] = [Pass()]
+        self._odom_last: int | None = None
         self._count = 0
         self.pending: list[AssembledCrossing] = []
 
@@ -161,14 +127,16 @@ class CrossingAssembler:
             raise DataError(f"axle must be 0 (front) or 1 (rear), got {axle!r}")
         acc = np.asarray(acceleration, dtype=float)
         az = acc[:, 2] if acc.ndim == 2 else acc
-        (self._front if axle == 0 else self._rear).add(np.asarray(stamps_ns), az - self.gravity)
+        (self._front if axle == 0 else self._rear).add(np.asarray(stamps_ns), az)
 
     def add_odometry(
         self, stamps_ns: NDArray[np.int64], x: NDArray[np.float64], speed: NDArray[np.float64]
     ) -> None:
         """Odometry: stamps [ns], front-axle road distance [m], speed [m/s].
 
-        A drop of the distance by more than 1 m starts a new pass.
+        A drop of the distance by more than 1 m starts a new pass; a stamp more than
+        :data:`RESTART_NS` behind the last one (the clock restarted) starts a new pass of a new
+        epoch, which only takes Imu samples of the matching epoch.
         """
         st = np.asarray(stamps_ns, dtype=np.int64)
         xs = np.asarray(x, dtype=float)
@@ -176,12 +144,16 @@ class CrossingAssembler:
         for i in range(xs.size):
             cur = self._passes[-1]
             last = xs[i - 1] if i > start else cur.last_x
-            if xs[i] < last - 1.0:
+            last_t = int(st[i - 1]) if i > 0 else self._odom_last
+            restart = last_t is not None and int(st[i]) < last_t - RESTART_NS
+            if restart or xs[i] < last - 1.0:
                 cur.add(st[start:i], xs[start:i])
                 cur.closed = True
-                self._passes.append(_Pass())
+                self._passes.append(Pass(epoch=cur.epoch + int(restart)))
                 start = i
         self._passes[-1].add(st[start:], xs[start:])
+        if st.size:
+            self._odom_last = int(st[-1])
 
     def add_serialized(self, front: Sequence[bytes], rear: Sequence[bytes], odometry: Sequence[bytes]) -> int:
         """Serialised Imu (front, rear) and Odometry messages, decoded in batches and added.
@@ -200,6 +172,10 @@ class CrossingAssembler:
             bad += n_bad
             self.add_odometry(st, x, v)
         return bad
+
+    def held(self) -> int:
+        """Samples held in the buffers (Imu of both axles and odometry): bounded at all times."""
+        return self._front.held() + self._rear.held() + sum(p.stamps.held() for p in self._passes)
 
     # ------------------------------------------------------------------ cutting
     def poll(self) -> list[AssembledCrossing]:
@@ -220,59 +196,94 @@ class CrossingAssembler:
         close_x = self.bridge_start + self.span + self.wheelbase + self.post
         while self._passes:
             p = self._passes[0]
+            for stream in (self._front, self._rear):  # Imu of an older drive's clock is never used
+                stream.chunks = [c for c in stream.chunks if c[0] >= p.epoch]
             t, x = p.arrays()
-            if p.done or t.size < 2 or x[-1] < close_x:
+            reached = not p.done and t.size >= 2 and bool(np.any(x >= close_x))
+            if not reached:
                 if p.closed or (final and p is self._passes[-1]):
                     if not p.done and t.size and x.max() >= enter_x:
-                        self._problem(t, "the pass ended before the rear axle left the bridge")
+                        self._problem(t, self._unfinished(x))
                     self._passes.pop(0)
                     if not self._passes:
-                        self._passes.append(_Pass())
+                        self._passes.append(Pass(epoch=p.epoch))
                         return
                     continue
-                if not p.done and t.size:
-                    self._trim(t, x)
-                elif not t.size and len(self._passes) == 1:
+                if t.size:
+                    self._trim(p, t, x)
+                elif len(self._passes) == 1:
                     self._trim_without_odometry()
                 return
             k = int(np.argmax(x >= close_x))
-            speed = float(x[k] - x[0]) / max(float(t[k] - t[0]) * 1e-9, 1e-9)
-            if x[0] > enter_x - self.pre_roll * speed:
-                self._problem(t, "odometry of this pass starts too close to (or on) the bridge")
+            below = np.flatnonzero(x[:k] < enter_x)
+            if not below.size:
+                self._problem(
+                    t, self._unfinished(x, "odometry of this pass starts too close to (or on) the bridge")
+                )
                 p.done = True
                 continue
-            t_enter = float(np.interp(enter_x, x[: k + 1], t[: k + 1]))
-            t_close = float(np.interp(close_x, x[: k + 1], t[: k + 1]))
-            fs, fv = self._front.take()
-            rs, rv = self._rear.take()
-            lagging = (not fs.size or fs[-1] < t_close) or (not rs.size or rs[-1] < t_close)
-            # wait for the Imu streams to catch up with the odometry, but not for ever: samples
-            # that have not come `imu_timeout` seconds of odometry later are missing
-            if lagging and not final and t[-1] < t_close + self.imu_timeout * 1e9:
+            e = int(below[-1])  # the last time the front axle passed the entrance before closing
+            t_enter = t[e] + (enter_x - x[e]) / (x[e + 1] - x[e]) * float(t[e + 1] - t[e])
+            t_close = t[k - 1] + (close_x - x[k - 1]) / (x[k] - x[k - 1]) * float(t[k] - t[k - 1])
+            t0 = t_enter - self.pre_roll * 1e9
+            before = np.flatnonzero(t[: e + 1] <= t0)
+            if not before.size:
+                self._problem(t, TOO_CLOSE)
+                p.done = True
+                continue
+            j = int(before[-1])  # the analysed window's odometry: j..k
+            fs, fv = self._front.take(p.epoch)
+            rs, rv = self._rear.take(p.epoch)
+            if not final and self._waiting(p, t, t_close, fs, rs):
                 return
-            self._emit(t_enter - self.pre_roll * 1e9, t_close, (t[: k + 1], x[: k + 1]), (fs, fv), (rs, rv))
+            self._emit(t0, t_close, (t[j : k + 1], x[j : k + 1]), (fs, fv), (rs, rv))
             p.done = True
-            self._front.drop_before(int(t_close))
-            self._rear.drop_before(int(t_close))
+            self._front.drop_before(int(t_close), p.epoch)
+            self._rear.drop_before(int(t_close), p.epoch)
 
-    def _trim(self, t: NDArray[np.int64], x: NDArray[np.float64]) -> None:
-        """Far before the bridge only the last seconds of samples are kept (bounded memory)."""
-        if x[-1] < self.bridge_start - 1.0 and len(self._passes) == 1:
+    def _waiting(
+        self, p: Pass, t: NDArray[np.int64], t_close: float, fs: NDArray[np.int64], rs: NDArray[np.int64]
+    ) -> bool:
+        """Wait for Imu samples lagging behind the odometry, but not for ever: samples that have
+        not come ``imu_timeout`` seconds of odometry later (or after their clock restarted) are
+        missing."""
+        lagging = any(
+            stream.epoch <= p.epoch and (not s.size or s[-1] < t_close)
+            for stream, s in ((self._front, fs), (self._rear, rs))
+        )
+        if not lagging:
+            return False
+        if p is self._passes[-1]:
+            return bool(t[-1] < t_close + self.imu_timeout * 1e9)
+        later = sum(float(np.ptp(q.arrays()[0])) for q in self._passes[1:] if q.arrays()[0].size)
+        return later < self.imu_timeout * 1e9
+
+    def _unfinished(self, x: NDArray[np.float64], reason: str = "") -> str:
+        dx = np.diff(x)
+        if dx.size >= 2 and np.median(dx) < 0:
+            return (
+                f"odometry x decreases (from {x[0]:.4g} to {x[-1]:.4g} m): a drive in the opposite "
+                "direction? x must increase towards the bridge"
+            )
+        return reason or "the pass ended before the rear axle left the bridge"
+
+    def _trim(self, p: Pass, t: NDArray[np.int64], x: NDArray[np.float64]) -> None:
+        """Bounded memory on the open pass: far before the bridge, and once its crossing is
+        emitted (driving on), only the last seconds of samples are kept."""
+        if p.done or (x[-1] < self.bridge_start - 1.0 and len(self._passes) == 1):
             keep_from = int(t[-1] - (self.pre_roll + 1.0) * 1e9)
-            self._front.drop_before(keep_from)
-            self._rear.drop_before(keep_from)
-            self._passes[0].drop_before(int(t[-1] - 2e9))
+            self._front.drop_before(keep_from, p.epoch)
+            self._rear.drop_before(keep_from, p.epoch)
+            p.drop_before(int(t[-1] - 2e9))
 
     def _trim_without_odometry(self, keep_s: float = 10.0) -> None:
         """Imu arriving without any odometry: keep the last ``keep_s`` seconds only."""
-        fs, _ = self._front.take()
-        rs, _ = self._rear.take()
-        latest = max(int(fs[-1]) if fs.size else 0, int(rs[-1]) if rs.size else 0)
-        cut = int(latest - keep_s * 1e9)
-        n_before = fs.size + rs.size
-        self._front.drop_before(cut)
-        self._rear.drop_before(cut)
-        self.discarded += n_before - sum(a.size for a in (*self._front.stamps, *self._rear.stamps))
+        n_before = self._front.held() + self._rear.held()
+        for stream in (self._front, self._rear):
+            s, _ = stream.take(stream.epoch)
+            if s.size:
+                stream.drop_before(int(s[-1] - keep_s * 1e9), stream.epoch)
+        self.discarded += n_before - (self._front.held() + self._rear.held())
 
     def problem(self, reason: str) -> AssembledCrossing:
         """A crossing that could not be read at all (e.g. the rest of a damaged bag)."""
@@ -292,33 +303,30 @@ class CrossingAssembler:
         rear: tuple[NDArray[np.int64], NDArray[np.float64]],
     ) -> None:
         problems: list[str] = []
-        fs, fv = front
-        rs, rv = rear
+        notes: list[str] = []
+        fs, fz = front
+        rs, rz = rear
         fsel = (fs >= t0) & (fs <= t1)
         rsel = (rs >= t0) & (rs <= t1)
-        fs, fv, rs, rv = fs[fsel], fv[fsel], rs[rsel], rv[rsel]
+        fs, fz, rs, rz = fs[fsel], fz[fsel], rs[rsel], rz[rsel]
         order_f, order_r = np.argsort(fs, kind="stable"), np.argsort(rs, kind="stable")
         if np.any(order_f != np.arange(fs.size)) or np.any(order_r != np.arange(rs.size)):
             problems.append("out-of-order stamps")
-            fs, fv, rs, rv = fs[order_f], fv[order_f], rs[order_r], rv[order_r]
+            fs, fz, rs, rz = fs[order_f], fz[order_f], rs[order_r], rz[order_r]
         dup = int(np.sum(np.diff(fs) == 0) + np.sum(np.diff(rs) == 0))
         if dup:
             problems.append(f"{dup} duplicate stamp(s)")
         expected = round((t1 - t0) * 1e-9 * self.fs)
-        dt = 1e9 / self.fs
         for name, s in (("front", fs), ("rear", rs)):
-            if s.size < 2:
-                problems.append(f"no {name}-axle samples in the crossing")
-                continue
-            gaps = np.diff(s) > 1.5 * dt
-            if gaps.any():
-                missing = int(np.sum(np.round(np.diff(s)[gaps] / dt) - 1))
-                problems.append(f"{missing} {name}-axle sample(s) missing in {int(gaps.sum())} gap(s)")
-            if s.size < expected - 1:
-                problems.append(f"{name} axle: {s.size} samples, expected {expected}")
+            problems += sample_problems(name, s, self.fs, expected)
         if fs.size != rs.size or (fs.size and np.any(fs != rs)):
             problems.append(f"axle streams do not line up ({fs.size} front, {rs.size} rear samples)")
-        for name, v in (("front", fv), ("rear", rv)):
+        values = []
+        for name, z in (("front", fz), ("rear", rz)):
+            v, note, problem = specific_force(name, z, self.gravity)
+            values.append(v)
+            notes += [note] if note else []
+            problems += [problem] if problem else []
             bad = int(np.count_nonzero(~np.isfinite(v)))
             if bad:
                 problems.append(f"{bad} non-finite {name}-axle acceleration value(s) (NaN or inf)")
@@ -331,20 +339,18 @@ class CrossingAssembler:
                 )
         record = None
         ot, ox = odom
+        problems += odometry_problems(ot, ox)
         if not problems:
-            if np.any(np.diff(ox) <= 0):
-                problems.append("odometry does not increase (zero or negative speed)")
-            else:
-                pos = np.interp(fs.astype(float), ot.astype(float), ox) - self.bridge_start
-                try:
-                    record = AxleRecord(
-                        acceleration=np.stack([fv, rv], axis=1),
-                        position=pos,
-                        sampling_rate=self.fs,
-                        t0=float(fs[0]) * 1e-9,
-                    )
-                except DataError as err:
-                    problems.append(str(err))
+            pos = np.interp(fs.astype(float), ot.astype(float), ox) - self.bridge_start
+            try:
+                record = AxleRecord(
+                    acceleration=np.stack(values, axis=1),
+                    position=pos,
+                    sampling_rate=self.fs,
+                    t0=float(fs[0]) * 1e-9,
+                )
+            except DataError as err:
+                problems.append(str(err))
         self.pending.append(
             AssembledCrossing(
                 index=self._count,
@@ -353,6 +359,7 @@ class CrossingAssembler:
                 start_ns=int(fs[0]) if fs.size else int(t0),
                 end_ns=int(fs[-1]) if fs.size else int(t1),
                 samples=int(fs.size),
+                notes=tuple(notes),
             )
         )
         self._count += 1

@@ -119,7 +119,8 @@ def encode_imu(
     buf[:, 4:8] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
     buf[:, 8:12] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
     _, acc = _imu_offsets(len(frame_id))
-    buf[:, acc + 16 : acc + 24] = np.asarray(specific_force_z, dtype="<f8").view(np.uint8).reshape(n, 8)
+    z = np.ascontiguousarray(specific_force_z, dtype="<f8")
+    buf[:, acc + 16 : acc + 24] = z.view(np.uint8).reshape(n, 8)
     return [row.tobytes() for row in buf]
 
 
@@ -147,16 +148,19 @@ def decode_imu(
         if size < 28 or np.any(raw[:, 1] != 1):
             raise DataError(f"not a little-endian CDR sensor_msgs/Imu ({size} bytes)")
         frame_len = raw[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64) - 1
-        if np.any(frame_len != frame_len[0]):
-            raise DataError("Imu messages of one size with different frame ids")
-        _, off = _imu_offsets(int(frame_len[0]))
-        if off + 24 + 72 != size:
-            raise DataError(f"not a sensor_msgs/Imu: {size} bytes, expected {off + 96}")
-        sec = raw[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
-        nsec = raw[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
         ii = np.array(idx)
-        stamps[ii] = sec * 1_000_000_000 + nsec
-        acc[ii] = raw[:, off : off + 24].copy().view("<f8")
+        # frame ids of different lengths can pad to the same size (axle_front, axle_front1):
+        # each length has its own layout
+        for n_frame in np.unique(frame_len):
+            sel = frame_len == n_frame
+            _, off = _imu_offsets(int(n_frame))
+            if off + 24 + 72 != size:
+                raise DataError(f"not a sensor_msgs/Imu: {size} bytes, expected {off + 96}")
+            rows = raw[sel]
+            sec = rows[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+            nsec = rows[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+            stamps[ii[sel]] = sec * 1_000_000_000 + nsec
+            acc[ii[sel]] = rows[:, off : off + 24].copy().view("<f8")
     if check_finite and not np.all(np.isfinite(acc)):
         raise DataError(f"{int(np.count_nonzero(~np.isfinite(acc)))} non-finite acceleration value(s)")
     return stamps, acc

@@ -6,6 +6,7 @@ estimate of the same data are computed by the same code.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from ..errors import VbiError
@@ -32,9 +33,12 @@ def identify_crossing(crossing: AssembledCrossing, cfg: PipelineConfig) -> Dampi
         return rejected("; ".join(crossing.problems) or "no data", crossing)
     sc = cfg.scenario
     try:
-        return identify_damping(crossing.record, sc.vehicle, sc.bridge, options=cfg.identification_options())
+        est = identify_damping(crossing.record, sc.vehicle, sc.bridge, options=cfg.identification_options())
     except VbiError as err:
-        return rejected(str(err), crossing)
+        return rejected("; ".join([*crossing.notes, str(err)]), crossing)
+    if crossing.notes:  # what was corrected in the data is said with the estimate
+        est = dataclasses.replace(est, reason="; ".join(filter(None, [*crossing.notes, est.reason])))
+    return est
 
 
 def identify_bag(path: str | Path, cfg: PipelineConfig) -> list[tuple[AssembledCrossing, DampingEstimate]]:
