@@ -26,7 +26,7 @@ CONFIGS = sorted((Path(__file__).parent / "corpus" / "configs").glob("*.yaml"))
 
 
 def _expected(path: Path) -> str:
-    first = path.read_text().splitlines()[0]
+    first = path.read_bytes().decode("utf-8", "replace").splitlines()[0]
     assert first.startswith("# expect: "), f"{path.name} must start with '# expect: <text>'"
     return first.removeprefix("# expect: ")
 

@@ -22,6 +22,8 @@ Nested mappings and dotted keys (``bridge.damping_ratio``) are equivalent.
 from __future__ import annotations
 
 import dataclasses
+import os
+import resource
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -202,6 +204,42 @@ class Scenario:
     def minimum_sampling_rate(self) -> float:
         """10 × the highest frequency content: road ``v n_max`` and bridge mode 2 [Hz]."""
         return 10.0 * max(self.speed * self.road.n_max, self.bridge.analytical_frequency(2))
+
+    @property
+    def simulation_bytes(self) -> float:
+        """Memory a simulation of this drive needs, estimated [bytes]: about 45 bytes per beam
+        degree of freedom and sample plus 0.5 kB per sample (measured peak, tracemalloc)."""
+        n_dof = 2 * (self.bridge.n_elements + 1)
+        return self.duration * self.sampling_rate * (512.0 + 64.0 * n_dof)
+
+    def check_simulation_size(self, limit: float | None = None) -> None:
+        """Refuse, before allocating, a drive whose simulation would not fit in memory.
+
+        ``limit`` [bytes] defaults to half the physical memory (4 GB if unknown), or 80 % of the
+        process's address-space limit (``ulimit -v``) when that is lower.
+
+        Raises
+        ------
+        ConfigError
+            With the estimate and what to change.
+        """
+        if limit is None:
+            try:
+                limit = 0.5 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+            except (OSError, ValueError, AttributeError):  # pragma: no cover - not Linux
+                limit = 4e9
+            soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+            if soft != resource.RLIM_INFINITY:
+                limit = min(limit, 0.8 * soft)
+        need = self.simulation_bytes
+        if need > limit:
+            n = self.duration * self.sampling_rate
+            raise ConfigError(
+                f"the simulation needs about {need / 1e9:.3g} GB ({n:.3g} samples: {self.duration:.4g} s "
+                f"at {self.sampling_rate:g} Hz, {2 * (self.bridge.n_elements + 1)} beam DOF), more than "
+                f"the {limit / 1e9:.3g} GB allowed: shorten approach or run_out, raise speed or lower "
+                "sampling_rate"
+            )
 
     @property
     def duration(self) -> float:

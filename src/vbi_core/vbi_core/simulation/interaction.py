@@ -187,8 +187,11 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
     ------
     ConvergenceError
         If the coupling has not converged within ``scenario.max_iterations``.
+    ConfigError
+        If the simulation would not fit in memory (:meth:`Scenario.check_simulation_size`).
     """
     sc = scenario
+    sc.check_simulation_size()
     veh, bridge = sc.vehicle, sc.bridge
     dt = 1.0 / sc.sampling_rate
     wb, span, v = veh.wheelbase, bridge.span, sc.speed
