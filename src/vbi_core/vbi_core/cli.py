@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -16,9 +17,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from .config.files import default_config_path, flatten_parameters, load_parameters
+from .config.files import default_config_path, flatten_parameters, load_parameters, parse_yaml
 from .config.scenario import Scenario
 from .errors import ConfigError, VbiError
 from .identification import IdentificationOptions, error_surface, identify_damping
@@ -38,7 +38,7 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise ConfigError(f"--set expects KEY=VALUE (got {item!r})")
-        out[key.strip()] = yaml.safe_load(raw)
+        out[key.strip()] = parse_yaml(raw, f"--set {item!r}")
     return out
 
 
@@ -113,8 +113,23 @@ def _identify_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     p.add_argument(
         "--stiffness", type=float, nargs=3, metavar=("MIN", "MAX", "STEP"), default=[0.9, 1.1, 0.01]
     )
-    p.add_argument("--pre-roll", type=float, default=0.25, help="seconds analysed before the bridge")
+    p.add_argument("--pre-roll", type=float, help="seconds analysed before the bridge (default 0.25)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+
+
+def _json(doc: Any) -> str:
+    """JSON text with NaN and infinities as ``null`` (``json.dumps`` writes ``NaN``, not JSON)."""
+
+    def clean(v: Any) -> Any:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(doc), allow_nan=False)
 
 
 def _grid(values: Sequence[float], name: str) -> tuple[float, ...]:
@@ -128,15 +143,29 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
     from .pipeline.config import PipelineConfig
     from .pipeline.offline import identify_bag
 
+    if args.known_ic:
+        raise ConfigError("--known-ic needs the true initial state, which a bag does not hold (only .npz)")
+    if args.search:
+        raise ConfigError("--search is not available for bags: identify a crossing .npz with it")
     cfg = PipelineConfig.from_file(args.config)
     if args.lowpass is not None:
         cfg = dataclasses.replace(cfg, lowpass=args.lowpass)
+    if args.pre_roll is not None:
+        cfg = dataclasses.replace(cfg, pre_roll=args.pre_roll)
+    if args.elements is not None:
+        bridge = dataclasses.replace(cfg.scenario.bridge, n_elements=args.elements)
+        cfg = dataclasses.replace(cfg, scenario=cfg.scenario.replace(bridge=bridge))
+    opts = cfg.identification_options()
+    if args.grid is not None:
+        opts = dataclasses.replace(opts, grid=_grid(args.grid, "--grid"))
+    if args.no_refine:
+        opts = dataclasses.replace(opts, refine=False)
     t0 = time.perf_counter()
-    results = identify_bag(args.file, cfg)
+    results = identify_bag(args.file, cfg, opts)
     elapsed = time.perf_counter() - t0
     if args.json:
         print(
-            json.dumps(
+            _json(
                 {
                     "bag": str(args.file),
                     "crossings": [
@@ -184,7 +213,8 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     if args.grid is not None:
         kw["grid"] = _grid(args.grid, "--grid")
     opts = IdentificationOptions(**kw)
-    record, state0 = AxleRecord.from_crossing(crossing, pre_roll=args.pre_roll)
+    pre_roll = 0.25 if args.pre_roll is None else args.pre_roll
+    record, state0 = AxleRecord.from_crossing(crossing, pre_roll=pre_roll)
     ic = state0 if args.known_ic else None
     t0 = time.perf_counter()
     est = identify_damping(record, sc.vehicle, bridge, initial_state=ic, options=opts)
@@ -214,7 +244,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
                 "stiffness_grid": surface.stiffness_grid.tolist(),
                 "error": surface.error.tolist(),
             }
-        print(json.dumps(doc))
+        print(_json(doc))
         return 0
     print(
         f"crossing    {args.file} ({record.n_samples} samples, {record.sampling_rate:g} Hz, "
@@ -237,15 +267,28 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_out(out: Path) -> None:
+    """Refuse, before simulating, an output that cannot be written."""
+    if out.is_dir():
+        raise ConfigError(f"--out {str(out)!r} is a directory; give a file name (e.g. crossing.npz)")
+    if not out.parent.is_dir():
+        raise ConfigError(f"--out {str(out)!r}: directory {str(out.parent)!r} does not exist")
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     sc = scenario_from_args(args)
+    _check_out(args.out)
+    sc.check_simulation_size()
     t0 = time.perf_counter()
     crossing = simulate_crossing(sc)
     elapsed = time.perf_counter() - t0
-    path = crossing.save(args.out)
+    try:
+        path = crossing.save(args.out)
+    except OSError as err:
+        raise ConfigError(f"cannot write --out {str(args.out)!r}: {err.strerror}") from err
     if args.json:
         print(
-            json.dumps(
+            _json(
                 {
                     "path": str(path),
                     "samples": int(crossing.time.size),

@@ -5,8 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
+from ..errors import ConfigError
 from ..parameters import check
 from .drive import DriveMessages
 from .messages import TOPICS, topic_name, typestore
@@ -36,8 +37,17 @@ class BagRecorder:
         check("storage", storage)
         plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
         self.path = Path(path)
+        if self.path.exists():
+            raise ConfigError(f"bag {str(self.path)!r} already exists: give a new directory")
+        if not self.path.parent.is_dir():
+            raise ConfigError(
+                f"cannot create bag {str(self.path)!r}: {str(self.path.parent)!r} is not a directory"
+            )
         self._writer = Writer(self.path, version=9, storage_plugin=plugin)
-        self._writer.open()
+        try:
+            self._writer.open()
+        except (WriterError, OSError) as err:
+            raise ConfigError(f"cannot create bag {str(self.path)!r}: {err}") from err
         self._conns: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
 

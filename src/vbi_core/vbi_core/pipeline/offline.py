@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..errors import VbiError
 from ..identification.estimate import DampingEstimate, identify_damping
+from ..identification.options import IdentificationOptions
 from ..io.assembler import AssembledCrossing
 from ..io.bag_reader import read_bag_crossings
 from .config import PipelineConfig
@@ -27,13 +28,19 @@ def rejected(reason: str, crossing: AssembledCrossing | None = None) -> DampingE
     )
 
 
-def identify_crossing(crossing: AssembledCrossing, cfg: PipelineConfig) -> DampingEstimate:
-    """Identify one assembled crossing; incomplete or unusable data give a ``rejected`` estimate."""
+def identify_crossing(
+    crossing: AssembledCrossing, cfg: PipelineConfig, options: IdentificationOptions | None = None
+) -> DampingEstimate:
+    """Identify one assembled crossing; incomplete or unusable data give a ``rejected`` estimate.
+
+    ``options`` default to :meth:`PipelineConfig.identification_options`.
+    """
     if not crossing.complete or crossing.record is None:
         return rejected("; ".join(crossing.problems) or "no data", crossing)
     sc = cfg.scenario
+    opts = cfg.identification_options() if options is None else options
     try:
-        est = identify_damping(crossing.record, sc.vehicle, sc.bridge, options=cfg.identification_options())
+        est = identify_damping(crossing.record, sc.vehicle, sc.bridge, options=opts)
     except VbiError as err:
         return rejected("; ".join([*crossing.notes, str(err)]), crossing)
     if crossing.notes:  # what was corrected in the data is said with the estimate
@@ -41,7 +48,9 @@ def identify_crossing(crossing: AssembledCrossing, cfg: PipelineConfig) -> Dampi
     return est
 
 
-def identify_bag(path: str | Path, cfg: PipelineConfig) -> list[tuple[AssembledCrossing, DampingEstimate]]:
-    """Identify every crossing of a bag offline (no ROS graph)."""
+def identify_bag(
+    path: str | Path, cfg: PipelineConfig, options: IdentificationOptions | None = None
+) -> list[tuple[AssembledCrossing, DampingEstimate]]:
+    """Identify every crossing of a bag offline (no ROS graph), with ``options`` if given."""
     crossings = read_bag_crossings(path, namespace=cfg.namespace, assembler=cfg.assembler())
-    return [(c, identify_crossing(c, cfg)) for c in crossings]
+    return [(c, identify_crossing(c, cfg, options)) for c in crossings]

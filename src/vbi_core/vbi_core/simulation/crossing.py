@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -122,8 +123,8 @@ def load_crossing(path: str | Path) -> Crossing:
         with np.load(p, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             arrays = {k: data[k] for k in data.files if k != "meta"}
-    except (OSError, KeyError, ValueError) as err:
-        raise DataError(f"{p}: not a vbi crossing file ({err})") from err
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        raise DataError(f"{p}: not a vbi crossing file ({err or type(err).__name__})") from err
     if meta.get("format") != "vbi-crossing-1":
         raise DataError(f"{p}: unknown crossing format {meta.get('format')!r}")
     return Crossing(
