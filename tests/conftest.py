@@ -35,7 +35,8 @@ def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
 @pytest.fixture
 def context(ros_env: dict[str, str]) -> Iterator[Any]:
     """An rclpy context of the test's own graph."""
-    rclpy = pytest.importorskip("rclpy")
+    import rclpy  # a hard dependency: fail, never skip (issue 14 item 16)
+
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx)
     yield ctx

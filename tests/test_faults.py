@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import rclpy  # a hard dependency: a broken install fails here, never skips
 from corpus.bags import dropped_samples, nan_values, shifted, write_bag
 from rosutil import reap, spawn, wait_for_line
 
@@ -20,8 +21,6 @@ from vbi_core import simulate_crossing
 from vbi_core.io.drive import drive_messages
 from vbi_core.io.messages import decode_imu, typestore
 from vbi_core.pipeline.config import PipelineConfig
-
-rclpy = pytest.importorskip("rclpy")
 
 SETTINGS: dict[str, Any] = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0}
 DT_NS = 1e9 / 8192

@@ -10,13 +10,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+import rclpy  # a hard dependency: a broken install fails here, never skips  # noqa: F401
 from rosutil import reap, spawn
 
 from vbi_core.io.messages import decode_imu, typestore
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_bag
-
-rclpy = pytest.importorskip("rclpy")
 
 SETTINGS = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0, "crossings": 2}
 
