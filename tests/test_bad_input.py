@@ -74,10 +74,11 @@ def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified
     results = identify_bag(bag, cfg)
     assert len(results) == 2, [c.problems for c, _ in results]
     (bad, bad_est), (good, good_est) = results
+    assert bad_est.status == "rejected"  # the rejection itself, then its reason
+    assert not bad.complete
+    assert np.isnan(bad_est.damping)
     reason = "; ".join(bad.problems)
     assert BAD_DRIVES[case][1] in reason
-    assert bad_est.status == "rejected"
-    assert np.isnan(bad_est.damping)
     assert BAD_DRIVES[case][1] in bad_est.reason
     assert good.complete
     assert good_est.status == "ok"

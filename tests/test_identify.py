@@ -23,6 +23,7 @@ from vbi_core import (
 )
 from vbi_core.cli import main
 from vbi_core.identification import DampingEstimate, ProfileInversion
+from vbi_core.identification.profiles import estimated_profiles
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +71,47 @@ def test_estimate_is_the_true_damping_on_noise_free_data(span: str, speed: float
     assert est.damping == pytest.approx(damping, abs=1e-9)
     assert est.damping_refined == pytest.approx(damping, abs=2e-5)  # measured ≤ 0.4 % of ξ
     assert est.error[np.argmin(est.error)] < 1e-3 * est.error.max()
+
+
+@pytest.mark.parametrize("fine", [False, True], ids=["same-model", "finer-discretisation"])
+def test_off_grid_damping_is_found_by_the_refinement(fine: bool) -> None:
+    """ξ = 2.34 % lies between the grid points 2.3 % and 2.4 %: only the refinement finds it
+    (measured 0.023400 on both data; the grid value is 0.4e-3 off)."""
+    sc = Scenario(bridge=Bridge.preset("25m", damping_ratio=0.0234), speed=20.0, approach=10.0)
+    data = sc
+    if fine:
+        data = sc.replace(
+            bridge=Bridge.preset("25m", damping_ratio=0.0234, n_elements=40), sampling_rate=16384.0
+        )
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(data), decimate=2 if fine else 1)
+    est = identify_damping(rec, sc.vehicle, sc.bridge)
+    assert est.status == "ok"
+    assert est.damping == pytest.approx(0.023)
+    assert est.damping_refined == pytest.approx(0.0234, abs=2e-5)
+
+
+def test_profile_estimates_match_the_road_at_the_true_damping_only() -> None:
+    """Paper Fig. 8, r = w_v − w_b: at the true damping each wheel's estimate is the simulated
+    road under it and the two agree at the same road position; at a wrong damping they do not
+    (measured 1.6e-7 m at the truth, ≥ 3e-5 m at 1 % and 5 %; |w_b| ≈ 1.4 mm)."""
+    sc = Scenario(bridge=Bridge.preset("25m", damping_ratio=0.0234), speed=20.0, approach=10.0)
+    cr = simulate_crossing(sc)
+    rec, state0 = AxleRecord.from_crossing(cr)
+    start = cr.enter_index - round(0.25 * cr.sampling_rate)
+    road = cr.profile[start : start + rec.n_samples]
+    for xi in (0.0234, 0.01, 0.05):
+        pe = estimated_profiles(rec, sc.vehicle, sc.bridge, xi, initial_state=state0)
+        on = (pe.position[:, 1] >= 0) & (pe.position[:, 0] <= sc.bridge.span)  # both on the bridge
+        to_truth = np.abs(pe.profile[on] - road[on]).max()
+        rear_at_front = np.interp(pe.position[on, 0], pe.position[:, 1], pe.profile[:, 1])
+        between = np.abs(pe.profile[on, 0] - rear_at_front).max()
+        if xi == 0.0234:
+            assert to_truth < 1e-6
+            assert between < 1e-6
+        else:
+            assert to_truth > 1e-5
+            assert between > 2e-5
+        np.testing.assert_allclose(pe.profile, pe.wheel_displacement - pe.bridge_displacement)
 
 
 def test_estimate_holds_on_data_from_a_finer_discretisation() -> None:
@@ -193,6 +235,12 @@ def test_combining_speeds_reduces_the_spread_of_noisy_estimates() -> None:
         )
     comb = combine_estimates(ests)
     assert comb.n_used == 5
+    xi = np.array([e.damping_refined for e in ests])
+    # the median and the robust spread of these estimates, not their mean or the first one
+    assert comb.damping == float(np.median(xi))
+    assert comb.spread == pytest.approx(1.4826 * np.median(np.abs(xi - np.median(xi))), rel=1e-12)
+    # the median is closer to the truth than the typical single crossing
+    assert abs(comb.damping - 0.03) <= np.median(np.abs(xi - 0.03))
     assert comb.damping == pytest.approx(0.03, abs=0.003)
 
 

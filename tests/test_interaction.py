@@ -21,7 +21,11 @@ from vbi_core.simulation.interaction import ModalBeamSolver, VehicleSolver
 
 @pytest.mark.parametrize("damping", [1e-9, 0.05])
 @pytest.mark.parametrize("speed", [20.0, 60.0])
-def test_moving_constant_force_matches_frybas_series_within_1_percent(damping: float, speed: float) -> None:
+def test_moving_constant_force_matches_frybas_series_within_0_01_percent(
+    damping: float, speed: float
+) -> None:
+    """Measured ≤ 0.004 % of the peak; a 10 % error of the damping (0.39 % of the peak at 20 m/s)
+    would show at this tolerance."""
     bridge = Bridge.preset("25m", damping_ratio=damping)
     fs = 8192.0
     t = np.arange(int(bridge.span / speed * fs) + 2) / fs
@@ -32,7 +36,12 @@ def test_moving_constant_force_matches_frybas_series_within_1_percent(damping: f
     _, _, mid = solver.solve(np.where(on, force, 0.0)[:, None])
     ref = moving_force_deflection(bridge, force, speed, np.clip(t - 1 / fs, 0, None), bridge.span / 2)
     peak = np.abs(ref[on]).max()
-    assert np.abs(-mid[on] - ref[on]).max() < 0.01 * peak
+    tol = 1e-4 * peak
+    assert np.abs(-mid[on] - ref[on]).max() < tol
+    if damping > 0.01:  # the check can see a 10 % damping error
+        off = Bridge.preset("25m", damping_ratio=1.1 * damping)
+        ref_off = moving_force_deflection(off, force, speed, np.clip(t - 1 / fs, 0, None), bridge.span / 2)
+        assert np.abs(-mid[on] - ref_off[on]).max() > 10 * tol
 
 
 def test_slow_crossing_on_smooth_road_follows_the_static_influence_line() -> None:

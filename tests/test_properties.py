@@ -143,6 +143,7 @@ def test_identification_entry_rejects_malformed_records_with_its_own_errors(
     pos = np.linspace(-30.0, 40.0, n)
     if poison is not None and n:
         acc.flat[data.draw(st.integers(0, acc.size - 1))] = poison
+
     # ≤ 60 samples can never be a whole crossing: always an error of the package, saying what
     def identify() -> None:
         rec = AxleRecord(acceleration=acc, position=pos, sampling_rate=fs)

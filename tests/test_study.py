@@ -56,8 +56,9 @@ def test_every_paper_study_runs_on_a_reduced_grid_and_writes_table_figure_summar
                 assert m["damping"] == pytest.approx(3.0, abs=1e-9), st.name
                 assert m["stiffness_change"] == pytest.approx(0.0, abs=1e-9), st.name
         elif st.snrs == (0.0,):
-            # noise-free: within 5 % of the true damping (the paper's best cases are 1-2 %)
-            assert summary["spans"]["all"]["max"] < 5.0, st.name
+            # noise-free: within 0.5 % of the true damping (measured ≤ 0.4 %; the paper's best
+            # cases are 1-2 %)
+            assert summary["spans"]["all"]["max"] < 0.5, st.name
     report = render_report(tmp_path).read_text()
     for name in PAPER_STUDIES:
         assert f"## {name}:" in report
