@@ -84,7 +84,9 @@ def test_stiffening_bridge_converges_to_the_vehicle_on_the_road_alone(short_scen
     dt = 1 / sc.sampling_rate
     diffs = []
     for factor in (10.0, 100.0, 1000.0):
-        cr = simulate_crossing(sc.replace(bridge=Bridge.preset("15m", stiffness_factor=factor)))
+        # EJ × factor through J (stiffness_factor is limited to [0.01, 100] by the parameter table)
+        stiff = Bridge.preset("15m", second_moment=factor * Bridge.preset("15m").second_moment)
+        cr = simulate_crossing(sc.replace(bridge=stiff))
         x = np.stack([cr.position, cr.position - sc.vehicle.wheelbase], axis=1)
         prof = sc.road.build(cr.position[0] - 4.0, cr.position[-1] + 1.0)
         state = VehicleSolver(sc.vehicle, WilsonTheta(dt)).solve(prof(x), sc.speed * prof.slope(x))
