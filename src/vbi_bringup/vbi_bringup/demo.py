@@ -29,7 +29,7 @@ def _overrides(args: argparse.Namespace) -> list[Any]:
         out.append(Parameter("real_time_factor", value=float(args.rtf)))
     for item in args.set:
         key, _, raw = item.partition("=")
-        out.append(Parameter(key, value=parse_yaml(raw)))
+        out.append(Parameter(key, value=parse_yaml(raw, f"--set {item!r}")))
     return out
 
 

@@ -1,6 +1,6 @@
 """Configuration files in the ROS 2 parameter-file format, shared by the nodes and the CLI.
 
-Parsed with a :class:`yaml.SafeLoader` (nothing is executed; ``1e6`` is a float as in YAML 1.2)::
+Parsed with :func:`yaml.safe_load`, which executes nothing::
 
     /**:
       ros__parameters:
@@ -26,23 +26,6 @@ from ..errors import ConfigError
 __all__ = ["default_config_path", "flatten_parameters", "load_parameters", "parse_yaml", "read_yaml"]
 
 
-class _Loader(yaml.SafeLoader):
-    """:class:`yaml.SafeLoader` that also reads ``1e6`` and ``3.4e10`` as floats, as YAML 1.2 and
-    ROS 2's own parameter-file parser do (YAML 1.1 wants ``1.0e+6``)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
-
-
-def parse_yaml(text: str) -> Any:
-    """Parse YAML text safely (nothing is executed; exponent floats as in YAML 1.2)."""
-    return yaml.load(text, Loader=_Loader)
-
-
 def default_config_path() -> Path:
     """The built-in default scenario file (ROS 2 parameter-file format)."""
     return Path(str(resources.files("vbi_core") / "data" / "default_scenario.yaml"))
@@ -60,15 +43,74 @@ def flatten_parameters(params: Mapping[str, Any], prefix: str = "") -> dict[str,
     return out
 
 
+class _Loader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` reading numbers as ROS 2 does: ``1e7`` and ``1.5e6`` are floats
+    (YAML 1.1 wants a dot and a signed exponent, and would read them as strings); quoted
+    scalars stay strings."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+#: Largest YAML document accepted: nodes after expanding aliases, and nesting depth. A
+#: parameter file has a few dozen nodes; a 10-line alias bomb expands to billions.
+MAX_NODES = 100_000
+MAX_DEPTH = 64
+
+
+def _check_size(root: yaml.Node, what: str) -> None:
+    count = 0
+    stack: list[tuple[yaml.Node, int]] = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > MAX_NODES:
+            raise ConfigError(f"{what} expands to more than {MAX_NODES} YAML nodes (an alias bomb?)")
+        if depth > MAX_DEPTH:
+            raise ConfigError(f"{what} is nested more than {MAX_DEPTH} levels deep")
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((child, depth + 1) for child in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            for key, val in node.value:
+                stack.extend(((key, depth + 1), (val, depth + 1)))
+
+
+def parse_yaml(text: str, what: str) -> Any:
+    """Parse YAML text safely (executes nothing; bounded size and depth; ``1e7`` is a float).
+
+    Raises
+    ------
+    ConfigError
+        Not valid YAML, nested too deeply, or too large once aliases are expanded.
+    """
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_size(node, what)
+        return loader.construct_document(node)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{what} is not valid YAML: {err}") from err
+    except RecursionError as err:
+        raise ConfigError(f"{what} is nested too deeply to read") from err
+    finally:
+        loader.dispose()
+
+
 def read_yaml(path: str | Path, what: str) -> Any:
-    """Parse a YAML file with :func:`yaml.safe_load` (executes nothing); clear errors naming ``what``."""
+    """Parse a YAML file with :func:`parse_yaml` (executes nothing); clear errors naming ``what``."""
     p = Path(path)
     try:
-        return parse_yaml(p.read_text())
+        text = p.read_bytes().decode("utf-8")
     except OSError as err:
         raise ConfigError(f"cannot read {what} {str(p)!r}: {err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{what} {str(p)!r} is not valid YAML: {err}") from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{what} {str(p)!r} is not UTF-8 text ({err.reason} at byte {err.start})") from err
+    return parse_yaml(text, f"{what} {str(p)!r}")
 
 
 def load_parameters(path: str | Path, node: str | None = None) -> dict[str, Any]:
