@@ -1,0 +1,166 @@
+"""``vbi identify``: the damping of a recorded crossing (``.npz``) or of every crossing of a bag."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config.files import flatten_parameters, load_parameters
+from ..config.scenario import Scenario
+from ..errors import ConfigError
+from ..identification import IdentificationOptions, error_surface, identify_damping
+from ..identification.record import AxleRecord
+from ..simulation.crossing import load_crossing
+from .common import _grid, _json
+
+
+def _identify_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("identify", help="identify the bridge damping from a recorded crossing")
+    p.add_argument("file", type=Path, help="crossing (.npz from 'vbi simulate') or rosbag2 bag directory")
+    p.add_argument("--config", type=Path, help="ROS 2 parameter file with the bridge/vehicle models")
+    p.add_argument("--known-ic", action="store_true", help="use the recorded true initial state")
+    p.add_argument("--lowpass", type=float, help="low-pass cutoff [Hz]; default 100 if noisy, else off")
+    p.add_argument("--elements", type=int, help="elements of the identifier's beam model")
+    p.add_argument("--grid", type=float, nargs=3, metavar=("MIN", "MAX", "STEP"), help="damping grid [-]")
+    p.add_argument("--no-refine", action="store_true", help="report the grid estimate only")
+    p.add_argument(
+        "--search", choices=["bridge", "suspension"], help="also search a stiffness factor (EJ or K1)"
+    )
+    p.add_argument(
+        "--stiffness", type=float, nargs=3, metavar=("MIN", "MAX", "STEP"), default=[0.9, 1.1, 0.01]
+    )
+    p.add_argument("--pre-roll", type=float, help="seconds analysed before the bridge (default 0.25)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+
+
+def _cmd_identify_bag(args: argparse.Namespace) -> int:
+    from ..pipeline.config import PipelineConfig
+    from ..pipeline.offline import identify_bag
+
+    if args.known_ic:
+        raise ConfigError("--known-ic needs the true initial state, which a bag does not hold (only .npz)")
+    if args.search:
+        raise ConfigError("--search is not available for bags: identify a crossing .npz with it")
+    cfg = PipelineConfig.from_file(args.config)
+    if args.lowpass is not None:
+        cfg = dataclasses.replace(cfg, lowpass=args.lowpass)
+    if args.pre_roll is not None:
+        cfg = dataclasses.replace(cfg, pre_roll=args.pre_roll)
+    if args.elements is not None:
+        bridge = dataclasses.replace(cfg.scenario.bridge, n_elements=args.elements)
+        cfg = dataclasses.replace(cfg, scenario=cfg.scenario.replace(bridge=bridge))
+    opts = cfg.identification_options()
+    if args.grid is not None:
+        opts = dataclasses.replace(opts, grid=_grid(args.grid, "--grid"))
+    if args.no_refine:
+        opts = dataclasses.replace(opts, refine=False)
+    t0 = time.perf_counter()
+    results = identify_bag(args.file, cfg, opts)
+    elapsed = time.perf_counter() - t0
+    if args.json:
+        print(
+            _json(
+                {
+                    "bag": str(args.file),
+                    "crossings": [
+                        {
+                            "index": c.index,
+                            "samples": c.samples,
+                            "problems": list(c.problems),
+                            "estimate": e.to_dict(),
+                        }
+                        for c, e in results
+                    ],
+                    "elapsed_s": elapsed,
+                }
+            )
+        )
+        return 0
+    print(f"bag         {args.file}: {len(results)} crossing(s)")
+    if not results:
+        print(
+            f"no crossing found: the odometry never passed the bridge entrance at x = {cfg.bridge_start:g} m "
+            f"(span {cfg.scenario.bridge.span:g} m)"
+        )
+    for c, e in results:
+        extra = f" ({e.reason})" if e.reason else ""
+        xi = 100 * e.damping_refined
+        print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
+    print(f"identified  in {elapsed:.3f} s")
+    return 0
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    if args.file.is_dir() or args.file.suffix in (".mcap", ".db3"):
+        return _cmd_identify_bag(args)
+    crossing = load_crossing(args.file)
+    sc = crossing.scenario
+    if args.config is not None:
+        params = flatten_parameters(sc.to_dict())
+        params.pop("bridge.damping_ratio", None)
+        params.update(load_parameters(args.config))
+        sc = Scenario.from_dict(params)
+    bridge = sc.bridge if args.elements is None else dataclasses.replace(sc.bridge, n_elements=args.elements)
+    noisy = bool(np.any(crossing.noise_sigma > 0))
+    cutoff = args.lowpass if args.lowpass is not None else (100.0 if noisy else 0.0)
+    kw: dict[str, Any] = {"lowpass": cutoff, "refine": not args.no_refine, "gravity": sc.gravity}
+    if args.grid is not None:
+        kw["grid"] = _grid(args.grid, "--grid")
+    opts = IdentificationOptions(**kw)
+    pre_roll = 0.25 if args.pre_roll is None else args.pre_roll
+    record, state0 = AxleRecord.from_crossing(crossing, pre_roll=pre_roll)
+    ic = state0 if args.known_ic else None
+    t0 = time.perf_counter()
+    est = identify_damping(record, sc.vehicle, bridge, initial_state=ic, options=opts)
+    elapsed = time.perf_counter() - t0
+    surface = None
+    if args.search:
+        surface = error_surface(
+            record,
+            sc.vehicle,
+            bridge,
+            kind=args.search,
+            stiffness_grid=_grid(args.stiffness, "--stiffness"),
+            damping_grid=opts.grid,
+            initial_state=ic,
+            options=opts,
+        )
+    truth = crossing.scenario.bridge.damping_ratio
+    if args.json:
+        doc: dict[str, Any] = {"file": str(args.file), "estimate": est.to_dict(), "elapsed_s": elapsed}
+        doc["true_damping"] = truth
+        if surface is not None:
+            doc["surface"] = {
+                "kind": surface.kind,
+                "damping": surface.damping,
+                "stiffness_factor": surface.stiffness_factor,
+                "damping_grid": surface.damping_grid.tolist(),
+                "stiffness_grid": surface.stiffness_grid.tolist(),
+                "error": surface.error.tolist(),
+            }
+        print(_json(doc))
+        return 0
+    print(
+        f"crossing    {args.file} ({record.n_samples} samples, {record.sampling_rate:g} Hz, "
+        + f"{record.speed:.2f} m/s)"
+    )
+    print(f"estimate    xi = {100 * est.damping_refined:.3f} % (grid {100 * est.damping:.1f} %)")
+    print(f"status      {est.status}{': ' + est.reason if est.reason else ''}")
+    print(
+        f"quality     depth {est.depth:.3f}, sharpness {est.sharpness:.3g}, "
+        + f"dynamic {est.dynamic_fraction:.3f}"
+    )
+    print(f"simulated   xi = {100 * truth:.3f} % (truth stored in the file)")
+    if surface is not None:
+        label = "EJ" if surface.kind == "bridge" else "K1"
+        print(
+            f"surface     minimum at xi = {100 * surface.damping:.1f} %, "
+            + f"{label} x {surface.stiffness_factor:.3f}"
+        )
+    print(f"identified  in {elapsed:.3f} s")
+    return 0
