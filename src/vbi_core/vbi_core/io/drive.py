@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..simulation.crossing import Crossing
-from .messages import encode_imu, encode_odometry, typestore
+from .messages import encode_imu, encode_odometry, header, typestore
 
 __all__ = ["DriveMessages", "drive_messages"]
 
@@ -63,11 +63,8 @@ def drive_messages(
     t = ts.types
     mids = []
     for i in idx:
-        sec, nsec = divmod(int(stamps[i]), 1_000_000_000)
         msg = t["geometry_msgs/msg/Vector3Stamped"](
-            header=t["std_msgs/msg/Header"](
-                stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id="bridge"
-            ),
+            header=header(int(stamps[i]), "bridge"),
             vector=t["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=float(crossing.midspan_displacement[i])),
         )
         mids.append(bytes(ts.serialize_cdr(msg, "geometry_msgs/msg/Vector3Stamped")))

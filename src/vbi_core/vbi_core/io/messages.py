@@ -166,15 +166,21 @@ def decode_imu(
     return stamps, acc
 
 
+def header(stamp_ns: int, frame_id: str) -> Any:
+    """A rosbags ``std_msgs/Header`` stamped ``stamp_ns`` [ns]."""
+    t = typestore().types
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    return t["std_msgs/msg/Header"](
+        stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id=frame_id
+    )
+
+
 def encode_odometry(stamp_ns: int, x: float, speed: float) -> bytes:
     """Serialised ``nav_msgs/Odometry``: front-axle road distance [m] and speed [m/s]."""
     ts = typestore()
     t = ts.types
-    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
     msg = t[ODOM_TYPE](
-        header=t["std_msgs/msg/Header"](
-            stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id="odom"
-        ),
+        header=header(stamp_ns, "odom"),
         child_frame_id="axle_front",
         pose=t["geometry_msgs/msg/PoseWithCovariance"](
             pose=t["geometry_msgs/msg/Pose"](
