@@ -131,9 +131,14 @@ def test_numbers_given_as_strings_are_rejected_by_name() -> None:
         Scenario.from_dict({"bridge.damping_ratio": "0.03"})
 
 
-def test_the_core_message_definition_is_the_interface_package_s() -> None:
-    core = (CORE / "data" / "DampingEstimate.msg").read_text()
-    assert core == (ROOT / "src" / "vbi_interfaces" / "msg" / "DampingEstimate.msg").read_text()
+def test_the_core_message_definitions_are_the_interface_package_s() -> None:
+    iface = ROOT / "src" / "vbi_interfaces" / "msg"
+    names = sorted(p.name for p in iface.glob("*.msg"))
+    assert names == sorted(p.name for p in (CORE / "data").glob("*.msg"))
+    assert "BridgeEstimate.msg" in names
+    for name in names:
+        assert (CORE / "data" / name).read_text() == (iface / name).read_text(), name
+        assert f'"msg/{name}"' in (iface.parent / "CMakeLists.txt").read_text(), name
 
 
 #: Subpackages of vbi_core by layer: a module may import its own layer and those below.

@@ -8,6 +8,7 @@ find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DampingEstimate.msg"
+  "msg/BridgeEstimate.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 
