@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
+from ..errors import ConfigError
 from ..parameters import check
 from .drive import DriveMessages
 from .messages import TOPICS, topic_name, typestore
 
-__all__ = ["BagRecorder", "write_drive_bag"]
+__all__ = ["COMPRESSIONS", "BagRecorder", "write_drive_bag"]
+
+#: Chunk compressions of an MCAP bag (rosbag2's storage-level compression).
+COMPRESSIONS = ("none", "zstd", "lz4")
 
 
 class BagRecorder:
@@ -22,6 +28,9 @@ class BagRecorder:
     path : path
         Bag directory to create (must not exist).
     storage : {"mcap", "sqlite3"}
+    compression : {"none", "zstd", "lz4"}
+        MCAP chunk compression (rosbag2 and the MCAP readers decompress either); sqlite3 bags
+        are not compressed.
 
     A context manager: the bag is closed (and valid) when the block ends, also on an error.
 
@@ -32,19 +41,43 @@ class BagRecorder:
     ...     rec.write("/vbi/odom", 0, data)
     """
 
-    def __init__(self, path: str | Path, *, storage: Literal["mcap", "sqlite3"] | str = "mcap") -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        storage: Literal["mcap", "sqlite3"] | str = "mcap",
+        compression: Literal["none", "zstd", "lz4"] | str = "none",
+    ) -> None:
         check("storage", storage)
+        if compression not in COMPRESSIONS:
+            raise ConfigError(f"compression must be one of {', '.join(COMPRESSIONS)} (got {compression!r})")
+        if compression != "none" and storage != "mcap":
+            raise ConfigError(f"compression {compression!r} needs storage 'mcap' (got {storage!r})")
         plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
         self.path = Path(path)
+        self.compression = compression
         self._writer = Writer(self.path, version=9, storage_plugin=plugin)
+        if compression != "none":
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.open()
+        if compression == "lz4":
+            # rosbags compresses MCAP chunks with zstd only; its readers (and every MCAP reader)
+            # take lz4 frames too: swap the chunk compressor of the open storage
+            import lz4.frame  # type: ignore[import-untyped]
+
+            storage_writer: Any = self._writer.storage
+            storage_writer.compression, storage_writer.compressor = "lz4", lz4.frame.compress
         self._conns: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
 
-    def add_topic(self, topic: str, msgtype: str) -> None:
-        """Register a topic with its type; the message definition goes into the bag."""
+    def add_topic(self, topic: str, msgtype: str, *, offered_qos: Sequence[Any] = ()) -> None:
+        """Register a topic with its type and the QoS profiles its publishers offer
+        (``rosbags.interfaces.Qos``, written to the metadata so that a replay restores them);
+        the message definition goes into the bag."""
         if topic not in self._conns:
-            self._conns[topic] = self._writer.add_connection(topic, msgtype, typestore=typestore())
+            self._conns[topic] = self._writer.add_connection(
+                topic, msgtype, typestore=typestore(), offered_qos_profiles=offered_qos
+            )
             self.counts[topic] = 0
 
     def write(self, topic: str, stamp_ns: int, data: bytes | memoryview) -> None:

@@ -2,8 +2,8 @@
 
 The MCAP format (https://mcap.dev/spec) is a sequence of records ``opcode (u8), length (u64 LE),
 body``; readers normally seek to the summary at the end, which a killed recorder never writes.
-:class:`McapSalvage` walks the records from the start instead, through uncompressed chunks, and
-stops at the first record that is cut short. Schemas and channels precede their messages, so
+:class:`McapSalvage` walks the records from the start instead, through the chunks (uncompressed,
+zstd or lz4), and stops at the first record that is cut short. Schemas and channels precede their messages, so
 every complete message before the damage is recovered with its topic and type.
 """
 
@@ -24,6 +24,26 @@ _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _DATA_END = 0x03, 0x04, 0x05, 0x06, 0x0F
 def _string(buf: bytes, pos: int) -> tuple[str, int]:
     (n,) = struct.unpack_from("<I", buf, pos)
     return buf[pos + 4 : pos + 4 + n].decode(), pos + 4 + n
+
+
+def _decompress(data: bytes, compression: str, path: Path) -> bytes:
+    if not compression:
+        return data
+    try:
+        if compression == "zstd":
+            try:
+                from compression import zstd  # type: ignore[import-not-found]  # Python 3.14
+            except ImportError:
+                from backports import zstd  # rosbags' dependency before 3.14
+
+            return bytes(zstd.decompress(data))
+        if compression == "lz4":
+            import lz4.frame  # type: ignore[import-untyped]
+
+            return bytes(lz4.frame.decompress(data))
+    except Exception as err:  # a damaged chunk: the damage
+        raise DataError(f"{path}: a {compression}-compressed chunk does not decompress: {err}") from err
+    raise DataError(f"{path}: cannot salvage {compression!r}-compressed chunks")
 
 
 class McapSalvage:
@@ -61,10 +81,8 @@ class McapSalvage:
             if op == _CHUNK:
                 n = struct.unpack_from("<I", body, 28)[0]
                 compression = body[32 : 32 + n].decode()
-                if compression:
-                    raise DataError(f"{self.path}: cannot salvage {compression!r}-compressed chunks")
                 (size,) = struct.unpack_from("<Q", body, 32 + n)
-                records = body[40 + n : 40 + n + size]
+                records = _decompress(body[40 + n : 40 + n + size], compression, self.path)
                 for inner_op, inner in self._records(records, 0):
                     yield from self._handle(inner_op, inner)
             elif op == _DATA_END:

@@ -23,6 +23,7 @@ from ..errors import DataError
 
 __all__ = [
     "ESTIMATE_TYPE",
+    "GLOBAL_TOPICS",
     "IMU_TYPE",
     "ODOM_TYPE",
     "TOPICS",
@@ -32,6 +33,7 @@ __all__ = [
     "decode_odometry_lenient",
     "encode_imu",
     "encode_odometry",
+    "header_stamp_ns",
     "topic_name",
     "typestore",
 ]
@@ -39,6 +41,9 @@ __all__ = [
 IMU_TYPE = "sensor_msgs/msg/Imu"
 ODOM_TYPE = "nav_msgs/msg/Odometry"
 ESTIMATE_TYPE = "vbi_interfaces/msg/DampingEstimate"
+BRIDGE_ESTIMATE_TYPE = "vbi_interfaces/msg/BridgeEstimate"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+PATH_TYPE = "nav_msgs/msg/Path"
 DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 FLOAT64_TYPE = "std_msgs/msg/Float64"
 VECTOR_STAMPED_TYPE = "geometry_msgs/msg/Vector3Stamped"
@@ -49,10 +54,16 @@ TOPICS: dict[str, str] = {
     "axle_rear/imu": IMU_TYPE,
     "odom": ODOM_TYPE,
     "damping_estimate": ESTIMATE_TYPE,
-    "diagnostics": DIAGNOSTICS_TYPE,
+    "bridge_estimate": BRIDGE_ESTIMATE_TYPE,
+    "road_profile/front": PATH_TYPE,
+    "road_profile/rear": PATH_TYPE,
     "truth/damping": FLOAT64_TYPE,
     "truth/midspan_displacement": VECTOR_STAMPED_TYPE,
 }
+
+#: Absolute topics of the pipeline (outside its namespace) → message type: the data's clock and
+#: the nodes' 1 Hz status, where diagnostic_aggregator and rqt_robot_monitor look.
+GLOBAL_TOPICS: dict[str, str] = {"/clock": CLOCK_TYPE, "/diagnostics": DIAGNOSTICS_TYPE}
 
 
 def topic_name(namespace: str, name: str) -> str:
@@ -60,12 +71,21 @@ def topic_name(namespace: str, name: str) -> str:
     return f"{namespace.rstrip('/')}/{name}"
 
 
+def header_stamp_ns(data: bytes | memoryview) -> int:
+    """Stamp [ns] of a serialised (CDR little endian) message whose first field is a
+    ``builtin_interfaces/Time`` or a ``std_msgs/Header`` (Imu, Odometry, Clock, …)."""
+    sec = int.from_bytes(data[4:8], "little", signed=True)
+    return sec * 1_000_000_000 + int.from_bytes(data[8:12], "little")
+
+
 @cache
 def typestore() -> Typestore:
-    """ROS 2 Jazzy types plus ``vbi_interfaces/msg/DampingEstimate``."""
+    """ROS 2 Jazzy types plus the ``vbi_interfaces`` messages."""
     store = get_typestore(Stores.ROS2_JAZZY)
-    text = (resources.files("vbi_core") / "data" / "DampingEstimate.msg").read_text()
-    store.register(get_types_from_msg(text, ESTIMATE_TYPE))
+    for msgtype in (ESTIMATE_TYPE, BRIDGE_ESTIMATE_TYPE):
+        name = msgtype.rsplit("/", 1)[1]
+        text = (resources.files("vbi_core") / "data" / f"{name}.msg").read_text()
+        store.register(get_types_from_msg(text, msgtype))
     return store
 
 
