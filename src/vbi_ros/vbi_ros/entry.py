@@ -1,15 +1,26 @@
 """The entry point of every vbi node and the loops that spin it.
 
-:func:`run_node` follows the ros2/demos template: localhost discovery by default, ``rclpy.init``,
-make the node, spin it on an :class:`~rclpy.experimental.EventsExecutor`; SIGINT/SIGTERM end it
-quietly, a bad configuration or parameter at start-up prints ``name: error: …`` and exits 2.
+:func:`run_node` follows the ros2/demos template with signal handling of its own: ``rclpy.init``
+without rclpy's signal handlers, make the node, spin it on an
+:class:`~rclpy.experimental.EventsExecutor` until SIGINT/SIGTERM (or the node is done), then
+the node's ``shutdown_gracefully(executor)`` (the recorder drains what its readers already hold
+and closes the bag), ``destroy_node`` and ``rclpy.shutdown``: no publish on a context that is
+already shut down, no traceback. A second SIGINT stops at once. A bad configuration or parameter
+at start-up prints ``name: error: …`` and exits 2.
+
+Discovery follows ROS 2's defaults and the environment (``ROS_AUTOMATIC_DISCOVERY_RANGE``,
+``ROS_STATIC_PEERS``, ``ROS_DOMAIN_ID``); :func:`localhost_by_default` is for the demo and the
+tests, which keep everything on this machine.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
+from types import FrameType
 from typing import Any, TypeVar
 
 import rclpy
@@ -17,17 +28,21 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from vbi_core import VbiError
 
 __all__ = [
     "STARTUP_ERRORS",
+    "install_stop_handlers",
     "localhost_by_default",
+    "request_stop",
     "run_node",
     "spin_in_slices",
     "spin_once_until",
     "startup_failed",
+    "stop_requested",
 ]
 
 #: Errors that stop a node before it runs (bad configuration or parameter): a message, exit code 2.
@@ -35,9 +50,35 @@ STARTUP_ERRORS = (VbiError, InvalidParameterValueException, InvalidParameterType
 
 N = TypeVar("N", bound=Node)
 
+_STOP = threading.Event()
+
+
+def stop_requested() -> bool:
+    """True once SIGINT or SIGTERM arrived (or :func:`request_stop` was called)."""
+    return _STOP.is_set()
+
+
+def request_stop() -> None:
+    """Ask the spin loops and the nodes' threads to end (what SIGINT/SIGTERM do)."""
+    _STOP.set()
+
+
+def install_stop_handlers() -> None:
+    """SIGINT/SIGTERM set the stop flag (the spin loop ends, the node shuts down gracefully); a
+    second one raises :class:`KeyboardInterrupt` (stop now)."""
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        if _STOP.is_set():
+            raise KeyboardInterrupt
+        _STOP.set()
+
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+
 
 def localhost_by_default() -> None:
-    """Keep discovery on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise."""
+    """Keep discovery on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise
+    (the demo and the tests; the nodes themselves follow ROS 2's defaults)."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
@@ -50,18 +91,21 @@ def startup_failed(name: str, err: Exception) -> SystemExit:
 def run_node(
     name: str, make: Callable[[], N], spin: Callable[[Any, N], None], args: list[str] | None = None
 ) -> None:
-    """Entry point of every vbi node (ros2/demos template): localhost discovery by default, init,
-    make the node, spin it with ``spin(executor, node)`` on an EventsExecutor; SIGINT/SIGTERM end
-    it quietly, a bad configuration or parameter at start-up prints ``name: error: …`` and exits 2;
-    ``destroy_node`` releases what the node holds."""
-    localhost_by_default()
-    rclpy.init(args=args)
+    """Entry point of every vbi node: init (own signal handling), make the node, spin it with
+    ``spin(executor, node)`` until SIGINT/SIGTERM or the node is done, then
+    ``node.shutdown_gracefully(executor)`` when the node has it, ``destroy_node`` and shutdown.
+    A bad configuration or parameter at start-up prints ``name: error: …`` and exits 2."""
+    install_stop_handlers()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = make()
         executor = EventsExecutor()
         executor.add_node(node)
         spin(executor, node)
+        finish = getattr(node, "shutdown_gracefully", None)
+        if finish is not None and rclpy.ok():
+            finish(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except STARTUP_ERRORS as err:
@@ -74,21 +118,21 @@ def run_node(
         rclpy.try_shutdown()
 
 
-def spin_in_slices(executor: Any, slice_s: float = 0.2) -> None:
-    """Spin until shutdown without a thread of this process needing the GIL meanwhile.
+def spin_in_slices(executor: Any, slice_s: float = 0.2, done: Callable[[], bool] | None = None) -> None:
+    """Spin until shutdown, a stop request or ``done()``, without a thread of this process
+    needing the GIL meanwhile.
 
-    EventsExecutor.spin() would not return on SIGINT/SIGTERM; spinning towards a future that
-    never completes, ``slice_s`` at a time, keeps its C++ event loop (twice the throughput of
-    spin_once) and checks for shutdown in between.
+    EventsExecutor.spin() would not return on a signal; spinning towards a future that never
+    completes, ``slice_s`` at a time, keeps its C++ event loop (twice the throughput of
+    spin_once) and checks for a stop in between.
     """
     never = Future()
-    while rclpy.ok():
+    while rclpy.ok() and not _STOP.is_set() and not (done is not None and done()):
         executor.spin_until_future_complete(never, timeout_sec=slice_s)
 
 
 def spin_once_until(executor: Any, done: Callable[[], bool] | None = None, slice_s: float = 0.1) -> None:
-    """``spin_once`` in a loop until shutdown or ``done()``: for nodes with a publishing thread of
-    their own, which EventsExecutor.spin() (holding the GIL) would starve, with the signal
-    handlers."""
-    while rclpy.ok() and not (done is not None and done()):
+    """``spin_once`` in a loop until shutdown, a stop request or ``done()``: for nodes with a
+    publishing thread of their own, which EventsExecutor.spin() (holding the GIL) would starve."""
+    while rclpy.ok() and not _STOP.is_set() and not (done is not None and done()):
         executor.spin_once(timeout_sec=slice_s)

@@ -1,18 +1,27 @@
 """Every QoS profile of the topic contract (SPEC §4), defined once for publishers and subscribers.
 
 - :data:`SENSOR_QOS`: the axle Imu streams (one message per sample, 8192 Hz), and what the
-  recorder and player use for every stream;
+  recorder and player use for a stream they do not know;
 - :data:`ODOM_QOS`: odometry and the other 100 Hz streams (midspan displacement);
-- :data:`LATCHED_QOS`: outputs kept for late joiners (estimates, diagnostics, the simulator's
+- :data:`LATCHED_QOS`: outputs kept for late joiners (estimates, road profiles, the simulator's
   ground truth): a recorder that matched after the first crossing still gets them;
-- :data:`CLOCK_QOS`: ``/clock`` (sim time).
+- :data:`CLOCK_QOS`: ``/clock`` (the data's clock);
+- :data:`DIAGNOSTICS_QOS`: ``/diagnostics`` (what diagnostic_aggregator subscribes with).
 """
 
 from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["CLOCK_QOS", "LATCHED_QOS", "LATCHED_TOPICS", "ODOM_QOS", "SENSOR_QOS", "profile_for"]
+__all__ = [
+    "CLOCK_QOS",
+    "DIAGNOSTICS_QOS",
+    "LATCHED_QOS",
+    "LATCHED_TOPICS",
+    "ODOM_QOS",
+    "SENSOR_QOS",
+    "profile_for",
+]
 
 SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=16384)
 ODOM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000)
@@ -23,12 +32,32 @@ LATCHED_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100)
+DIAGNOSTICS_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10
+)
 
 #: Pipeline topics (relative to the namespace) published with :data:`LATCHED_QOS`.
-LATCHED_TOPICS = ("truth/damping", "damping_estimate", "diagnostics")
+LATCHED_TOPICS = (
+    "truth/damping",
+    "damping_estimate",
+    "bridge_estimate",
+    "road_profile/front",
+    "road_profile/rear",
+)
+#: Pipeline topics (relative) published with :data:`ODOM_QOS`.
+ODOM_TOPICS = ("odom", "truth/midspan_displacement")
 
 
 def profile_for(topic: str) -> QoSProfile:
-    """The profile to record or replay ``topic`` with: latched for :data:`LATCHED_TOPICS`, else
-    :data:`SENSOR_QOS` (the deepest stream queue)."""
-    return LATCHED_QOS if topic.endswith(LATCHED_TOPICS) else SENSOR_QOS
+    """The profile ``topic`` is published with, to record or replay it with: ``/clock``,
+    ``/diagnostics``, latched outputs, the 100 Hz streams, else :data:`SENSOR_QOS` (the deepest
+    stream queue)."""
+    if topic == "/clock":
+        return CLOCK_QOS
+    if topic == "/diagnostics":
+        return DIAGNOSTICS_QOS
+    if topic.endswith(LATCHED_TOPICS):
+        return LATCHED_QOS
+    if topic.endswith(ODOM_TOPICS):
+        return ODOM_QOS
+    return SENSOR_QOS
