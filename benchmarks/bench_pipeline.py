@@ -1,11 +1,12 @@
 """Benchmark: the live pipeline as separate processes (simulator, identifier, recorder).
 
-    .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0]
+    .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--load]
 
 For each real-time factor: samples published vs received by the identifier and in the bag (lost),
 wall time vs simulated time, latency from a crossing being complete to its estimate (the
 identifier's diagnostics), and the peak RSS of each node. Scenario: 25 m bridge, 25 m/s, 20 m
-approach (1.56 s of data per crossing), ξ = 3 %, class A.
+approach (1.56 s of data per crossing), ξ = 3 %, class A. ``--load`` runs a busy loop in another
+process meanwhile (one core kept busy, as another job on the machine would).
 """
 
 from __future__ import annotations
@@ -61,6 +62,11 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
         work / "sim.log",
     )
     rss: dict[str, float] = {}
+    load = (
+        subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        if os.environ.get("VBI_BENCH_LOAD")
+        else None
+    )
     try:
         while sim.poll() is None:
             rss["sim"] = max(rss.get("sim", 0.0), peak_rss_mb(sim.pid))
@@ -72,6 +78,9 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
     finally:
         rec.send_signal(signal.SIGINT)
         ident.send_signal(signal.SIGINT)
+        if load is not None:
+            load.kill()
+            load.wait()
         for p in (rec, ident, sim):
             try:
                 p.wait(timeout=30)
@@ -81,20 +90,28 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
     published = int(re.findall(r"published (\d+) samples", sim_log)[-1])
     # publishing time: from the first crossing's start to "done" (ROS log stamps)
     stamps = [
-        float(m) for m in re.findall(r"\[INFO\] \[(\d+\.\d+)\] \[vbi_sim_node\]: (?:crossing|done)", sim_log)
+        float(m)
+        for m in re.findall(r"\[INFO\] \[(\d+\.\d+)\] \[(?:vbi\.)?vbi_sim_node\]: (?:crossing|done)", sim_log)
     ]
     publishing = stamps[-1] - stamps[0] if len(stamps) > 1 else wall
     with AnyReader([bag], default_typestore=typestore()) as r:
         counts = {c.topic: c.msgcount for c in r.connections}
         est_conns = [c for c in r.connections if c.topic == "/vbi/damping_estimate"]
-        diag_conns = [c for c in r.connections if c.topic == "/vbi/diagnostics"]
+        diag_conns = [c for c in r.connections if c.topic == "/diagnostics"]
         ests: list[Any] = [r.deserialize(d, c.msgtype) for c, _, d in r.messages(connections=est_conns)]
         diags: list[Any] = [r.deserialize(d, c.msgtype) for c, _, d in r.messages(connections=diag_conns)]
-    lat = [float(kv.value) for d in diags for st in d.status for kv in st.values if kv.key == "latency_s"]
-    received = [
-        kv.value for d in diags for st in d.status for kv in st.values if kv.key == "received_front_rear_odom"
+    status = [
+        {kv.key: kv.value for kv in st.values}
+        for d in diags
+        for st in d.status
+        if st.name == "/vbi/vbi_identify_node"
     ]
-    recv_front = int(received[-1].split(",")[0]) if received else 0
+    # the identifier's status at each crossing carries that crossing's latency
+    per_crossing = {
+        (s["last_crossing"], float(s["last_latency_s"])) for s in status if s.get("last_latency_s")
+    }
+    lat = [v for _, v in sorted(per_crossing)]
+    recv_front = max((int(s["received_front"]) for s in status), default=0)
     data_s = crossings * (SETTINGS["approach"] + 25 + 3 + 1) / SETTINGS["speed"]
     return {
         "rtf": rtf,
@@ -117,7 +134,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--crossings", type=int, default=10)
     ap.add_argument("--rtf", type=float, nargs="+", default=[1.0, 3.0, 0.0])
+    ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     args = ap.parse_args()
+    if args.load:
+        os.environ["VBI_BENCH_LOAD"] = "1"
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, rtf in enumerate(args.rtf):

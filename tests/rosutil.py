@@ -10,9 +10,11 @@ from pathlib import Path
 from typing import Any
 
 
-def spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
-    """``python -m module --ros-args -p k:=v …`` with ``env`` added, output to ``log``."""
-    args = [sys.executable, "-m", module, "--ros-args"]
+def spawn(
+    module: str, params: dict[str, Any], env: dict[str, str], log: Path, ros_args: tuple[str, ...] = ()
+) -> subprocess.Popen[bytes]:
+    """``python -m module --ros-args *ros_args -p k:=v …`` with ``env`` added, output to ``log``."""
+    args = [sys.executable, "-m", module, "--ros-args", *ros_args]
     for k, v in params.items():
         val = str(v).lower() if isinstance(v, bool) else str(v)
         args += ["-p", f"{k}:={val}"]
@@ -40,3 +42,15 @@ def wait_for_line(log: Path, pattern: str, timeout: float) -> re.Match[str] | No
                 return m
         time.sleep(0.02)
     return None
+
+
+def spin_until(executor: Any, done: Any, timeout: float, slice_s: float = 0.05) -> bool:
+    """``spin_once`` until ``done()`` or ``timeout`` [s]; whether ``done()`` came true."""
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if done():
+            return True
+        executor.spin_once(timeout_sec=slice_s)
+    return bool(done())

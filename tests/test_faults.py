@@ -97,7 +97,8 @@ def test_recorder_stopped_mid_stream_leaves_a_valid_bag_with_every_message_recei
     assert front[0] == 0
     assert np.all(np.abs(np.diff(front) - DT_NS) <= 1)
     assert np.all(np.abs(np.diff(rear) - DT_NS) <= 1)
-    assert abs(front.size - rear.size) <= 64  # stopped between the two axles' messages
+    # the recorder drained what its readers held up to the point both axles had reached
+    assert front.size == rear.size
 
 
 def test_recorder_killed_mid_stream_leaves_a_bag_readable_up_to_its_last_chunk(

@@ -109,3 +109,32 @@ def test_every_package_is_installed_with_its_console_scripts(pkg: str) -> None:
     assert {k: ep.value for k, ep in installed.items()} == declared
     for ep in installed.values():
         assert callable(ep.load())
+
+
+#: Python modules outside the ROS 2 message packages → their rosdep keys.
+ROSDEP_KEYS = {
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "lz4": "python3-lz4",
+}
+#: Runtime dependencies without a rosdep key: named in a package.xml comment and in the README.
+NO_ROSDEP_KEY = {"rosbags"}
+
+
+@pytest.mark.parametrize("pkg", sorted(set(ALLOWED) - {"vbi_interfaces"}))
+def test_every_runtime_dependency_is_declared_in_package_xml(pkg: str) -> None:
+    declared = _declared(pkg)
+    xml = (SRC / pkg / "package.xml").read_text()
+    readme = (SRC.parent / "README.md").read_text()
+    for path, names in _imports(pkg).items():
+        if "/launch/" in path:
+            continue  # launch files: launch, launch_ros (part of any ROS 2 install that launches)
+        for name in names:
+            if name.endswith(("_msgs", "_srvs", "_interfaces")) or name in {"rclpy"}:
+                assert name in declared, f"{path} imports {name}, not in {pkg}/package.xml"
+            elif name in ROSDEP_KEYS:
+                assert ROSDEP_KEYS[name] in declared, f"{path} imports {name}: {ROSDEP_KEYS[name]}"
+            elif name in NO_ROSDEP_KEY:
+                assert f"<!-- {name} " in xml, f"{pkg}/package.xml must say how {name} is installed"
+                assert f"pip install {name}" in readme

@@ -11,6 +11,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
+  <exec_depend>python3-lz4</exec_depend>
+  <!-- rosbags (bag reading/writing) has no rosdep key: pip install rosbags (see the README) -->
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -16,6 +16,9 @@
   <exec_depend>vbi_core</exec_depend>
   <exec_depend>vbi_ros</exec_depend>
 
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -47,6 +47,7 @@ def run(argv: list[str] | None = None) -> int:
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
+    from vbi_core.pipeline.config import PipelineConfig
     from vbi_identify_node.node import IdentifyNode
     from vbi_ros.entry import STARTUP_ERRORS, localhost_by_default, startup_failed
     from vbi_sim_node.node import SimNode
@@ -59,14 +60,17 @@ def run(argv: list[str] | None = None) -> int:
         params = _overrides(args)
         bag = args.bag or str(default_bag_path())
         try:
-            ident = IdentifyNode(parameter_overrides=params)
+            given = {p.name: p.value for p in params if p.name != "config_file"}
+            namespace = PipelineConfig.from_file(args.config, given).namespace
+            # one time base: the simulator's data clock (/clock), which the others follow
+            sim_time = Parameter("use_sim_time", value=True)
+            ident = IdentifyNode(namespace=namespace, parameter_overrides=[*params, sim_time])
             recorder = RecorderNode(
-                parameter_overrides=[
-                    Parameter("bag", value=bag),
-                    Parameter("namespace", value=ident.cfg.namespace),
-                ]
+                namespace=namespace, parameter_overrides=[*params, sim_time, Parameter("bag", value=bag)]
             )
-            sim = SimNode(parameter_overrides=[*params, Parameter("startup_wait", value=10.0)])
+            sim = SimNode(
+                namespace=namespace, parameter_overrides=[*params, Parameter("startup_wait", value=10.0)]
+            )
         except STARTUP_ERRORS as err:
             raise startup_failed("vbi_demo", err) from err
         nodes = [ident, recorder, sim]

@@ -1,110 +1,120 @@
 """vbi_identify_node: buffers each bridge crossing and publishes its damping estimate.
 
-Raw (undeserialised) subscriptions take both axle Imu streams and the odometry; a 20 Hz timer
-decodes what arrived and feeds a :class:`vbi_core.assembler.CrossingAssembler` (the same code as
-the offline ``vbi identify BAG``). Each complete crossing is identified on a worker thread, off the
-executor, and published on ``damping_estimate`` (vbi_interfaces/DampingEstimate) with a
-``diagnostics`` entry. An incomplete crossing (gaps, axles out of line, no odometry) is published
-as ``STATUS_REJECTED`` with the reason; the node keeps running.
+In its namespace (``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` says otherwise),
+raw (undeserialised) subscriptions take both axle Imu streams (``axle_front/imu``,
+``axle_rear/imu``) and the odometry (``odom``); a 20 Hz steady timer decodes what arrived and feeds
+a :class:`vbi_core.io.assembler.CrossingAssembler` (the same code as the offline
+``vbi identify BAG``). Each complete crossing is identified on a worker thread, off the executor,
+and published latched:
+
+- ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
+  data's clock, ``frame_id`` ``bridge``, with the crossing index;
+- ``bridge_estimate`` (vbi_interfaces/BridgeEstimate): the running fused estimate of the bridge
+  over the crossings since start or ``~/reset`` (``vbi_core.combine_estimates``);
+- ``road_profile/front``, ``road_profile/rear`` (nav_msgs/Path, frame ``bridge``: x the road
+  position [m], z the estimated road elevation [m]) at the identified damping (paper Figs. 7–8).
+
+An incomplete crossing (gaps, axles out of line, no odometry) is published as
+``STATUS_REJECTED`` with the reason; the node keeps running. Services (std_srvs/Trigger):
+``~/reset`` drops the buffers and the fused estimate, ``~/flush`` closes the open crossing and
+identifies it now. A 1 Hz status goes to ``/diagnostics``. ``lowpass`` may be changed at run time;
+every other pipeline parameter is read-only.
 """
 
 from __future__ import annotations
 
-import math
+import re
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
+from std_srvs.srv import Trigger
 
 from vbi_core import VbiError
 from vbi_core.identification import DampingEstimate as Estimate
+from vbi_core.identification import combine_estimates
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
+from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_crossing, rejected
-from vbi_interfaces.msg import DampingEstimate
+from vbi_interfaces.msg import BridgeEstimate, DampingEstimate
+from vbi_ros.diagnostics import ERROR, OK, WARN, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
-from vbi_ros.parameters import declare_pipeline_parameters
+from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
 from vbi_ros.qos import LATCHED_QOS, ODOM_QOS, SENSOR_QOS
-from vbi_ros.time import time_from_seconds
 from vbi_ros.type_watch import TypeWatch
+
+from .messages import bridge_id, bridge_message, profile_paths, to_message
 
 #: Seconds without any message after which an open crossing is closed (as incomplete if it is).
 IDLE_CLOSE_S = 3.0
-STATUS = {
-    "ok": DampingEstimate.STATUS_OK,
-    "low_confidence": DampingEstimate.STATUS_LOW_CONFIDENCE,
-    "rejected": DampingEstimate.STATUS_REJECTED,
-}
-
-
-def to_message(
-    est: Estimate, crossing: AssembledCrossing | None, bridge_name: str, stamp: Time
-) -> DampingEstimate:
-    """The ROS message of a :class:`vbi_core.DampingEstimate`."""
-    msg = DampingEstimate()
-    msg.header.stamp = stamp
-    msg.header.frame_id = bridge_name
-    msg.crossing_start = time_from_seconds(est.enter_time)
-    msg.crossing_end = time_from_seconds(est.exit_time)
-    msg.speed = float(est.speed)
-    msg.samples = crossing.samples if crossing else 0
-    msg.damping = float(est.damping)
-    msg.damping_refined = float(est.damping_refined)
-    msg.stiffness_factor = math.nan
-    msg.grid = [float(v) for v in est.grid]
-    msg.error = [float(v) for v in est.error]
-    msg.depth = float(est.depth)
-    msg.sharpness = float(est.sharpness)
-    msg.dynamic_fraction = float(est.dynamic_fraction)
-    msg.status = STATUS[est.status]
-    msg.reason = est.reason
-    return msg
+_MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
 
 
 class IdentifyNode(Node):
     """Crossing detection, buffering and identification."""
 
     def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__("vbi_identify_node", **kwargs)
-        self.cfg = cfg = declare_pipeline_parameters(self)
+        self.declare_parameter(
+            "publish_profiles",
+            True,
+            ParameterDescriptor(description="publish the estimated road profiles under both wheels"),
+        )
+        self.cfg = cfg = declare_pipeline_parameters(self, runtime=("lowpass",), apply=self._apply)
+        self.bridge = bridge_id(cfg)
         self.assembler = cfg.assembler()
         self._lock = threading.Lock()
         self._front: list[bytes] = []
         self._rear: list[bytes] = []
         self._odom: list[bytes] = []
         self.received = [0, 0, 0]
+        self.peak_batch = 0
         self.malformed = 0
+        self.missing_samples = 0
         self._discarded_reported = 0
         self._last_data = time.monotonic()
         self._idle_closed = True
+        self._generation = 0
         self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
+        self.fused: list[Estimate] = []
         self.latencies: list[float] = []
+        self.last: tuple[int, str, str] | None = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
         self._jobs: list[Future[None]] = []
-        self.create_subscription(Imu, cfg.topic("axle_front/imu"), self._on_front, SENSOR_QOS, raw=True)
-        self.create_subscription(Imu, cfg.topic("axle_rear/imu"), self._on_rear, SENSOR_QOS, raw=True)
-        self.create_subscription(Odometry, cfg.topic("odom"), self._on_odom, ODOM_QOS, raw=True)
-        self.pub = self.create_publisher(DampingEstimate, cfg.topic("damping_estimate"), LATCHED_QOS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, cfg.topic("diagnostics"), LATCHED_QOS)
-        self.create_timer(0.05, self._process)
-        self.type_watch = TypeWatch(
-            self,
-            {
-                cfg.topic("axle_front/imu"): IMU_TYPE,
-                cfg.topic("axle_rear/imu"): IMU_TYPE,
-                cfg.topic("odom"): ODOM_TYPE,
-            },
+        self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
+        self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
+        self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
+        self.pub = self.create_publisher(DampingEstimate, "damping_estimate", LATCHED_QOS)
+        self.pub_bridge = self.create_publisher(BridgeEstimate, "bridge_estimate", LATCHED_QOS)
+        self.pub_profiles = (
+            self.create_publisher(Path, "road_profile/front", LATCHED_QOS),
+            self.create_publisher(Path, "road_profile/rear", LATCHED_QOS),
         )
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(Trigger, "~/flush", self._on_flush)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.05, self._process, clock=steady)
+        self.heartbeat = Heartbeat(self, self._status)
+        topics = [self.resolve_topic_name(t) for t in ("axle_front/imu", "axle_rear/imu", "odom")]
+        self.type_watch = TypeWatch(self, dict(zip(topics, (IMU_TYPE, IMU_TYPE, ODOM_TYPE), strict=True)))
         self.get_logger().info(
             f"watching {cfg.scenario.bridge.span:g} m bridge at odom x = {cfg.bridge_start:g} m "
-            f"on {cfg.topic('axle_front/imu')}, {cfg.topic('axle_rear/imu')}, {cfg.topic('odom')}"
+            f"on {', '.join(topics)}"
         )
+
+    def _apply(self, cfg: PipelineConfig) -> None:
+        """A run-time change (``lowpass``): the next identification uses it."""
+        self.cfg = cfg
+        self.get_logger().info(f"lowpass now {cfg.lowpass:g} Hz")
 
     def _on_front(self, data: bytes) -> None:
         with self._lock:
@@ -118,6 +128,32 @@ class IdentifyNode(Node):
         with self._lock:
             self._odom.append(data)
 
+    def _status(self) -> Status:
+        with self._lock:
+            pending = (len(self._front), len(self._rear), len(self._odom))
+        values: dict[str, object] = {
+            "received_front": self.received[0],
+            "received_rear": self.received[1],
+            "received_odom": self.received[2],
+            "queue_front_rear_odom": ",".join(map(str, pending)),
+            "largest_drain": self.peak_batch,
+            "identifications_running": sum(not j.done() for j in self._jobs),
+            "malformed_messages": self.malformed,
+            "samples_missing": self.missing_samples,
+            "samples_without_odometry": self.assembler.discarded,
+            "lowpass_hz": self.cfg.lowpass,
+        }
+        if self.last is None:
+            return OK, "waiting for the first crossing", values
+        index, status, reason = self.last
+        values.update({"last_crossing": index, "last_status": status, "last_reason": reason})
+        values["last_latency_s"] = f"{self.latencies[-1]:.3f}" if self.latencies else ""
+        n = combine_estimates(self.fused) if self.fused else None
+        if n is not None:
+            values.update({"fused_damping": f"{n.damping:.6f}", "fused_n_used": n.n_used})
+        level = {"ok": OK, "low_confidence": WARN}.get(status, ERROR)
+        return level, f"crossing {index}: {status}" + (f": {reason}" if reason else ""), values
+
     def _process(self) -> None:
         with self._lock:
             front, rear, odom = self._front, self._rear, self._odom
@@ -125,14 +161,14 @@ class IdentifyNode(Node):
         self.received[0] += len(front)
         self.received[1] += len(rear)
         self.received[2] += len(odom)
+        self.peak_batch = max(self.peak_batch, len(front), len(rear))
         now = time.monotonic()
         if front or rear or odom:
             self._last_data, self._idle_closed = now, False
         elif not self._idle_closed and now - self._last_data > IDLE_CLOSE_S:
             # the streams stopped: a crossing still waiting for samples will not get them
             self._idle_closed = True
-            for crossing in self.assembler.finish():
-                self._jobs.append(self._pool.submit(self._identify, crossing, now))
+            self._submit(self.assembler.finish(), now)
             return
         try:
             bad = self.assembler.add_serialized(front, rear, odom)
@@ -145,7 +181,7 @@ class IdentifyNode(Node):
             if self.assembler.discarded > self._discarded_reported:
                 self._discarded_reported = self.assembler.discarded
                 self.get_logger().warning(
-                    f"Imu samples without odometry on {self.cfg.topic('odom')}: "
+                    f"Imu samples without odometry on {self.resolve_topic_name('odom')}: "
                     f"{self.assembler.discarded} discarded so far (only the last 10 s are kept)",
                     throttle_duration_sec=5.0,
                 )
@@ -154,58 +190,92 @@ class IdentifyNode(Node):
             self.get_logger().error(f"crossing detection failed, buffers reset: {err!r}")
             self.assembler = self.cfg.assembler()
             return
-        for crossing in crossings:
-            self._jobs.append(self._pool.submit(self._identify, crossing, time.monotonic()))
+        self._submit(crossings, time.monotonic())
 
-    def _identify(self, crossing: AssembledCrossing, t_ready: float) -> None:
+    def _submit(self, crossings: list[AssembledCrossing], t_ready: float) -> None:
+        gen = self._generation
+        for crossing in crossings:
+            self._jobs.append(self._pool.submit(self._identify, crossing, t_ready, gen))
+        self._jobs = [j for j in self._jobs if not j.done()]
+
+    def _identify(self, crossing: AssembledCrossing, t_ready: float, generation: int = 0) -> None:
+        cfg = self.cfg
         try:
-            est = identify_crossing(crossing, self.cfg)
+            est = identify_crossing(crossing, cfg)
         except VbiError as err:  # identify_crossing maps these already; belt and braces
             est = rejected(str(err), crossing)
         except Exception as err:  # a bug must not stop the node
             self.get_logger().error(f"identification crashed: {err!r}")
             est = rejected(f"internal error: {err!r}", crossing)
-        self._publish(est, crossing, t_ready)
+        self._publish(est, crossing, t_ready, generation)
+        if est.status != "rejected" and self.get_parameter("publish_profiles").value:
+            try:
+                paths = profile_paths(crossing, est, cfg)
+            except Exception as err:  # the estimate is out; a plot must not stop the node
+                self.get_logger().error(f"road profiles failed: {err!r}")
+                paths = None
+            if paths is not None:
+                for pub, path in zip(self.pub_profiles, paths, strict=True):
+                    pub.publish(path)
 
-    def _publish(self, est: Estimate, crossing: AssembledCrossing | None, t_ready: float) -> None:
-        stamp = self.get_clock().now().to_msg()
-        self.pub.publish(to_message(est, crossing, f"bridge_{self.cfg.scenario.bridge.span:g}m", stamp))
+    def _publish(
+        self, est: Estimate, crossing: AssembledCrossing | None, t_ready: float, generation: int = 0
+    ) -> None:
+        msg = to_message(est, crossing, self.bridge)
+        self.pub.publish(msg)
         latency = time.monotonic() - t_ready
         self.latencies.append(latency)
         if crossing is not None:
             self.estimates.append((crossing, est))
-        level = {"ok": DiagnosticStatus.OK, "low_confidence": DiagnosticStatus.WARN}.get(
-            est.status, DiagnosticStatus.ERROR
-        )
-        diag = DiagnosticArray()
-        diag.header.stamp = stamp
-        diag.status = [
-            DiagnosticStatus(
-                level=level,
-                name="vbi_identify_node: crossing",
-                message=est.status + (f": {est.reason}" if est.reason else ""),
-                hardware_id="instrumented_vehicle",
-                values=[
-                    KeyValue(key="crossing", value=str(crossing.index if crossing else -1)),
-                    KeyValue(key="samples", value=str(crossing.samples if crossing else 0)),
-                    KeyValue(key="damping_refined", value=f"{est.damping_refined:.6f}"),
-                    KeyValue(key="latency_s", value=f"{latency:.3f}"),
-                    KeyValue(key="received_front_rear_odom", value=",".join(map(str, self.received))),
-                    KeyValue(key="malformed_messages", value=str(self.malformed)),
-                ],
-            )
-        ]
-        self.pub_diag.publish(diag)
+        self.missing_samples += sum(int(m) for m in _MISSING.findall(est.reason))
+        index = crossing.index if crossing else -1
+        self.last = (index, est.status, est.reason)
+        if generation == self._generation:
+            self.fused.append(est)
+            self._publish_fused(msg.header.stamp)
+        self.heartbeat.publish()
         self.get_logger().info(
-            f"crossing {crossing.index if crossing else '-'}: {est.status}, xi = "
+            f"crossing {index if crossing else '-'}: {est.status}, xi = "
             f"{100 * est.damping_refined:.3f} % {('(' + est.reason + ')') if est.reason else ''}"
         )
 
-    def flush(self) -> None:
-        """Process what has arrived and close an open crossing (end of a replay)."""
+    def _publish_fused(self, stamp: Time) -> None:
+        self.pub_bridge.publish(bridge_message(self.fused, self.bridge, stamp))
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """``~/reset``: drop the buffered streams, any open crossing and the fused estimate."""
+        with self._lock:
+            self._front, self._rear, self._odom = [], [], []
+        self._generation += 1
+        self.assembler = self.cfg.assembler()
+        self._idle_closed = True
+        dropped = len(self.fused)
+        self.fused = []
+        self.last = None
+        self._publish_fused(Time())
+        response.success = True
+        response.message = f"buffers dropped, fused estimate of {dropped} crossing(s) cleared"
+        self.get_logger().info(f"reset: {response.message}")
+        return response
+
+    def _on_flush(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """``~/flush``: take what has arrived, close the open crossing and identify it now."""
         self._process()
-        for crossing in self.assembler.finish():
-            self._jobs.append(self._pool.submit(self._identify, crossing, time.monotonic()))
+        crossings = self.assembler.finish()
+        self._idle_closed = True
+        self._submit(crossings, time.monotonic())
+        response.success = bool(crossings)
+        response.message = (
+            f"identifying crossing(s) {', '.join(str(c.index) for c in crossings)}"
+            if crossings
+            else "no open crossing"
+        )
+        return response
+
+    def flush(self) -> None:
+        """Process what has arrived and close an open crossing (end of a replay), then wait."""
+        self._process()
+        self._submit(self.assembler.finish(), time.monotonic())
         self.wait_idle()
 
     def wait_idle(self, timeout: float = 30.0) -> None:
@@ -220,7 +290,7 @@ class IdentifyNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`)."""
+    """Entry point (:func:`vbi_ros.entry.run_node`)."""
     run_node("vbi_identify_node", IdentifyNode, lambda executor, _: spin_in_slices(executor), args)
 
 

@@ -1,14 +1,19 @@
 """vbi_sim_node: emulates the instrumented vehicle (SPEC §4).
 
-Simulates each crossing with :func:`vbi_core.simulate_crossing` and publishes, with the sample
-times as stamps (sim time, also on ``/clock``):
+Simulates each crossing with :func:`vbi_core.simulate_crossing` and publishes, in its namespace
+(``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` says otherwise), with the sample times
+as stamps (the data's clock, from 0 at the first sample; also published on ``/clock``, ahead of
+each batch of samples, so that nodes with ``use_sim_time`` share it):
 
 - ``axle_front/imu``, ``axle_rear/imu`` (sensor_msgs/Imu, REP 145, one per sample, 8192 Hz);
 - ``odom`` (nav_msgs/Odometry, 100 Hz): front-axle distance from the start of the drive, speed;
 - ``truth/damping`` (std_msgs/Float64, latched) and ``truth/midspan_displacement``
   (geometry_msgs/Vector3Stamped, z [m], 100 Hz): the ground truth.
 
-At ``real_time_factor`` 0 it publishes as fast as it can, in chunks, yielding between them.
+At ``real_time_factor`` 0 it publishes as fast as it can, in chunks, yielding between them;
+``real_time_factor`` may be changed at run time (``ros2 param set``), every other parameter is
+read-only. A 1 Hz status goes to ``/diagnostics``. SIGINT/SIGTERM stop the publishing thread
+before the context goes (no publish on an invalid context).
 """
 
 from __future__ import annotations
@@ -21,9 +26,9 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
@@ -31,8 +36,9 @@ from std_msgs.msg import Float64
 from vbi_core import VbiError, simulate_crossing
 from vbi_core.io.drive import drive_messages
 from vbi_core.pipeline.config import PipelineConfig
-from vbi_ros.entry import run_node, spin_once_until
-from vbi_ros.parameters import declare_pipeline_parameters
+from vbi_ros.diagnostics import OK, Heartbeat, Status
+from vbi_ros.entry import run_node, spin_once_until, stop_requested
+from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
 from vbi_ros.qos import CLOCK_QOS, LATCHED_QOS, ODOM_QOS, SENSOR_QOS
 from vbi_ros.time import time_from_ns
 
@@ -43,6 +49,7 @@ class SimNode(Node):
     """The simulated instrumented vehicle."""
 
     def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__("vbi_sim_node", **kwargs)
         self.declare_parameter(
             "exit_when_done",
@@ -65,37 +72,55 @@ class SimNode(Node):
                 integer_range=[IntegerRange(from_value=0, to_value=100, step=1)],
             ),
         )
-        self.cfg = declare_pipeline_parameters(self)
-        self.add_on_set_parameters_callback(self._validate_change)
-        cfg = self.cfg
-        self.pub_front = self.create_publisher(Imu, cfg.topic("axle_front/imu"), SENSOR_QOS)
-        self.pub_rear = self.create_publisher(Imu, cfg.topic("axle_rear/imu"), SENSOR_QOS)
-        self.pub_odom = self.create_publisher(Odometry, cfg.topic("odom"), ODOM_QOS)
-        self.pub_mid = self.create_publisher(
-            Vector3Stamped, cfg.topic("truth/midspan_displacement"), ODOM_QOS
-        )
-        self.pub_truth = self.create_publisher(Float64, cfg.topic("truth/damping"), LATCHED_QOS)
+        self.cfg = declare_pipeline_parameters(self, runtime=("real_time_factor",), apply=self._apply)
+        self.pub_front = self.create_publisher(Imu, "axle_front/imu", SENSOR_QOS)
+        self.pub_rear = self.create_publisher(Imu, "axle_rear/imu", SENSOR_QOS)
+        self.pub_odom = self.create_publisher(Odometry, "odom", ODOM_QOS)
+        self.pub_mid = self.create_publisher(Vector3Stamped, "truth/midspan_displacement", ODOM_QOS)
+        self.pub_truth = self.create_publisher(Float64, "truth/damping", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.done = threading.Event()
         self.published = 0
+        self.crossing = 0
+        self.state = "waiting for subscribers"
+        self.data_time_ns = 0
         self._stop = threading.Event()
+        # the clock source stamps its status with the data's clock it publishes
+        self.heartbeat = Heartbeat(self, self._status, stamp=lambda: time_from_ns(self.data_time_ns))
         self._thread = threading.Thread(target=self._run, name="vbi_sim", daemon=True)
         self._thread.start()
 
-    def _validate_change(self, params: list[Parameter]) -> SetParametersResult:
-        """Reject a runtime change that makes the configuration invalid, with the reason."""
-        changes = {p.name: p.value for p in params}
-        try:
-            PipelineConfig.from_file(self.get_parameter("config_file").value or None, changes)
-        except VbiError as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True, reason="takes effect at the next start")
+    @property
+    def exit_when_done(self) -> bool:
+        return bool(self.get_parameter("exit_when_done").value)
+
+    def _apply(self, cfg: PipelineConfig) -> None:
+        """A run-time change (``real_time_factor``): the publishing thread re-reads the pace."""
+        self.cfg = cfg
+        self.get_logger().info(f"real_time_factor now {cfg.real_time_factor:g}")
+
+    def _status(self) -> Status:
+        return (
+            OK,
+            f"{self.state}: crossing {self.crossing}/{self.cfg.crossings}",
+            {
+                "samples_published": self.published,
+                "crossing": self.crossing,
+                "crossings": self.cfg.crossings,
+                "real_time_factor": self.cfg.real_time_factor,
+                "data_time_s": f"{self.data_time_ns * 1e-9:.3f}",
+                "imu_subscribers": self.pub_front.get_subscription_count(),
+            },
+        )
+
+    def _stopping(self) -> bool:
+        return self._stop.is_set() or stop_requested()
 
     def wait_subscribers(self, timeout: float) -> bool:
         """Wait until both Imu topics have ``subscribers`` subscribers (or ``timeout`` [s])."""
         want = int(self.get_parameter("subscribers").value)
         end = time.monotonic() + timeout
-        while time.monotonic() < end and not self._stop.is_set():
+        while time.monotonic() < end and not self._stopping():
             pubs = (self.pub_front, self.pub_rear)
             if all(p.get_subscription_count() >= want for p in pubs):
                 return True
@@ -108,8 +133,9 @@ class SimNode(Node):
             self.wait_subscribers(float(self.get_parameter("startup_wait").value))
             t0_ns = 0
             for k in range(cfg.crossings):
-                if self._stop.is_set():
+                if self._stopping():
                     break
+                self.crossing, self.state = k + 1, "simulating"
                 sc = cfg.scenario_for(k)
                 crossing = simulate_crossing(sc)
                 msgs = drive_messages(crossing, bridge_start=cfg.bridge_start, t0_ns=t0_ns)
@@ -118,20 +144,32 @@ class SimNode(Node):
                     f"crossing {k + 1}/{cfg.crossings}: {msgs.stamps_ns.size} samples, "
                     f"xi = {100 * sc.bridge.damping_ratio:.2f} %, {sc.speed:g} m/s"
                 )
+                self.state = "publishing"
+                if k == 0:  # the data's clock before its first sample, for use_sim_time nodes
+                    self.pub_clock.publish(Clock(clock=time_from_ns(int(msgs.stamps_ns[0]))))
+                    time.sleep(0.1)
                 self._publish(msgs)
                 t0_ns = int(msgs.stamps_ns[-1]) + 1_000_000_000
+            if self._stopping():
+                self.state = "stopped"
+                return
             # let reliable readers take the tail (5 s in all: a reader that died never acks)
+            self.state = "waiting for acknowledgements"
             deadline = time.monotonic() + 5.0
             for pub in (self.pub_front, self.pub_rear, self.pub_odom):
                 left = max(0.0, deadline - time.monotonic())
                 pub.wait_for_all_acked(rclpy.duration.Duration(nanoseconds=int(left * 1e9)))
+            self.state = "done"
             self.get_logger().info(f"done: published {self.published} samples per axle")
         except VbiError as err:
+            self.state = "failed"
             self.get_logger().error(f"simulation failed: {err}")
+        except RCLError:
+            if not self._stopping() and self.context.ok():
+                raise
+            self.state = "stopped"  # shut down under it: nothing left to publish to
         finally:
             self.done.set()
-            if self.get_parameter("exit_when_done").value:
-                rclpy.try_shutdown(context=self.context)
 
     def _publish(self, msgs: Any) -> None:
         rtf = self.cfg.real_time_factor
@@ -140,21 +178,24 @@ class SimNode(Node):
         odom_idx = list(msgs.odom_index)
         j = 0
         wall0 = time.monotonic()
-        sim0 = stamps[0]
+        sim0 = int(stamps[0])
         i = 0
-        while i < n and not self._stop.is_set():
+        while i < n and not self._stopping():
+            if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
+                rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
             if rtf > 0:
                 due_ns = sim0 + int((time.monotonic() - wall0) * rtf * 1e9)
                 stop = int(min(n, max(i + 1, np.searchsorted(stamps, due_ns, side="right"))))
             else:
                 stop = min(n, i + CHUNK)
+            self.data_time_ns = int(stamps[stop - 1])
+            self.pub_clock.publish(Clock(clock=time_from_ns(self.data_time_ns)))
             for s in range(i, stop):
                 self.pub_front.publish(msgs.front[s])
                 self.pub_rear.publish(msgs.rear[s])
                 while j < len(odom_idx) and odom_idx[j] <= s:
                     self.pub_odom.publish(msgs.odom[j])
                     self.pub_mid.publish(msgs.midspan[j])
-                    self.pub_clock.publish(Clock(clock=time_from_ns(int(stamps[odom_idx[j]]))))
                     j += 1
             self.published += stop - i
             i = stop
@@ -162,8 +203,12 @@ class SimNode(Node):
             time.sleep(0.005 if rtf > 0 else 0.0005)
 
     def stop(self) -> None:
+        """Stop the publishing thread (before the context is shut down)."""
         self._stop.set()
         self._thread.join(timeout=5.0)
+
+    def shutdown_gracefully(self, executor: Any) -> None:
+        self.stop()
 
     def destroy_node(self) -> None:
         self.stop()
@@ -171,8 +216,14 @@ class SimNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`)."""
-    run_node("vbi_sim_node", SimNode, lambda executor, _: spin_once_until(executor), args)
+    """Entry point (:func:`vbi_ros.entry.run_node`); with ``exit_when_done`` it returns after the
+    last crossing."""
+    run_node(
+        "vbi_sim_node",
+        SimNode,
+        lambda executor, node: spin_once_until(executor, lambda: node.exit_when_done and node.done.is_set()),
+        args,
+    )
 
 
 if __name__ == "__main__":

@@ -1,5 +1,19 @@
-"""vbi_player: publishes a recorded bag back into a live graph (raw bytes, original types),
-at a chosen rate relative to the recording (0 = as fast as the subscribers acknowledge)."""
+"""vbi_player: publishes a recorded bag back into a live graph (raw bytes, original types), like
+``ros2 bag play``:
+
+- ``rate``: playback speed relative to the recording (0 = as fast as the subscribers
+  acknowledge);
+- ``loop``: start again at the end;
+- ``start_offset``: skip the first seconds of the bag [s];
+- ``topics``: play only these topics (empty: all);
+- ``clock``: publish ``/clock`` at this rate [Hz] from the playback position on the bag's
+  time line (0: off; the bag's own ``/clock``, if recorded, is then replayed instead), so nodes
+  with ``use_sim_time`` follow the replay.
+
+Publishers take the QoS profile recorded in the bag's metadata (``offered_qos_profiles``; a
+latched estimate is replayed latched), else the topic contract's. The topic names are the bag's;
+remap them with ``--ros-args -r /vbi/odom:=/car2/odom``.
+"""
 
 from __future__ import annotations
 
@@ -11,13 +25,38 @@ from typing import Any
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
+from rosgraph_msgs.msg import Clock
 
 from vbi_core.io.messages import typestore
-from vbi_ros.entry import run_node, spin_once_until
-from vbi_ros.qos import profile_for
+from vbi_ros.entry import run_node, spin_once_until, stop_requested
+from vbi_ros.qos import CLOCK_QOS, profile_for
+from vbi_ros.time import time_from_ns
 
 from .recorder import message_class
+
+
+def recorded_profile(conn: Any) -> QoSProfile:
+    """The QoS profile a bag's connection was offered with (its metadata), else the topic
+    contract's."""
+    profiles = list(getattr(conn.ext, "offered_qos_profiles", None) or [])
+    if not profiles or isinstance(profiles, str):
+        return profile_for(conn.topic)
+    q = profiles[0]
+    try:
+        return QoSProfile(
+            history=HistoryPolicy(q.history.value) if q.history.value in (1, 2) else HistoryPolicy.KEEP_LAST,
+            depth=max(1, int(q.depth)),
+            reliability=ReliabilityPolicy(q.reliability.value)
+            if q.reliability.value in (1, 2)
+            else ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy(q.durability.value)
+            if q.durability.value in (1, 2)
+            else DurabilityPolicy.VOLATILE,
+        )
+    except (AttributeError, ValueError):
+        return profile_for(conn.topic)
 
 
 class PlayerNode(Node):
@@ -34,50 +73,127 @@ class PlayerNode(Node):
                 floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0, step=0.0)],
             ),
         )
+        self.declare_parameter("loop", False, ParameterDescriptor(description="start again at the end"))
+        self.declare_parameter(
+            "start_offset",
+            0.0,
+            ParameterDescriptor(
+                description="skip the bag's first seconds [s]",
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9, step=0.0)],
+            ),
+        )
+        self.declare_parameter(
+            "topics",
+            [""],
+            ParameterDescriptor(description="topics to play (empty: all)"),
+        )
+        self.declare_parameter(
+            "clock",
+            0.0,
+            ParameterDescriptor(
+                description="publish /clock at this rate from the playback position [Hz] (0 = off)",
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=10000.0, step=0.0)],
+            ),
+        )
         self.declare_parameter(
             "startup_wait", 5.0, ParameterDescriptor(description="seconds to wait for subscribers [s]")
         )
         self.path = Path(self.get_parameter("bag").value)
         self.rate = float(self.get_parameter("rate").value)
+        self.loop = bool(self.get_parameter("loop").value)
+        self.start_offset_ns = int(float(self.get_parameter("start_offset").value) * 1e9)
+        self.clock_hz = float(self.get_parameter("clock").value)
+        wanted = {t for t in self.get_parameter("topics").value if t}
         self.reader = AnyReader([self.path], default_typestore=typestore())
         self.reader.open()
-        self.pubs = {
-            c.topic: self.create_publisher(message_class(c.msgtype), c.topic, profile_for(c.topic))
+        self.connections = [
+            c
             for c in self.reader.connections
+            if (not wanted or c.topic in wanted) and not (self.clock_hz > 0 and c.topic == "/clock")
+        ]
+        self.pubs = {
+            c.topic: self.create_publisher(message_class(c.msgtype), c.topic, recorded_profile(c))
+            for c in self.connections
         }
+        self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.clock_hz > 0 else None
         self.done = threading.Event()
         self.published = 0
+        self.loops = 0
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
+        self.get_logger().info(
+            f"playing {self.path} ({len(self.pubs)} topics, rate {self.rate:g}"
+            + (", loop" if self.loop else "")
+            + (f", /clock at {self.clock_hz:g} Hz" if self.pub_clock is not None else "")
+            + ")"
+        )
+
+    def _stopping(self) -> bool:
+        return self._stop.is_set() or stop_requested()
 
     def _run(self) -> None:
         try:
             end = time.monotonic() + float(self.get_parameter("startup_wait").value)
             imu = [p for t, p in self.pubs.items() if t.endswith("/imu")]
-            while time.monotonic() < end and not all(p.get_subscription_count() for p in imu):
+            while (
+                time.monotonic() < end
+                and not self._stopping()
+                and not all(p.get_subscription_count() for p in imu)
+            ):
                 time.sleep(0.02)
-            t_first = None
-            wall0 = time.monotonic()
-            for n, (conn, stamp, raw) in enumerate(self.reader.messages()):
-                if self.rate > 0:
-                    t_first = stamp if t_first is None else t_first
-                    delay = (stamp - t_first) * 1e-9 / self.rate - (time.monotonic() - wall0)
-                    if delay > 0.002:
-                        time.sleep(delay)
-                self.pubs[conn.topic].publish(bytes(raw))
-                self.published += 1
-                if self.rate == 0 and n % 2048 == 2047:
-                    for p in imu:
-                        p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
+            while not self._stopping():
+                self._play_once(imu)
+                self.loops += 1
+                if not self.loop:
+                    break
             for p in self.pubs.values():
+                if self._stopping():
+                    break
                 p.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
         finally:
             self.reader.close()
             self.done.set()
 
+    def _play_once(self, imu: list[Any]) -> None:
+        start = self.reader.start_time + self.start_offset_ns
+        t_first: int | None = None
+        last_clock = -(2**62)
+        clock_step = int(1e9 / self.clock_hz) if self.clock_hz > 0 else 0
+        wall0 = time.monotonic()
+        for n, (conn, stamp, raw) in enumerate(
+            self.reader.messages(connections=self.connections, start=start)
+        ):
+            if self._stopping():
+                return
+            t_first = stamp if t_first is None else t_first
+            if self.rate > 0:
+                delay = (stamp - t_first) * 1e-9 / self.rate - (time.monotonic() - wall0)
+                if delay > 0.002:
+                    time.sleep(delay)
+            if self.pub_clock is not None and stamp - last_clock >= clock_step:
+                self.pub_clock.publish(Clock(clock=time_from_ns(stamp)))
+                last_clock = stamp
+            self.pubs[conn.topic].publish(bytes(raw))
+            self.published += 1
+            if self.rate == 0 and n % 2048 == 2047:
+                for p in imu:
+                    p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+
+    def shutdown_gracefully(self, executor: Any) -> None:
+        self.stop()
+
+    def destroy_node(self) -> None:
+        self.stop()
+        super().destroy_node()
+
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`)."""
+    """Entry point (:func:`vbi_ros.entry.run_node`)."""
     run_node(
         "vbi_player", PlayerNode, lambda executor, node: spin_once_until(executor, node.done.is_set), args
     )

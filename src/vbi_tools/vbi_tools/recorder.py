@@ -1,6 +1,18 @@
 """vbi_recorder: records every pipeline topic into a rosbag2 bag, losslessly and without
-re-serialisation (raw subscriptions), with rosbags. MCAP by default, sqlite3 on request. The bag
-is closed cleanly on SIGINT and SIGTERM."""
+re-serialisation (raw subscriptions), with rosbags.
+
+It reads the shared ``config_file`` like every node (``storage``: MCAP by default, sqlite3 on
+request) and records, in its namespace (``/vbi`` unless ``__ns`` / a launch file's
+``namespace=``), every topic of ``vbi_core.io.messages.TOPICS``, plus ``/clock`` and
+``/diagnostics``. Each message's log time is the node's clock at reception: the data's clock
+under ``use_sim_time`` (what the pipeline's launch file and demo set), the same time base as the
+stamps. The metadata holds each topic's offered QoS profile (so a replay restores the latched
+estimate); MCAP chunks can be compressed (``compression``: none, zstd, lz4).
+
+SIGINT/SIGTERM: the recorder notes how far each axle stream had come, spins on until both
+reached that point (what its readers already held; at most ``drain_timeout`` seconds), writes
+nothing newer from the streams, and closes the bag.
+"""
 
 from __future__ import annotations
 
@@ -10,14 +22,22 @@ import time
 from pathlib import Path
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.task import Future
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
-from vbi_core.io.bag_writer import BagRecorder
-from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.io.bag_writer import COMPRESSIONS, BagRecorder
+from vbi_core.io.messages import GLOBAL_TOPICS, IMU_TYPE, TOPICS, header_stamp_ns
+from vbi_ros.diagnostics import OK, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
+from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
 from vbi_ros.qos import profile_for
 from vbi_ros.type_watch import TypeWatch
+
+#: The compression of MCAP chunks unless told otherwise (see the README for the measurement).
+DEFAULT_COMPRESSION = "zstd"
 
 
 def message_class(msgtype: str) -> Any:
@@ -30,41 +50,117 @@ def default_bag_path() -> Path:
     return Path("bags") / time.strftime("vbi_%Y%m%d_%H%M%S")
 
 
+def _qos_time(duration: Any) -> QosTime:
+    sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
+    return QosTime(sec=sec, nsec=nsec)
+
+
+def offered_qos(profile: QoSProfile) -> Qos:
+    """An rclpy profile as rosbag2's ``offered_qos_profiles`` entry."""
+    return Qos(
+        history=QosHistory(int(profile.history)),
+        depth=int(profile.depth),
+        reliability=QosReliability(int(profile.reliability)),
+        durability=QosDurability(int(profile.durability)),
+        deadline=_qos_time(profile.deadline),
+        lifespan=_qos_time(profile.lifespan),
+        liveliness=QosLiveliness(int(profile.liveliness)),
+        liveliness_lease_duration=_qos_time(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
 class RecorderNode(Node):
     """Subscribe raw to every pipeline topic and write each message as received."""
 
     def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__("vbi_recorder", **kwargs)
         self.declare_parameter(
             "bag", "", ParameterDescriptor(description="bag directory to create (empty: bags/vbi_<time>)")
         )
-        self.declare_parameter("storage", "mcap", ParameterDescriptor(description="mcap or sqlite3"))
-        self.declare_parameter("namespace", "/vbi", ParameterDescriptor(description="topic namespace"))
-        path = self.get_parameter("bag").value or str(default_bag_path())
-        cfg = PipelineConfig(
-            namespace=self.get_parameter("namespace").value, storage=self.get_parameter("storage").value
+        self.declare_parameter(
+            "compression",
+            DEFAULT_COMPRESSION,
+            ParameterDescriptor(description=f"MCAP chunk compression: {', '.join(COMPRESSIONS)}"),
         )
+        self.declare_parameter(
+            "drain_timeout",
+            3.0,
+            ParameterDescriptor(
+                description="at SIGINT/SIGTERM, seconds to take what the readers hold [s]",
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=60.0, step=0.0)],
+            ),
+        )
+        self.cfg = cfg = declare_pipeline_parameters(self)
+        path = self.get_parameter("bag").value or str(default_bag_path())
+        compression = str(self.get_parameter("compression").value)
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.bag = BagRecorder(self.path, storage=cfg.storage)
+        self.bag = BagRecorder(
+            self.path, storage=cfg.storage, compression=compression if cfg.storage == "mcap" else "none"
+        )
         self._lock = threading.Lock()
         self.closed = False
-        topics = cfg.topics()
+        self._clock = self.get_clock()
+        topics = {self.resolve_topic_name(k): v for k, v in TOPICS.items()}
+        topics.update(GLOBAL_TOPICS)
+        self._streams = [t for t, v in topics.items() if v == IMU_TYPE]
+        self._last_stamp: dict[str, int] = {}
+        self._cut: int | None = None
+        self._caught_up: Future = Future()
+        self.after_stop = 0
         self.type_watch = TypeWatch(self, topics)
         for topic, msgtype in topics.items():
-            self.bag.add_topic(topic, msgtype)
-            self.create_subscription(
-                message_class(msgtype), topic, self._writer(topic), profile_for(topic), raw=True
-            )
-        self.get_logger().info(f"recording {len(self.bag.counts)} topics to {self.path}")
+            profile = profile_for(topic)
+            self.bag.add_topic(topic, msgtype, offered_qos=[offered_qos(profile)])
+            self.create_subscription(message_class(msgtype), topic, self._writer(topic), profile, raw=True)
+        self.heartbeat = Heartbeat(self, self._status)
+        self.get_logger().info(
+            f"recording {len(self.bag.counts)} topics to {self.path} ({cfg.storage}, {self.bag.compression})"
+        )
 
     def _writer(self, topic: str) -> Any:
+        stream = topic in self._streams
+
         def write(data: bytes) -> None:
             with self._lock:
-                if not self.closed:
-                    self.bag.write(topic, time.time_ns(), data)
+                if self.closed:
+                    return
+                if stream:
+                    stamp = header_stamp_ns(data)
+                    if self._cut is not None and stamp > self._cut:
+                        self.after_stop += 1
+                        return
+                    self._last_stamp[topic] = stamp
+                self.bag.write(topic, self._clock.now().nanoseconds, data)
+                if self._cut is not None and self._drained():
+                    self._caught_up.set_result(True)
 
         return write
+
+    def _drained(self) -> bool:
+        return not self._caught_up.done() and all(
+            self._last_stamp.get(t, self._cut or 0) >= (self._cut or 0) for t in self._last_stamp
+        )
+
+    def _status(self) -> Status:
+        counts = dict(self.bag.counts)
+        values: dict[str, object] = {"bag": str(self.path), "messages": sum(counts.values())}
+        values.update({t: n for t, n in counts.items()})
+        return OK, "closed" if self.closed else f"recording to {self.path}", values
+
+    def shutdown_gracefully(self, executor: Any) -> None:
+        """Take what the readers already hold, up to the point the axle streams had reached
+        (both axles alike), then close the bag."""
+        with self._lock:
+            self._cut = max(self._last_stamp.values(), default=None)
+            if self._cut is None or self._drained():
+                self._caught_up.set_result(True)
+        timeout = float(self.get_parameter("drain_timeout").value)
+        executor.spin_until_future_complete(self._caught_up, timeout_sec=timeout)
+        executor.spin_once(timeout_sec=0.05)  # the latched and low-rate topics' last messages
+        self.close()
 
     def close(self) -> None:
         with self._lock:
@@ -79,8 +175,7 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point (ros2/demos template, :func:`vbi_ros.entry.run_node`); SIGINT and SIGTERM
-    close the bag."""
+    """Entry point (:func:`vbi_ros.entry.run_node`); SIGINT and SIGTERM drain and close the bag."""
     run_node("vbi_recorder", RecorderNode, lambda executor, _: spin_in_slices(executor), args)
 
 
