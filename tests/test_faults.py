@@ -272,7 +272,7 @@ def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(c
     ex_sim, ex_ident = EventsExecutor(context=context), EventsExecutor(context=context)
     ex_sim.add_node(sim)
     ex_ident.add_node(ident)
-    end = time.monotonic() + 60
+    end = time.monotonic() + 180  # ends when the simulator is done: seconds on an idle machine
     while time.monotonic() < end and not sim.done.is_set():  # the identifier is not served
         ex_sim.spin_once(timeout_sec=0.05)
     published = sim.published
