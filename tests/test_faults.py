@@ -217,6 +217,8 @@ def test_live_identifier_rejects_damaged_crossings_and_goes_on(context: Any, tmp
         ("vbi_sim_node.node", "speed:=500.0", "Parameter speed out of range Min: 0.1, Max: 100.0"),
         ("vbi_identify_node.node", "bridge.preset:=20m", "bridge.preset must be one of '15m', '25m', '35m'"),
         ("vbi_identify_node.node", "speed:=fast", "expecting type 'DOUBLE'"),
+        ("vbi_sim_node.node", "speed:=0.1 approach:=10000.0", "the simulation needs about"),
+        ("vbi_tools.player", "bag:=/nonexistent/bag", "cannot open bag '/nonexistent/bag'"),
     ],
 )
 def test_a_node_started_with_a_bad_parameter_exits_2_naming_it(
@@ -226,7 +228,7 @@ def test_a_node_started_with_a_bad_parameter_exits_2_naming_it(
     import sys
 
     res = subprocess.run(
-        [sys.executable, "-m", module, "--ros-args", "-p", param],
+        [sys.executable, "-m", module, "--ros-args", *(a for p in param.split() for a in ("-p", p))],
         env={**os.environ, **ros_env},
         capture_output=True,
         text=True,

@@ -73,6 +73,8 @@ class SimNode(Node):
             ),
         )
         self.cfg = declare_pipeline_parameters(self, runtime=("real_time_factor",), apply=self._apply)
+        # refuse at start-up (exit 2) a drive that would not fit in memory, with the number
+        self.cfg.scenario.check_simulation_size()
         self.pub_front = self.create_publisher(Imu, "axle_front/imu", SENSOR_QOS)
         self.pub_rear = self.create_publisher(Imu, "axle_rear/imu", SENSOR_QOS)
         self.pub_odom = self.create_publisher(Odometry, "odom", ODOM_QOS)

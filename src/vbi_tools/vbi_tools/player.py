@@ -26,9 +26,10 @@ import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.highlevel import AnyReader
+from rosbags.highlevel import AnyReader, AnyReaderError
 from rosgraph_msgs.msg import Clock
 
+from vbi_core.errors import ConfigError, DataError
 from vbi_core.io.messages import typestore
 from vbi_ros.entry import run_node, spin_once_until, stop_requested
 from vbi_ros.qos import CLOCK_QOS, profile_for
@@ -104,8 +105,13 @@ class PlayerNode(Node):
         self.start_offset_ns = int(float(self.get_parameter("start_offset").value) * 1e9)
         self.clock_hz = float(self.get_parameter("clock").value)
         wanted = {t for t in self.get_parameter("topics").value if t}
-        self.reader = AnyReader([self.path], default_typestore=typestore())
-        self.reader.open()
+        if not str(self.get_parameter("bag").value):
+            raise ConfigError("bag must name a bag directory to play (-p bag:=DIR)")
+        try:
+            self.reader = AnyReader([self.path], default_typestore=typestore())
+            self.reader.open()
+        except (AnyReaderError, OSError) as err:
+            raise DataError(f"cannot open bag {str(self.path)!r}: {err}") from err
         self.connections = [
             c
             for c in self.reader.connections
