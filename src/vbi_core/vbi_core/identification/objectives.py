@@ -123,16 +123,21 @@ class RError:
         """``r_error`` for each damping ratio of ``xis`` (evaluated in chunks)."""
         out = np.empty(xis.size)
         for s0 in range(0, xis.size, chunk):
-            q = self.response.modal_histories(xis[s0 : s0 + chunk])
-            bridge = (
-                np.einsum("mf,gmf->gf", self._a, q[:, :, self._f])
-                - np.einsum("mf,gmf->gf", self._b, q[:, :, self._r])
-                - np.einsum("mf,gmf->gf", self._c, q[:, :, self._r1])
-                + self._static
-            )
-            d = self.dv - bridge
+            d = self.differences(xis[s0 : s0 + chunk])
             out[s0 : s0 + chunk] = np.einsum("gf,gf->g", d, d)
         return out
+
+    def differences(self, xis: NDArray[Float]) -> NDArray[Float]:
+        """``d(ξ) = r_est,1 − r_est,2`` at the front axle's samples on the bridge, the rear
+        wheel's estimate at the same road position, for each damping ratio: (len(xis), n_front) [m]."""
+        q = self.response.modal_histories(np.atleast_1d(np.asarray(xis, dtype=float)))
+        bridge = (
+            np.einsum("mf,gmf->gf", self._a, q[:, :, self._f])
+            - np.einsum("mf,gmf->gf", self._b, q[:, :, self._r])
+            - np.einsum("mf,gmf->gf", self._c, q[:, :, self._r1])
+            + self._static
+        )
+        return np.asarray(self.dv - bridge, dtype=Float)
 
     def error_of(self, w_b: NDArray[Float]) -> float:
         wb2 = (1.0 - self.weight) * w_b[self.rear, 1] + self.weight * w_b[self.rear + 1, 1]

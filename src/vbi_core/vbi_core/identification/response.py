@@ -51,6 +51,21 @@ class BridgeResponse:
         self.phi_dynamic = [np.ascontiguousarray(p[:nd]) for p in self.phi]
         self._unit_xi = beam.modal_damping_ratios / bridge.damping_ratio  # ξ_j = ξ · c_j (Rayleigh)
 
+    def with_forces(self, contact_force: NDArray[Float]) -> BridgeResponse:
+        """The same beam and wheel positions under other contact forces (n, 2) [N], e.g. a noise
+        record's (the bootstrap of :mod:`~vbi_core.identification.likelihood`); the mode shapes
+        under the wheels are reused, not recomputed."""
+        other = object.__new__(BridgeResponse)
+        other.__dict__.update(self.__dict__)
+        on = (self.inv.x[self.start :] >= 0.0) & (self.inv.x[self.start :] <= self.beam.bridge.span)
+        forces = np.asarray(contact_force, dtype=float)[self.start :] * on
+        other.modal_force = -(forces[:, 0] * self.phi[0] + forces[:, 1] * self.phi[1])
+        nd = self.n_dyn
+        om = self.beam.circular_frequencies
+        q_static = other.modal_force[nd:] / om[nd:, None] ** 2
+        other.w_static_high = np.stack([np.einsum("mn,mn->n", p[nd:], q_static) for p in self.phi], axis=1)
+        return other
+
     def modal_histories(self, xis: NDArray[Float]) -> NDArray[Float]:
         """Displacements of the dynamic modes for each damping ratio, (len(xis), n_dyn, n)."""
         nd = self.n_dyn

@@ -1,0 +1,231 @@
+"""Steps 5-6 as a whitened (Whittle / GLS) likelihood: the objective ``"whittle"``.
+
+The paper's ``r_error = Σ d²`` (``d = r_est,1 − r_est,2``) weights the frequencies of the
+mismatch by the accelerometer noise's double integration: it is dominated by a random walk,
+while the damping shows in a narrow band around the first bridge frequency. This objective
+whitens the mismatch instead. With ``X(ξ) = FFT(w · D² d(ξ))`` (``D²``: second difference, ``w``:
+Tukey taper) on the bins ``0 < f_k ≤ 30 Hz``,
+
+    ``ℓ(ξ) = Σ_k |X_k(ξ)|² / (Σ w² · Ŝ_k)``
+
+is the Whittle negative log-likelihood (Whittle 1953; Brillinger 1981, §5.2) of ``D² d`` with
+noise spectrum ``Ŝ``: a parametric bootstrap (``n_bootstrap`` white-noise records with the
+measured σ̂ pushed through steps 1-5 at a pilot ξ; seeded), floored by the closed form of
+:func:`~.noise.residual_psd`. The same noise draws give the sandwich factor ``κ`` of the
+interval (bins are correlated by the taper). ``d(ξ)`` is computed on ``options.likelihood.grid``
+(60 log-spaced ξ) and its spectrum interpolated by a cubic spline in ``ln ξ``; ℓ is minimised
+on ``n_fine`` points with a parabolic refinement.
+
+On noise-free data σ̂ is tiny but the minimum does not depend on the scale of ``Ŝ``; the
+interval then comes from the over-dispersion ``c = ℓ_min/n_band``, i.e. from the model misfit.
+
+Measured (issue-12 report, honest data, 63 runs per span): mean absolute error of a single
+class-A, SNR-20 crossing 20.6 / 3.4 / 0.94 % (15 / 25 / 35 m) against 41.9 / 15.6 / 3.5 % of
+``r_error``; coverage of the 90 % interval 86.5-94.4 % in all span × SNR cells.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.interpolate
+import scipy.signal
+from numpy.typing import NDArray
+
+from ..errors import DataError
+from .inversion import ProfileInversion
+from .noise import estimate_noise_sigma, residual_psd
+from .objectives import RError, register_objective
+from .record import AxleRecord
+from .response import BridgeResponse
+from .uncertainty import CHI2_90, LikelihoodCurve, curve_minimum, level_interval, standard_error
+
+__all__ = ["CrossingUncertainty", "WhittleLikelihood"]
+
+Float = np.float64
+Complex = np.complex128
+
+
+class CrossingUncertainty:
+    """What :meth:`WhittleLikelihood.uncertainty` finds (a plain record; see the attributes).
+
+    Attributes
+    ----------
+    damping : float
+        Minimum of ℓ on the fine grid [-].
+    interval : (float, float)
+        90 % interval [-] (clipped to the grid when open).
+    closed : bool
+    std : float
+        Standard error [-] (half-width / 1.645).
+    noise : (float, float)
+        σ̂ of the front and rear accelerometer [m/s²].
+    curve : LikelihoodCurve
+    """
+
+    __slots__ = ("closed", "curve", "damping", "interval", "noise", "std")
+
+    def __init__(
+        self,
+        damping: float,
+        interval: tuple[float, float],
+        closed: bool,
+        noise: tuple[float, float],
+        curve: LikelihoodCurve,
+    ) -> None:
+        self.damping = damping
+        self.interval = interval
+        self.closed = closed
+        self.std = standard_error(*interval)
+        self.noise = noise
+        self.curve = curve
+
+    @property
+    def relative_width(self) -> float:
+        """``(high − low)/damping`` [-]."""
+        lo, hi = self.interval
+        return (hi - lo) / self.damping if self.damping > 0 else math.inf
+
+
+class WhittleLikelihood:
+    """The ``"whittle"`` objective of one crossing (module docstring).
+
+    Parameters
+    ----------
+    inv : ProfileInversion
+        Steps 1-3 (its record must hold the **raw** accelerations; its options'
+        ``likelihood`` field configures this objective).
+    response : BridgeResponse
+        Step 4 for the bridge model.
+    """
+
+    name = "whittle"
+
+    def __init__(self, inv: ProfileInversion, response: BridgeResponse) -> None:
+        self.inv, self.response = inv, response
+        opts = inv.options
+        self.options = lk = opts.likelihood
+        rec = inv.record
+        fs = rec.sampling_rate
+        self.sigma = estimate_noise_sigma(rec.acceleration, fs, band=lk.noise_band)
+        top = float(self.sigma.max())
+        # σ̂ = 0 (a noise-free synthetic record): only the spectrum's shape matters for ℓ's minimum
+        sig = np.maximum(self.sigma, 1e-3 * top) if top > 0 else np.ones(2)
+        self._sig = sig
+        self.r_error = RError(inv, response)
+        m = self.r_error.dv.size - 2
+        if m < 16:
+            raise DataError(f"too few samples on the bridge for the likelihood ({m + 2})")
+        self.window = scipy.signal.windows.tukey(m, lk.taper) if lk.taper > 0 else np.ones(m)
+        self.w2 = float(np.sum(self.window**2))
+        freqs = np.fft.rfftfreq(m, 1.0 / fs)
+        lo = max(lk.band[0], float(freqs[1]))
+        self.bins = np.flatnonzero((freqs >= lo) & (freqs <= lk.band[1]))
+        if self.bins.size < 2:
+            raise DataError(f"fewer than 2 frequency bins in {lo:.3g}-{lk.band[1]:g} Hz on the bridge")
+        self.freqs = freqs[self.bins]
+        self.n_band = int(self.bins.size)
+        self.grid = np.asarray(lk.grid, dtype=float)
+        spec = np.empty((self.grid.size, self.n_band), dtype=Complex)
+        for s0 in range(0, self.grid.size, 12):
+            spec[s0 : s0 + 12] = self._tapered_fft(self.r_error.differences(self.grid[s0 : s0 + 12]))
+        self._spline = scipy.interpolate.CubicSpline(np.log(self.grid), spec, axis=0)
+        theory = residual_psd(inv.vehicle, rec.speed, fs, self.freqs, sig, lowpass=opts.lowpass)
+        self.psd_theory = theory
+        self.psd = theory if theory is not None else np.ones(self.n_band)
+        self.xi_fine = np.geomspace(self.grid[0], self.grid[-1], lk.n_fine)
+        self._mc: NDArray[Complex] | None = None
+        if lk.n_bootstrap > 0:
+            _, pilot, _ = curve_minimum(self.xi_fine, self.nll(self.xi_fine))
+            self._bootstrap(pilot)
+        self.nll_fine = self.nll(self.xi_fine)
+
+    # -- the spectrum of D² d ------------------------------------------------------------------
+    def _tapered_fft(self, d: NDArray[Float]) -> NDArray[Complex]:
+        out = np.fft.rfft(self.window * np.diff(d, 2, axis=-1), axis=-1)[..., self.bins]
+        return np.asarray(out, dtype=Complex)
+
+    def spectrum(self, xis: NDArray[Float]) -> NDArray[Complex]:
+        """Tapered spectrum ``X_k(ξ)`` on the band, (len(xis), n_band) [m]."""
+        return np.asarray(self._spline(np.log(np.atleast_1d(xis))), dtype=Complex)
+
+    def _bootstrap(self, xi_pilot: float) -> None:
+        """Noise spectrum and sandwich draws: white noise (σ̂) through steps 1-5 at ``xi_pilot``.
+
+        The pipeline is affine in the accelerations, so the noise's own residual is that of a
+        pure-noise record started at rest, with the static axle loads taken out of the forces."""
+        lk, inv = self.options, self.inv
+        rng = np.random.default_rng(lk.seed)
+        rec = inv.record
+        loads = np.asarray(inv.vehicle.static_axle_loads(inv.options.gravity), dtype=float)
+        rest = np.zeros(inv.initial_state.size)
+        mc = np.empty((lk.n_bootstrap, self.n_band), dtype=Complex)
+        for j in range(lk.n_bootstrap):
+            noise = rng.standard_normal(rec.acceleration.shape) * self._sig
+            ninv = ProfileInversion(
+                AxleRecord(noise, rec.position, rec.sampling_rate, rec.t0),
+                inv.vehicle,
+                inv.span,
+                rest,
+                inv.options,
+            )
+            nresp = self.response.with_forces(ninv.contact_force - loads)
+            d = RError(ninv, nresp).differences(np.array([xi_pilot]))
+            mc[j] = self._tapered_fft(d)[0]
+        self._mc = mc
+        per = np.mean(np.abs(mc) ** 2, axis=0) / self.w2
+        floor = self.psd_theory if self.psd_theory is not None else 1e-6 * float(per.max())
+        self.psd = np.maximum(per, floor)
+
+    # -- the objective ---------------------------------------------------------------------------
+    def nll(self, xis: NDArray[Float]) -> NDArray[Float]:
+        """ℓ(ξ) for each damping ratio, (len(xis),) [-]."""
+        x = self.spectrum(np.asarray(xis, dtype=float))
+        return np.asarray(np.sum(np.abs(x) ** 2 / (self.w2 * self.psd), axis=-1), dtype=Float)
+
+    def errors(self, xis: NDArray[Float]) -> NDArray[Float]:
+        """ℓ for each damping ratio of ``xis`` (the Objective protocol)."""
+        return self.nll(xis)
+
+    def __call__(self, xi: float) -> float:
+        return float(self.nll(np.array([xi]))[0])
+
+    def sandwich_factor(self, xi: float) -> float:
+        """κ = realised variance of the score over its independent-bin value, from the bootstrap
+        draws (1 without them)."""
+        if self._mc is None or self._mc.shape[0] < 2:
+            return 1.0
+        jac = self._spline(np.log(xi), 1)
+        a = jac / (self.w2 * self.psd)
+        score = np.real(self._mc @ np.conj(a))
+        diag = 0.5 * np.sum(np.abs(a) ** 2 * np.abs(self._mc) ** 2, axis=1)
+        den = float(np.sum(diag))
+        return float(np.sum(score**2) / den) if den > 0 else 1.0
+
+    def uncertainty(self) -> CrossingUncertainty:
+        """The minimum on the fine grid and its 90 % profile-likelihood interval (threshold
+        ``½ χ²_{1,0.9} c κ``, :mod:`.uncertainty`)."""
+        xs, vals = self.xi_fine, self.nll_fine
+        k, xi_hat, f_min = curve_minimum(xs, vals)
+        disp = f_min / self.n_band
+        kappa = self.sandwich_factor(xi_hat)
+        thr = 0.5 * CHI2_90 * max(1.0, disp) * kappa
+        n = xs.size
+        if 3 <= k <= n - 4 and vals[k - 3] - f_min > thr and vals[k + 3] - f_min > thr:
+            # an interval within a few fine steps (a sharp minimum, e.g. noise-free data): zoom in
+            xs = np.geomspace(xs[k - 3], xs[k + 3], 2001)
+            vals = self.nll(xs)
+            k, xi_hat, f_min = curve_minimum(xs, vals)
+            lower, upper, closed = level_interval(xs, vals, k, f_min, thr)
+            closed = True  # the outer grid rises beyond both ends
+        else:
+            lower, upper, closed = level_interval(xs, vals, k, f_min, thr)
+        xs, vals = self.xi_fine, self.nll_fine
+        f_min = min(f_min, float(vals.min()))
+        curve = LikelihoodCurve(xi=xs, nll=vals - f_min, dispersion=disp, kappa=kappa, n_band=self.n_band)
+        noise = (float(self.sigma[0]), float(self.sigma[1]))
+        return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)
+
+
+register_objective(WhittleLikelihood.name, WhittleLikelihood)

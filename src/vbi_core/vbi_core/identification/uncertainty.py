@@ -1,0 +1,122 @@
+"""Intervals from a negative log-likelihood curve ℓ(ξ): the profile-likelihood (Wilks) interval
+with an over-dispersion factor and a sandwich factor, and the curve a crossing carries for fusion.
+
+For a likelihood ``ℓ`` whose terms are Exp(1) under the noise model, ``2 (ℓ(ξ0) − ℓ(ξ̂))`` is
+χ²₁ (Wilks 1938), so the nominal 90 % interval is
+
+    ``{ξ : ℓ(ξ) − ℓ_min ≤ ½ χ²_{1,0.90} · c · κ}``
+
+with ``c = max(1, ℓ_min / n_band)`` the quasi-likelihood over-dispersion (model error beyond the
+noise; McCullagh & Nelder 1989, §9.2) and ``κ`` the sandwich (composite-likelihood) factor of
+correlated frequency bins (Chandler & Bate 2007, Biometrika 94(1)), estimated by Monte Carlo in
+:mod:`.likelihood`. The standard error is the interval's half-width / z₀.₉₅.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.stats
+from numpy.typing import NDArray
+
+__all__ = ["CHI2_90", "Z_95", "LikelihoodCurve", "curve_minimum", "level_interval"]
+
+Float = np.float64
+
+#: χ²₁ quantile of the two-sided 90 % interval.
+CHI2_90: float = float(scipy.stats.chi2.ppf(0.90, 1))
+#: Standard normal 95 % quantile (half-width of a 90 % interval in standard errors).
+Z_95: float = float(scipy.stats.norm.ppf(0.95))
+
+
+@dataclass(frozen=True, eq=False)
+class LikelihoodCurve:
+    """One crossing's negative log-likelihood on a fine log-spaced grid, what fusion sums.
+
+    Attributes
+    ----------
+    xi : ndarray, shape (n,)
+        Damping ratios [-], log-spaced.
+    nll : ndarray, shape (n,)
+        ``ℓ(ξ) − ℓ_min`` [-] (Whittle units: one per frequency bin under the noise model).
+    dispersion : float
+        ``ℓ_min / n_band`` (≈ 1 when the noise model explains the residual).
+    kappa : float
+        Sandwich factor of the interval threshold.
+    n_band : int
+        Frequency bins in ℓ.
+    """
+
+    xi: NDArray[Float] = field(repr=False)
+    nll: NDArray[Float] = field(repr=False)
+    dispersion: float
+    kappa: float
+    n_band: int
+
+    @property
+    def scale(self) -> float:
+        """``c = max(1, dispersion)``: the curve divided by it is a log-likelihood."""
+        return max(1.0, self.dispersion)
+
+
+def curve_minimum(xs: NDArray[Float], vals: NDArray[Float]) -> tuple[int, float, float]:
+    """Index, parabola-refined location (in ``ln ξ``) and value of the minimum of a sampled curve.
+
+    Parameters
+    ----------
+    xs, vals : ndarray, shape (n,)
+        Log-spaced abscissae and values.
+
+    Returns
+    -------
+    k : int
+        Index of the smallest sample.
+    x_min, v_min : float
+        Refined location and value.
+    """
+    k = int(np.argmin(vals))
+    if 0 < k < xs.size - 1:
+        y0, y1, y2 = (float(v) for v in vals[k - 1 : k + 2])
+        den = y0 - 2.0 * y1 + y2
+        if den > 0:
+            t = 0.5 * (y0 - y2) / den
+            u = np.log(xs[k - 1 : k + 2])
+            return k, float(np.exp(u[1] + t * (u[1] - u[0]))), y1 - 0.25 * (y0 - y2) * t
+    return k, float(xs[k]), float(vals[k])
+
+
+def level_interval(
+    xs: NDArray[Float], vals: NDArray[Float], k: int, v_min: float, threshold: float
+) -> tuple[float, float, bool]:
+    """Ends of ``{ξ : vals − v_min ≤ threshold}`` around index ``k`` (linear interpolation).
+
+    Returns
+    -------
+    lower, upper : float
+        Interval ends (clipped to the grid ends when the curve does not rise that far).
+    closed : bool
+        Both ends found inside the grid.
+    """
+    ex = vals - v_min - threshold
+    lo_i = np.flatnonzero(ex[:k] > 0)
+    hi_i = np.flatnonzero(ex[k:] > 0)
+    if lo_i.size:
+        i = int(lo_i[-1])
+        lower = float(np.interp(0.0, [ex[i + 1], ex[i]], [xs[i + 1], xs[i]]))
+    else:
+        lower = float(xs[0])
+    if hi_i.size:
+        i = k + int(hi_i[0])
+        upper = float(np.interp(0.0, [ex[i - 1], ex[i]], [xs[i - 1], xs[i]]))
+    else:
+        upper = float(xs[-1])
+    return lower, upper, bool(lo_i.size and hi_i.size)
+
+
+def standard_error(lower: float, upper: float) -> float:
+    """Half-width of a 90 % interval in standard errors [-] (NaN for NaN ends)."""
+    if math.isnan(lower) or math.isnan(upper):
+        return math.nan
+    return (upper - lower) / (2.0 * Z_95)
