@@ -57,14 +57,21 @@ class _WeightedRError:
 def test_a_registered_objective_is_selected_by_name(short_scenario: Scenario, clean_registries: None) -> None:
     register_objective("toy", _WeightedRError)
     record, _ = AxleRecord.from_crossing(simulate_crossing(short_scenario))
-    paper = identify_damping(record, short_scenario.vehicle, short_scenario.bridge)
+    paper = identify_damping(
+        record,
+        short_scenario.vehicle,
+        short_scenario.bridge,
+        options=IdentificationOptions(objective="r_error"),
+    )
     toy = identify_damping(
         record, short_scenario.vehicle, short_scenario.bridge, options=IdentificationOptions(objective="toy")
     )
     assert _WeightedRError.calls > 0
     np.testing.assert_allclose(toy.error, 2.0 * paper.error, rtol=1e-12)
     assert toy.damping == paper.damping
-    with pytest.raises(ValueError, match=r"objective must be one of 'r_error', 'toy' \(got 'nope'\)"):
+    with pytest.raises(
+        ValueError, match=r"objective must be one of 'r_error', 'whittle', 'toy' \(got 'nope'\)"
+    ):
         IdentificationOptions(objective="nope")
 
 

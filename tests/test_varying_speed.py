@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vbi_core import AxleRecord, Bridge, ConfigError, RoadSpec, Scenario, identify_damping, simulate_crossing
-from vbi_core.identification import ProfileInversion
+from vbi_core.identification import IdentificationOptions, ProfileInversion
 
 
 def _drive(acceleration: float, *, span: str = "25m", approach: float = 30.0) -> Scenario:
@@ -56,10 +56,13 @@ def test_the_paper_s_position_correction_fails_when_the_speed_varies(
     # of position), the braking drive's estimate is far off
     sc = _drive(-2.0)
     record, _ = AxleRecord.from_crossing(simulate_crossing(sc), pre_roll=1.0)
-    good = identify_damping(record, sc.vehicle, sc.bridge)
+    # the paper's r_error: the whitened likelihood (second difference of the mismatch) is blind to
+    # an error affine in position, which is what this correction error mostly is
+    paper = IdentificationOptions(objective="r_error")
+    good = identify_damping(record, sc.vehicle, sc.bridge, options=paper)
     no_approach = np.empty(0, dtype=np.intp)
     monkeypatch.setattr(ProfileInversion, "_approach_samples", lambda self: no_approach)
-    bad = identify_damping(record, sc.vehicle, sc.bridge)
+    bad = identify_damping(record, sc.vehicle, sc.bridge, options=paper)
     assert good.damping_refined == pytest.approx(0.03, rel=0.005)
     assert abs(bad.damping_refined - 0.03) > 0.1 * 0.03
 

@@ -12,6 +12,7 @@ vehicle and bridge; nothing from the simulator's internal truth.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -24,10 +25,12 @@ from ..models.bridge import Bridge
 from ..models.vehicle_model import VehicleModel
 from .calibration_result import VehicleCalibration
 from .inversion import ProfileInversion
+from .likelihood import CrossingUncertainty
 from .objectives import Objective, make_objective
 from .options import IdentificationOptions
 from .record import AxleRecord
 from .response import BridgeResponse
+from .uncertainty import LikelihoodCurve
 
 __all__ = ["DampingEstimate", "Status", "identify_damping"]
 
@@ -70,6 +73,9 @@ class DampingEstimate:
         [m/s²] (NaN where not computed).
     calibration : VehicleCalibration
         What the approach-road calibration found (``status="off"`` when not run).
+    likelihood : LikelihoodCurve or None
+        The crossing's likelihood curve when the objective has one (``"whittle"``): what
+        :mod:`~vbi_core.identification.fusion` sums over crossings (not in :meth:`to_dict`).
     """
 
     damping: float
@@ -88,6 +94,13 @@ class DampingEstimate:
     interval: tuple[float, float] = (math.nan, math.nan)
     noise: tuple[float, float] = (math.nan, math.nan)
     calibration: VehicleCalibration = field(default_factory=VehicleCalibration)
+    likelihood: LikelihoodCurve | None = field(default=None, repr=False)
+
+    @property
+    def relative_width(self) -> float:
+        """``(high − low)/damping_refined`` of the 90 % interval [-] (NaN without one)."""
+        lo, hi = self.interval
+        return (hi - lo) / self.damping_refined if self.damping_refined > 0 else math.nan
 
     @classmethod
     def rejected(
@@ -204,15 +217,29 @@ def _estimate(
     dyn = float(np.sqrt(np.mean((w_b[front, 0] - w_s[front, 0]) ** 2)) / rms_tot) if rms_tot > 0 else 0.0
     status: Status = "ok"
     reasons = []
+    unc = _uncertainty(objective)
+    if unc is not None:
+        # the likelihood's own wide grid and fine minimum (the paper grid only shows the curve)
+        xi_ref = unc.damping
+        at_edge = not (grid[0] <= xi_ref <= grid[-1])
     if at_edge:
-        reasons.append(f"minimum at the grid edge ({100 * xi_grid:.2f} %)")
+        reasons.append(f"minimum at the grid edge ({100 * (xi_grid if unc is None else xi_ref):.2f} %)")
     if depth < opts.min_depth:
         reasons.append(f"flat error curve (depth {depth:.3g} < {opts.min_depth:g})")
+    if unc is not None:
+        lo, hi = unc.interval
+        if not unc.closed:
+            reasons.append(f"open 90 % interval ({100 * lo:.2f}-{100 * hi:.2f} %)")
+        elif unc.relative_width > opts.ok_width:
+            reasons.append(
+                f"wide 90 % interval ({100 * lo:.2f}-{100 * hi:.2f} %: "
+                f"{unc.relative_width:.2f} of the estimate > ok_width {opts.ok_width:g})"
+            )
     if reasons:
         status = "low_confidence"
     xf = inv.x[:, 0]
     t = inv.record.time
-    return DampingEstimate(
+    est = DampingEstimate(
         damping=xi_grid,
         damping_refined=xi_ref,
         grid=grid,
@@ -226,3 +253,15 @@ def _estimate(
         enter_time=float(np.interp(0.0, xf, t)),
         exit_time=float(np.interp(inv.span + inv.vehicle.wheelbase, xf, t)),
     )
+    if unc is None:
+        return est
+    return dataclasses.replace(est, std=unc.std, interval=unc.interval, noise=unc.noise, likelihood=unc.curve)
+
+
+def _uncertainty(objective: Objective) -> CrossingUncertainty | None:
+    """The objective's interval when it has one (the ``"whittle"`` likelihood)."""
+    method = getattr(objective, "uncertainty", None)
+    if method is None:
+        return None
+    out = method()
+    return out if isinstance(out, CrossingUncertainty) else None

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -10,9 +10,17 @@ from .._validate import in_open_interval, non_negative, one_of, positive, positi
 from ..dynamics.wilson import WILSON_THETA
 from ..errors import ConfigError
 from ..models.vehicle import STANDARD_GRAVITY, HalfCar
+from ..parameters import check
 from .objectives import OBJECTIVES
 
-__all__ = ["ASSUMED_STATE", "PAPER_GRID", "IdentificationOptions"]
+__all__ = [
+    "ASSUMED_STATE",
+    "DEFAULT_OBJECTIVE",
+    "LIKELIHOOD_GRID",
+    "PAPER_GRID",
+    "IdentificationOptions",
+    "LikelihoodOptions",
+]
 
 Float = np.float64
 
@@ -22,6 +30,57 @@ PAPER_GRID: tuple[float, ...] = tuple(np.round(np.arange(5, 61) * 1e-3, 6))
 #: Assumed initial state of paper 4.6.3 for the half-car: bounce 2 mm, the rest zero
 #: (y_s, θ_s, ẏ_s, θ̇_s); each vehicle model has its own ``assumed_state``.
 ASSUMED_STATE: tuple[float, ...] = HalfCar().assumed_state
+#: The objective of :class:`IdentificationOptions` unless one is named.
+DEFAULT_OBJECTIVE = "whittle"
+#: The likelihood's grid: 0.2 % … 10 %, 60 log-spaced values (wider than the paper's, so that
+#: the intervals of noisy crossings close inside it).
+LIKELIHOOD_GRID: tuple[float, ...] = tuple(float(v) for v in np.round(np.geomspace(0.002, 0.10, 60), 7))
+
+
+@dataclass(frozen=True, kw_only=True)
+class LikelihoodOptions:
+    """Options of the whitened likelihood (:mod:`~vbi_core.identification.likelihood`).
+
+    Parameters
+    ----------
+    band : (float, float)
+        Frequencies of ``D² d`` used [Hz] (the lower edge is raised to the first FFT bin).
+    grid : sequence of float
+        Damping ratios [-] at which ``d(ξ)`` is computed; in between, its spectrum is a cubic
+        spline in ``ln ξ``.
+    taper : float
+        Tukey fraction of the window on ``D² d`` (0 = rectangular; the taper is essential: it
+        stops the strong 30-100 Hz content leaking into the low bins).
+    noise_band : (float, float)
+        Noise-only band of the raw accelerations [Hz] (:func:`~.noise.estimate_noise_sigma`).
+    n_bootstrap : int
+        Pure-noise records pushed through steps 1-5 for the noise spectrum and the sandwich
+        factor (0 = the closed form only, no sandwich factor).
+    seed : int
+        Seed of the bootstrap noise (the results are reproducible).
+    n_fine : int
+        Points of the log-spaced grid on which ℓ is minimised and the interval found.
+    """
+
+    band: tuple[float, float] = (0.0, 30.0)
+    grid: tuple[float, ...] = LIKELIHOOD_GRID
+    taper: float = 0.25
+    noise_band: tuple[float, float] = (1000.0, 3500.0)
+    n_bootstrap: int = 16
+    seed: int = 12345
+    n_fine: int = 2000
+
+    def __post_init__(self) -> None:
+        lo, hi = (float(v) for v in self.band)
+        if not 0.0 <= lo < hi:
+            raise ConfigError(f"band must be 0 <= low < high (got {self.band!r})")
+        grid = tuple(float(g) for g in self.grid)
+        if len(grid) < 4 or np.any(np.diff(grid) <= 0) or grid[0] <= 0 or grid[-1] >= 1:
+            raise ConfigError("likelihood grid needs >= 4 increasing damping ratios in (0, 1)")
+        object.__setattr__(self, "grid", grid)
+        in_open_interval("taper", self.taper, -1e-12, 1.0)
+        positive_int("n_bootstrap", self.n_bootstrap, minimum=0, maximum=1024)
+        positive_int("n_fine", self.n_fine, minimum=10, maximum=100000)
 
 
 @dataclass(frozen=True)
@@ -52,7 +111,13 @@ class IdentificationOptions:
         ``low_confidence``.
     objective : str
         Name of the step-6 objective in :data:`~vbi_core.identification.objectives.OBJECTIVES`
-        (``"r_error"``: the paper's eq. 10).
+        (``"r_error"``: the paper's eq. 10; ``"whittle"``: the whitened likelihood with a
+        90 % interval).
+    ok_width : float
+        An estimate with an interval is ``ok`` only when the interval is closed and its relative
+        width ``(high − low)/ξ̂`` is at most this.
+    likelihood : LikelihoodOptions
+        Options of the ``"whittle"`` objective.
     """
 
     grid: tuple[float, ...] = PAPER_GRID
@@ -63,7 +128,9 @@ class IdentificationOptions:
     theta: float = WILSON_THETA
     n_modes: int = 6
     min_depth: float = 0.01
-    objective: str = "r_error"
+    objective: str = DEFAULT_OBJECTIVE
+    ok_width: float = 0.25
+    likelihood: LikelihoodOptions = field(default_factory=LikelihoodOptions)
 
     def __post_init__(self) -> None:
         try:
@@ -83,3 +150,4 @@ class IdentificationOptions:
         positive_int("n_modes", self.n_modes, minimum=0, maximum=10000)
         in_open_interval("min_depth", self.min_depth, 0.0, 1.0)
         one_of("objective", self.objective, tuple(OBJECTIVES))
+        check("ok_width", self.ok_width)

@@ -55,11 +55,15 @@ def error_surface(
     damping_grid: ArrayLike = PAPER_GRID,
     initial_state: ArrayLike | None = None,
     options: IdentificationOptions | None = None,
+    objective: str = "r_error",
 ) -> ErrorSurface:
     """``r_error`` over (damping, stiffness factor): paper 4.7.1 (bridge EJ) and 4.7.2 (K1).
 
     ``kind="bridge"`` multiplies the bridge model's ``EJ`` by each factor; ``kind="suspension"``
     multiplies the front suspension stiffness ``K1`` of the vehicle model (only step 3 changes).
+    The surface is of the registered ``objective`` (``kind="bridge"``; the paper's ``r_error`` by
+    default, whatever ``options.objective`` says: the surface studies reproduce the paper's
+    figures); the suspension search is always ``r_error``.
     """
     if kind not in ("bridge", "suspension"):
         raise ConfigError(f"kind must be 'bridge' or 'suspension' (got {kind!r})")
@@ -75,7 +79,7 @@ def error_surface(
         for j, f in enumerate(ks):
             scaled = dataclasses.replace(bridge, stiffness_factor=bridge.stiffness_factor * f)
             resp = BridgeResponse(inv, scaled, opts)
-            err[:, j] = make_objective(opts.objective, inv, resp).errors(grid)
+            err[:, j] = make_objective(objective, inv, resp).errors(grid)
     else:
         base = ProfileInversion(record, vehicle, bridge.span, initial_state, opts)
         resp = BridgeResponse(base, bridge, opts)

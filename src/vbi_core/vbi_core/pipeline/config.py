@@ -11,7 +11,7 @@ from typing import Any
 from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
-from ..identification.options import IdentificationOptions
+from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.messages import TOPICS, topic_name
 from ..parameters import check
@@ -19,7 +19,17 @@ from ..parameters import check
 __all__ = ["PIPELINE_KEYS", "PipelineConfig"]
 
 #: Keys of the shared parameter file that configure the nodes, not the :class:`Scenario`.
-PIPELINE_KEYS = ("namespace", "pre_roll", "lowpass", "crossings", "real_time_factor", "storage", "seed_step")
+PIPELINE_KEYS = (
+    "namespace",
+    "pre_roll",
+    "lowpass",
+    "objective",
+    "ok_width",
+    "crossings",
+    "real_time_factor",
+    "storage",
+    "seed_step",
+)
 
 
 @dataclass(frozen=True)
@@ -35,6 +45,10 @@ class PipelineConfig:
         Seconds of data analysed before the front axle enters [s].
     lowpass : float
         Low-pass of the accelerations before identification [Hz]; 0 disables it.
+    objective : str
+        Step-6 objective (:data:`~vbi_core.identification.objectives.OBJECTIVES`).
+    ok_width : float
+        Largest relative width of the 90 % interval of an ``ok`` estimate [-].
     crossings : int
         Crossings the simulator drives.
     real_time_factor : float
@@ -49,6 +63,8 @@ class PipelineConfig:
     namespace: str = "/vbi"
     pre_roll: float = 0.25
     lowpass: float = 100.0
+    objective: str = DEFAULT_OBJECTIVE
+    ok_width: float = 0.25
     crossings: int = 1
     real_time_factor: float = 1.0
     storage: str = "mcap"
@@ -58,7 +74,16 @@ class PipelineConfig:
         check("namespace", self.namespace)
         if not self.namespace.startswith("/"):
             raise ConfigError(f"namespace must start with '/' (got {self.namespace!r})")
-        for name in ("pre_roll", "lowpass", "crossings", "real_time_factor", "storage", "seed_step"):
+        for name in (
+            "pre_roll",
+            "lowpass",
+            "objective",
+            "ok_width",
+            "crossings",
+            "real_time_factor",
+            "storage",
+            "seed_step",
+        ):
             check(name, getattr(self, name))
 
     @property
@@ -82,7 +107,12 @@ class PipelineConfig:
         return sc.replace(road=road, noise_seed=sc.noise_seed + step)
 
     def identification_options(self) -> IdentificationOptions:
-        return IdentificationOptions(lowpass=self.lowpass, gravity=self.scenario.gravity)
+        return IdentificationOptions(
+            lowpass=self.lowpass,
+            gravity=self.scenario.gravity,
+            objective=self.objective,
+            ok_width=self.ok_width,
+        )
 
     def assembler(self) -> CrossingAssembler:
         sc = self.scenario
