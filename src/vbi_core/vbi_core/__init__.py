@@ -19,9 +19,11 @@ from .identification import (
     CombinedEstimate,
     DampingEstimate,
     ErrorSurface,
+    Fusion,
     IdentificationOptions,
     combine_estimates,
     error_surface,
+    fuse_estimates,
     identify_damping,
 )
 from .identification.record import AxleRecord
@@ -48,6 +50,7 @@ __all__ = [
     "DataError",
     "ErrorSurface",
     "FEBeam",
+    "Fusion",
     "HalfCar",
     "IdentificationOptions",
     "RoadProfile",
@@ -58,6 +61,7 @@ __all__ = [
     "add_noise",
     "combine_estimates",
     "error_surface",
+    "fuse_estimates",
     "identify_damping",
     "iso8608_profile",
     "iso8608_psd",

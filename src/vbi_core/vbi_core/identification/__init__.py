@@ -3,14 +3,19 @@
 Modules by step: :mod:`.record` (what the vehicle measures), :mod:`.inversion` (steps 1-3),
 :mod:`.response` (step 4), :mod:`.objectives` (steps 5-6, a registry), :mod:`.estimate` (the
 estimate of one crossing), :mod:`.surface` (damping × stiffness searches), :mod:`.profiles`
-(the road profile estimates), :mod:`.combine` (several crossings).
+(the road profile estimates), :mod:`.combine` (several crossings, the median),
+:mod:`.noise` (accelerometer noise from the data), :mod:`.likelihood` (the whitened-likelihood
+objective), :mod:`.uncertainty` (intervals), :mod:`.fusion` (several crossings, the joint
+likelihood).
 """
 
 from __future__ import annotations
 
 from .combine import CombinedEstimate, combine_estimates
 from .estimate import DampingEstimate, Status, identify_damping
+from .fusion import Fusion, FusionOptions, fuse_estimates
 from .inversion import ProfileInversion
+from .likelihood import WhittleLikelihood
 from .objectives import OBJECTIVES, Objective, RError, make_objective, register_objective
 from .options import ASSUMED_STATE, PAPER_GRID, IdentificationOptions
 from .profiles import ProfileEstimate, estimated_profiles
@@ -27,15 +32,19 @@ __all__ = [
     "CombinedEstimate",
     "DampingEstimate",
     "ErrorSurface",
+    "Fusion",
+    "FusionOptions",
     "IdentificationOptions",
     "Objective",
     "ProfileEstimate",
     "ProfileInversion",
     "RError",
     "Status",
+    "WhittleLikelihood",
     "combine_estimates",
     "error_surface",
     "estimated_profiles",
+    "fuse_estimates",
     "identify_damping",
     "make_objective",
     "register_objective",

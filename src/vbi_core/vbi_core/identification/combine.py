@@ -28,6 +28,14 @@ class CombinedEstimate:
     n_used, n_low_confidence, n_rejected : int
     interval : tuple of float
         90 % interval of the combined damping ratio [-] (NaN where not computed).
+    n_outliers : int
+        Crossings left out because their own data reject the joint estimate (likelihood
+        fusion, :mod:`~vbi_core.identification.fusion`); counted in ``n_rejected`` too.
+    method : {"median", "likelihood"}
+        How the crossings were combined.
+    ok : bool
+        The combined estimate meets the ``ok`` rule (closed interval, relative width at most
+        ``ok_width``); the median has no interval and is ``ok`` when any crossing was.
     """
 
     damping: float
@@ -39,6 +47,27 @@ class CombinedEstimate:
     n_rejected: int
     estimates: tuple[float, ...] = field(default=())
     interval: tuple[float, float] = (math.nan, math.nan)
+    n_outliers: int = 0
+    method: str = "median"
+    ok: bool = False
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-data form (JSON-ready; NaN as ``None``)."""
+
+        def num(v: float) -> float | None:
+            return None if math.isnan(v) else float(v)
+
+        return {
+            "damping": num(self.damping),
+            "interval": [num(v) for v in self.interval],
+            "std": num(self.std),
+            "n_used": self.n_used,
+            "n_rejected": self.n_rejected,
+            "n_outliers": self.n_outliers,
+            "n_low_confidence": self.n_low_confidence,
+            "method": self.method,
+            "ok": self.ok,
+        }
 
 
 def combine_estimates(estimates: Sequence[DampingEstimate]) -> CombinedEstimate:
@@ -59,4 +88,5 @@ def combine_estimates(estimates: Sequence[DampingEstimate]) -> CombinedEstimate:
         n_low_confidence=n_low,
         n_rejected=n_rej,
         estimates=tuple(float(v) for v in ok),
+        ok=True,
     )
