@@ -21,6 +21,8 @@ from .config.files import default_config_path, flatten_parameters, load_paramete
 from .config.scenario import ROAD_KINDS, Scenario
 from .errors import ConfigError, VbiError
 from .identification import IdentificationOptions, error_surface, identify_damping
+from .identification.combine import CombinedEstimate
+from .identification.fusion import fuse_estimates
 from .identification.record import AxleRecord
 from .models.bridge import BRIDGE_PRESETS
 from .models.road import ISO8608_CLASSES
@@ -29,6 +31,8 @@ from .parameters import PARAMETERS
 from .pipeline.config import PIPELINE_KEYS
 from .simulation.crossing import load_crossing
 from .simulation.interaction import simulate_crossing
+from .studies.bags import BagCrossing, identify_bags, write_crossing_table
+from .studies.runner import Backend
 
 __all__ = ["default_config_path", "main"]
 
@@ -126,6 +130,11 @@ def _identify_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     )
     p.add_argument("--pre-roll", type=float, default=0.25, help="seconds analysed before the bridge")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("more", nargs="*", type=Path, help="further bags (their crossings are fused with FILE's)")
+    p.add_argument("--table", type=Path, help="bags: write the per-crossing table (CSV) here")
+    p.add_argument("--workers", type=int, help="bags: local worker processes (default: 1)")
+    p.add_argument("--dask", metavar="ADDRESS", help="bags: identify on the Dask scheduler at ADDRESS")
+    p.add_argument("--progress", action="store_true", help="bags: progress bar on stderr")
 
 
 def _grid(values: Sequence[float], name: str) -> tuple[float, ...]:
@@ -137,28 +146,33 @@ def _grid(values: Sequence[float], name: str) -> tuple[float, ...]:
 
 def _cmd_identify_bag(args: argparse.Namespace) -> int:
     from .pipeline.config import PipelineConfig
-    from .pipeline.offline import identify_bag
 
     cfg = PipelineConfig.from_file(args.config)
     if args.lowpass is not None:
         cfg = dataclasses.replace(cfg, lowpass=args.lowpass)
     t0 = time.perf_counter()
-    results = identify_bag(args.file, cfg)
+    bags, combined = _identify_bags(args, cfg)
+    results = [(b.case.crossing, b.estimate) for b in bags]
     elapsed = time.perf_counter() - t0
+    if args.table is not None:
+        write_crossing_table(bags, args.table)
     if args.json:
         print(
             json.dumps(
                 {
                     "bag": str(args.file),
+                    "bags": [str(p) for p in [args.file, *args.more]],
                     "crossings": [
                         {
+                            "bag": b.case.bag,
                             "index": c.index,
                             "samples": c.samples,
                             "problems": list(c.problems),
                             "estimate": e.to_dict(),
                         }
-                        for c, e in results
+                        for b, (c, e) in zip(bags, results, strict=True)
                     ],
+                    "combined": combined.to_dict(),
                     "elapsed_s": elapsed,
                 }
             )
@@ -174,8 +188,31 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         extra = f" ({e.reason})" if e.reason else ""
         xi = 100 * e.damping_refined
         print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
+    if results:
+        print(_combined_text(combined))
     print(f"identified  in {elapsed:.3f} s")
     return 0
+
+
+def _identify_bags(args: argparse.Namespace, cfg: Any) -> tuple[list[BagCrossing], CombinedEstimate]:
+    backend: Backend = "dask" if args.dask else ("local" if (args.workers or 1) > 1 else "serial")
+    return identify_bags(
+        [args.file, *args.more],
+        cfg,
+        backend=backend,
+        workers=args.workers,
+        dask_address=args.dask,
+        progress=args.progress,
+    )
+
+
+def _combined_text(c: CombinedEstimate) -> str:
+    lo, hi = c.interval
+    return (
+        f"combined    xi = {100 * c.damping:.3f} % (90 % interval {100 * lo:.3f}-{100 * hi:.3f} %), "
+        f"{c.n_used} crossing(s) used, {c.n_rejected} rejected ({c.n_outliers} outliers), "
+        f"{'ok' if c.ok else 'low_confidence'}"
+    )
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
@@ -215,6 +252,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     truth = crossing.scenario.bridge.damping_ratio
     if args.json:
         doc: dict[str, Any] = {"file": str(args.file), "estimate": est.to_dict(), "elapsed_s": elapsed}
+        doc["combined"] = fuse_estimates([est]).to_dict()
         doc["true_damping"] = truth
         if surface is not None:
             doc["surface"] = {
@@ -233,6 +271,12 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     )
     print(f"estimate    xi = {100 * est.damping_refined:.3f} % (grid {100 * est.damping:.1f} %)")
     print(f"status      {est.status}{': ' + est.reason if est.reason else ''}")
+    if np.isfinite(est.std):
+        lo, hi = est.interval
+        print(
+            f"interval    90 %: {100 * lo:.3f}-{100 * hi:.3f} % (std {100 * est.std:.3f} %); "
+            f"noise {est.noise[0]:.3g}, {est.noise[1]:.3g} m/s^2"
+        )
     print(
         f"quality     depth {est.depth:.3f}, sharpness {est.sharpness:.3g}, "
         + f"dynamic {est.dynamic_fraction:.3f}"
@@ -296,7 +340,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     from .studies.campaign import run_study
     from .studies.definitions import PAPER_STUDIES, select
     from .studies.report import render_report
-    from .studies.runner import Backend, ResultCache
+    from .studies.runner import ResultCache
 
     if args.names == ["list"]:
         for name, st in PAPER_STUDIES.items():
