@@ -8,8 +8,9 @@ Runs are plain, picklable, frozen data with a JSON form, so they can be cached b
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import asdict, dataclass
-from typing import Any, ClassVar, Literal, Protocol
+from typing import Any, Literal
 
 import numpy as np
 
@@ -17,10 +18,13 @@ from .._validate import one_of, positive, positive_int
 from ..config.scenario import RoadSpec, Scenario
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
+from ..identification.options import DEFAULT_OBJECTIVE, LIKELIHOOD_GRID, LikelihoodOptions
 from ..identification.record import AxleRecord
+from ..identification.uncertainty import LikelihoodCurve
 from ..models.bridge import Bridge
 from ..models.vehicle_model import VEHICLE_MODELS
 from ..simulation.interaction import simulate_crossing
+from .jobs import Job, Result, run_job
 
 HALF_CAR = VEHICLE_MODELS["half_car"]
 
@@ -62,6 +66,9 @@ class Case:
     pothole : bool
     integrator : {"wilson", "newmark"}
         The simulator's integrator (the identifier always uses Wilson-θ).
+    noise_seed : int
+        Seed of the measurement noise; -1: ``1000 seed + 10 speed`` (a new noise draw of the
+        same road and speed is another ``noise_seed``).
     """
 
     span: str = "15m"
@@ -75,6 +82,7 @@ class Case:
     vehicle: str = "paper"
     pothole: bool = False
     integrator: str = "wilson"
+    noise_seed: int = -1
 
     def __post_init__(self) -> None:
         one_of("initial_conditions", self.initial_conditions, ("known", "assumed"))
@@ -99,7 +107,7 @@ class Case:
             road=RoadSpec(road_class=self.road_class, seed=self.seed, pothole=self.pothole),
             speed=self.speed,
             snr=self.snr,
-            noise_seed=self.seed * 1000 + round(self.speed * 10),
+            noise_seed=self.noise_seed if self.noise_seed >= 0 else self.seed * 1000 + round(self.speed * 10),
         )
 
 
@@ -115,11 +123,41 @@ class CaseResult:
     depth: float
     dynamic_fraction: float
     iterations: int
+    std: float = math.nan
+    interval: tuple[float, float] = (math.nan, math.nan)
+    noise: tuple[float, float] = (math.nan, math.nan)
+    damping_reference: float = math.nan
+    curve: tuple[float, ...] = ()
+    curve_stats: tuple[float, float, int] = (math.nan, math.nan, 0)
 
     @property
     def error_percent(self) -> float:
         """Absolute error of the refined estimate, % of the true damping."""
         return abs(self.damping_refined / self.case.damping - 1.0) * 100.0
+
+    @property
+    def reference_error_percent(self) -> float:
+        """Absolute error of the paper's ``r_error`` estimate of the same crossing [%]."""
+        return abs(self.damping_reference / self.case.damping - 1.0) * 100.0
+
+    @property
+    def covered(self) -> bool:
+        """The 90 % interval contains the true damping (False without an interval)."""
+        lo, hi = self.interval
+        return bool(lo <= self.case.damping <= hi)
+
+    def likelihood_curve(self) -> LikelihoodCurve | None:
+        """The stored likelihood curve (on :data:`CURVE_GRID`), for fusion; None without one."""
+        if not self.curve:
+            return None
+        disp, kappa, n_band = self.curve_stats
+        return LikelihoodCurve(
+            xi=np.array(CURVE_GRID),
+            nll=np.array(self.curve),
+            dispersion=disp,
+            kappa=kappa,
+            n_band=int(n_band),
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form (the cache's)."""
@@ -128,7 +166,11 @@ class CaseResult:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CaseResult:
         """Inverse of :meth:`to_dict`."""
-        return cls(**{**data, "case": Case(**data["case"])})
+        out = {**data, "case": Case(**data["case"])}
+        for key in ("interval", "noise", "curve", "curve_stats"):
+            if key in out:
+                out[key] = tuple(out[key])
+        return cls(**out)
 
     def row(self) -> dict[str, object]:
         """One tidy row: every parameter and result."""
@@ -142,6 +184,14 @@ class CaseResult:
             depth=self.depth,
             dynamic_fraction=self.dynamic_fraction,
             iterations=self.iterations,
+            std=self.std,
+            interval_low=self.interval[0],
+            interval_high=self.interval[1],
+            covered=self.covered,
+            noise_front=self.noise[0],
+            noise_rear=self.noise[1],
+            damping_reference=self.damping_reference,
+            reference_error_percent=self.reference_error_percent,
         )
         return out
 
@@ -161,21 +211,36 @@ def _measure(case: Case) -> tuple[Scenario, AxleRecord, Any]:
     return model, record, (state0, crossing.iterations)
 
 
-def _options(case: Case) -> IdentificationOptions:
-    return IdentificationOptions(lowpass=100.0 if case.snr > 0 else 0.0)
+def _options(case: Case, objective: str = DEFAULT_OBJECTIVE) -> IdentificationOptions:
+    return IdentificationOptions(lowpass=100.0 if case.snr > 0 else 0.0, objective=objective)
+
+
+#: Damping ratios at which a run's likelihood curve is stored (every 8th of the fine grid).
+CURVE_GRID: tuple[float, ...] = tuple(
+    float(v) for v in np.geomspace(LIKELIHOOD_GRID[0], LIKELIHOOD_GRID[-1], LikelihoodOptions().n_fine)[::8]
+)
 
 
 def run_case(case: Case) -> CaseResult:
-    """Simulate the case's crossing and identify its damping."""
+    """Simulate the case's crossing and identify its damping, with the default objective and,
+    for comparison, the paper's ``r_error`` (``damping_reference``)."""
     model, record, (state0, iterations) = _measure(case)
-    opts = _options(case)
-    est = identify_damping(
-        record,
-        model.vehicle,
-        model.bridge,
-        initial_state=state0 if case.initial_conditions == "known" else None,
-        options=opts,
-    )
+    ic = state0 if case.initial_conditions == "known" else None
+    est = identify_damping(record, model.vehicle, model.bridge, initial_state=ic, options=_options(case))
+    if DEFAULT_OBJECTIVE == "r_error":
+        reference = est.damping_refined
+    else:
+        ref = identify_damping(
+            record, model.vehicle, model.bridge, initial_state=ic, options=_options(case, "r_error")
+        )
+        reference = ref.damping_refined
+    curve: tuple[float, ...] = ()
+    stats: tuple[float, float, int] = (math.nan, math.nan, 0)
+    lk = est.likelihood
+    if lk is not None:
+        on = np.interp(np.log(CURVE_GRID), np.log(lk.xi), lk.nll)
+        curve = tuple(float(f"{v:.7g}") for v in on)
+        stats = (lk.dispersion, lk.kappa, lk.n_band)
     return CaseResult(
         case=case,
         damping_grid=est.damping,
@@ -185,6 +250,12 @@ def run_case(case: Case) -> CaseResult:
         depth=est.depth,
         dynamic_fraction=est.dynamic_fraction,
         iterations=iterations,
+        std=est.std,
+        interval=est.interval,
+        noise=est.noise,
+        damping_reference=reference,
+        curve=curve,
+        curve_stats=stats,
     )
 
 
@@ -308,44 +379,3 @@ def run_surface(case: SurfaceCase) -> SurfaceResult:
         stiffness_factor=surf.stiffness_factor,
         error=tuple(tuple(float(v) for v in r) for r in surf.error),
     )
-
-
-class Result(Protocol):
-    """What the runner, the cache and the tables need of a run's result."""
-
-    @property
-    def case(self) -> Any:
-        """The job that produced it."""
-        ...
-
-    def to_dict(self) -> dict[str, Any]: ...
-
-    def row(self) -> dict[str, object]:
-        """One row of the study's ``results.csv``."""
-        ...
-
-
-class Job(Protocol):
-    """One run of a study: a frozen, picklable dataclass (its fields are the cache key)."""
-
-    __dataclass_fields__: ClassVar[dict[str, Any]]
-
-    def run(self) -> Result: ...
-
-    @staticmethod
-    def load_result(data: dict[str, Any]) -> Result:
-        """Inverse of the result's ``to_dict`` (the runner's cache)."""
-        ...
-
-
-def run_job(job: Job) -> Result:
-    """Run a job (a :class:`Case`, a :class:`SurfaceCase`, ...) with single-threaded BLAS.
-
-    One BLAS thread makes every reduction's rounding, hence the result, the same bit for bit in
-    any process (Dask workers default to one thread; a free-threaded BLAS would not), and avoids
-    oversubscribing the cores when the runs themselves are parallel.
-    """
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        return job.run()

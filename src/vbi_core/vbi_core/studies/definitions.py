@@ -36,6 +36,7 @@ from ..config.files import read_yaml
 from ..errors import ConfigError
 from ..models.bridge import BRIDGE_PRESETS
 from ..models.road import ISO8608_CLASSES
+from . import uncertainty_studies  # noqa: F401  (registers the noise and fusion kinds)
 from .cases import HALF_CAR, STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
 from .kinds import STUDY_KINDS
 
@@ -54,7 +55,7 @@ class Study:
     name : str
         Identifier (letters, digits, ``-``, ``_``); also the output folder.
     title : str
-    kind : {"crossings", "surface", "traces"}
+    kind : {"crossings", "surface", "traces", "noise", "fusion"}
     figure : str
         The paper's figure(s) it reproduces ("" for a user study).
     spans : tuple of {"15m", "25m", "35m"}
@@ -239,6 +240,24 @@ def _paper_studies() -> dict[str, Study]:
                 integrator="newmark",
             )
             out[nm.name] = nm
+    # issue 12: the noise-aware estimator's studies (honest data already: 2x elements, dt/2)
+    out["noise"] = Study(
+        "noise",
+        "SNR 5 … 100, class A, ξ = 3 %, 5 speeds, 2 roads: error and coverage of the 90 % interval",
+        kind="noise",
+        speeds=(10.0, 15.0, 20.0, 25.0, 30.0),
+        snrs=(5.0, 10.0, 20.0, 50.0, 100.0),
+        seeds=(1, 2),
+        refinement=2,
+    )
+    out["fusion"] = Study(
+        "fusion",
+        "N = 1, 2, 5, 10, 20 crossings at mixed speeds fused, class A, SNR 20, 2 roads",
+        kind="fusion",
+        snrs=(20.0,),
+        seeds=(1, 2),
+        refinement=2,
+    )
     return out
 
 

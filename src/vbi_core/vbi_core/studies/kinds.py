@@ -4,7 +4,8 @@ grid becomes runs, and how their results become its figure.
 A kind registers ``jobs(study) -> list[Job]`` (each job a frozen dataclass with ``run()`` and
 ``load_result()``, see :mod:`~vbi_core.studies.cases`) and ``plot(study, results, path, title)``.
 The paper's kinds: ``crossings`` (identify each crossing, Figs. 10-14), ``surface`` (error over
-damping × stiffness, Figs. 15-19) and ``traces`` (one crossing step by step, Figs. 4-9). A new
+damping × stiffness, Figs. 15-19) and ``traces`` (one crossing step by step, Figs. 4-9); issue 12
+adds ``noise`` and ``fusion`` (:mod:`~vbi_core.studies.uncertainty_studies`). A new
 kind is one new module calling :func:`register_study_kind`; a study file selects it with
 ``kind: NAME``.
 
@@ -12,7 +13,7 @@ Examples
 --------
 >>> from vbi_core.studies.kinds import STUDY_KINDS
 >>> sorted(STUDY_KINDS)
-['crossings', 'surface', 'traces']
+['crossings', 'fusion', 'noise', 'surface', 'traces']
 """
 
 from __future__ import annotations

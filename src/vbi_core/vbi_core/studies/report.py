@@ -16,6 +16,7 @@ import numpy as np
 
 from .cases import CaseResult, Result, SurfaceResult
 from .definitions import PAPER_STUDIES, Study
+from .uncertainty_studies import fusion_table, noise_table
 
 __all__ = ["PAPER", "render_report", "summarise"]
 
@@ -107,6 +108,7 @@ def _error_stats(results: Sequence[CaseResult]) -> dict[str, Any]:
         "over30": int(np.sum(e > 30)),
         "runs": int(e.size),
         "ok": sum(1 for r in results if r.status == "ok"),
+        "reference_mean": float(np.mean([r.reference_error_percent for r in results])),
     }
 
 
@@ -133,6 +135,10 @@ def summarise(
             spans[span] = _error_stats(sel)
         spans["all"] = _error_stats(cases)
         out["spans"] = spans
+        if study.kind == "noise":
+            out["noise"] = noise_table(cases)
+        if study.kind == "fusion":
+            out["fusion"] = fusion_table(cases)
         if study.kind == "traces":
             out["estimate"] = {"grid": 100 * cases[0].damping_grid, "refined": 100 * cases[0].damping_refined}
     if surfaces:
@@ -204,18 +210,43 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
             "",
             f"Paper, all spans: {paper['within1']:g} % within 1 %, {paper['over30']} runs above 30 %.",
         ]
+    elif s["kind"] == "noise":
+        lines += [
+            "| span | SNR | runs | mean abs. error | r_error (paper's objective) | coverage of 90 % "
+            "| median rel. width | ok | ok within 10 % |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in s["noise"]:
+            lines.append(
+                f"| {r['span']} | {r['snr']:g} | {r['runs']} | {r['mae']:.2f} % | {r['mae_reference']:.2f} % "
+                f"| {r['coverage']:.0f} % | {r['width']:.1f} % | {r['ok']:.0f} % | {r['ok_within10']:.0f} % |"
+            )
+    elif s["kind"] == "fusion":
+        lines += [
+            "| span | N | mean abs. error | median rel. width of 90 % | coverage | outliers |",
+            "|---|---|---|---|---|---|",
+        ]
+        for r in s["fusion"]:
+            if r["n"] == 0:
+                lines.append(f"| {r['span']} | width ∝ N^p | p = {r['exponent']:.2f} | | | |")
+            else:
+                lines.append(
+                    f"| {r['span']} | {r['n']} | {r['mae']:.2f} % | {r['width']:.2f} % "
+                    f"| {r['coverage']:.0f} % | {r['outliers']:.2f} |"
+                )
     elif s["kind"] == "crossings":
         lines += [
             "| span | paper mean abs. error (sd) | ours mean (sd) | ours max | within 10 % "
-            "| status ok | runs |",
-            "|---|---|---|---|---|---|---|",
+            "| status ok | runs | paper's r_error, ours |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for span, st in s["spans"].items():
             pv = paper.get(span)
             ptxt = "–" if pv is None else f"{pv[0]:g} %" + (f" ({pv[1]:g})" if pv[1] is not None else "")
             lines.append(
                 f"| {span} | {ptxt} | {st['mean']:.2f} % ({st['sd']:.2f}) | {st['max']:.2f} % | "
-                f"{st['within10']:.0f} % | {st['ok']} | {st['runs']} |"
+                f"{st['within10']:.0f} % | {st['ok']} | {st['runs']} "
+                f"| {st.get('reference_mean', float('nan')):.2f} % |"
             )
     else:
         lines += [
