@@ -1,0 +1,211 @@
+"""The noise-aware estimator (issue 12): noise from the data, intervals and their coverage, the
+estimator against the paper's r_error, fusion, the ok rule, the JSON of ``vbi identify``."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.stats
+
+from vbi_core import (
+    AxleRecord,
+    Bridge,
+    IdentificationOptions,
+    RoadSpec,
+    Scenario,
+    identify_damping,
+    simulate_crossing,
+)
+from vbi_core.cli import main as vbi
+from vbi_core.identification import DampingEstimate, Fusion, fuse_estimates
+from vbi_core.identification.noise import estimate_noise_sigma, residual_psd
+from vbi_core.models.vehicle import HalfCar
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.simulation.crossing import Crossing
+
+XI = 0.03
+N_DRAWS = 24
+
+
+@pytest.fixture(scope="module")
+def crossing() -> Crossing:
+    sc = Scenario(
+        bridge=Bridge.preset("25m"), road=RoadSpec(road_class="A", seed=5), speed=30.0, approach=10.0
+    )
+    return simulate_crossing(sc)
+
+
+def _noisy(crossing: Crossing, snr: float, seed: int) -> tuple[AxleRecord, np.ndarray]:
+    rec, x0 = AxleRecord.from_crossing(crossing, measured=False)
+    on = crossing.acceleration[crossing.window]
+    sigma = np.std(on, axis=0) / snr
+    acc = rec.acceleration + np.random.default_rng(seed).standard_normal(rec.acceleration.shape) * sigma
+    return dataclasses.replace(rec, acceleration=acc), x0
+
+
+@pytest.fixture(scope="module")
+def draws(crossing: Crossing) -> list[tuple[DampingEstimate, DampingEstimate, np.ndarray]]:
+    """N_DRAWS noise draws at SNR 20 of one 25 m crossing, each by the likelihood and r_error."""
+    sc = crossing.scenario
+    out = []
+    for seed in range(N_DRAWS):
+        rec, x0 = _noisy(crossing, 20.0, 100 + seed)
+        opts = IdentificationOptions(lowpass=100.0)
+        est = identify_damping(rec, sc.vehicle, sc.bridge, initial_state=x0, options=opts)
+        ref = identify_damping(
+            rec,
+            sc.vehicle,
+            sc.bridge,
+            initial_state=x0,
+            options=dataclasses.replace(opts, objective="r_error"),
+        )
+        out.append((est, ref, np.std(crossing.acceleration[crossing.window], axis=0) / 20.0))
+    return out
+
+
+def test_the_noise_level_is_measured_from_the_spectrum_above_the_signal() -> None:
+    rng = np.random.default_rng(0)
+    t = np.arange(40000) / 8192.0
+    signal = np.stack([np.sin(2 * np.pi * 3 * t), 0.5 * np.sin(2 * np.pi * 40 * t)], axis=1)
+    sigma = np.array([0.02, 0.07])
+    est = estimate_noise_sigma(signal + rng.standard_normal(signal.shape) * sigma, 8192.0)
+    np.testing.assert_allclose(est, sigma, rtol=0.04)
+    # a slower sampling rate moves the band below Nyquist
+    assert np.all(np.isfinite(estimate_noise_sigma(rng.standard_normal((4000, 2)), 1000.0)))
+
+
+def test_the_closed_form_noise_spectrum_is_positive_and_none_for_other_models() -> None:
+    f = np.linspace(0.5, 30.0, 50)
+    psd = residual_psd(HalfCar(), 20.0, 8192.0, f, [0.05, 0.05])
+    assert psd is not None
+    assert np.all(psd > 0)
+    assert residual_psd(object(), 20.0, 8192.0, f, [0.05, 0.05]) is None  # type: ignore[arg-type]
+
+
+def test_noise_free_data_stay_exact_and_ok(crossing: Crossing) -> None:
+    rec, x0 = AxleRecord.from_crossing(crossing, measured=False)
+    sc = crossing.scenario
+    est = identify_damping(rec, sc.vehicle, sc.bridge, initial_state=x0)
+    assert est.damping_refined == pytest.approx(XI, rel=1e-3)
+    lo, hi = est.interval
+    assert lo <= est.damping_refined <= hi
+    assert est.status == "ok"
+    assert est.noise[0] < 1e-3  # σ̂ ≈ 0 (numerical noise only): the spectrum's scale is immaterial
+
+
+def test_the_noise_is_estimated_and_reported(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    for est, _, sigma in draws[:5]:
+        np.testing.assert_allclose(est.noise, sigma, rtol=0.06)
+        assert est.std > 0
+        assert est.interval[0] < est.damping_refined < est.interval[1]
+
+
+def test_the_90_percent_interval_covers_the_truth_within_binomial_tolerance(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    covered = sum(e.interval[0] <= XI <= e.interval[1] for e, _, _ in draws)
+    # a 99.9 % two-sided binomial band around 90 % for N_DRAWS draws
+    lo = scipy.stats.binom.ppf(0.0005, N_DRAWS, 0.9)
+    assert lo <= covered <= N_DRAWS, covered
+
+
+def test_the_likelihood_beats_the_paper_s_r_error_on_noisy_crossings(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    mae = np.mean([abs(e.damping_refined / XI - 1) for e, _, _ in draws])
+    mae_ref = np.mean([abs(r.damping_refined / XI - 1) for _, r, _ in draws])
+    assert mae < 0.7 * mae_ref, (mae, mae_ref)
+
+
+def test_fusion_shrinks_the_error_and_the_interval(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    singles = [e for e, _, _ in draws]
+    fused = [fuse_estimates(singles[i : i + 8]) for i in range(0, N_DRAWS, 8)]
+    single_err = np.mean([abs(e.damping_refined / XI - 1) for e in singles])
+    fused_err = np.mean([abs(f.damping / XI - 1) for f in fused])
+    assert fused_err < single_err
+    single_w = np.median([e.interval[1] - e.interval[0] for e in singles])
+    fused_w = np.median([f.interval[1] - f.interval[0] for f in fused])
+    assert fused_w < 0.6 * single_w  # about 1/√8 = 0.35
+    assert all(f.method == "likelihood" and f.n_used + f.n_outliers == 8 for f in fused)
+
+
+def test_the_running_fusion_adds_resets_and_counts_rejected_crossings(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    fusion = Fusion()
+    assert math.isnan(fusion.current().damping)
+    assert fusion.current().n_used == 0
+    for e, _, _ in draws[:3]:
+        now = fusion.add(e)
+    assert now.n_used == 3
+    assert now.interval[0] < now.damping < now.interval[1]
+    assert fusion.add(DampingEstimate.rejected("dropped samples")).n_rejected == 1
+    assert fusion.current() is fusion.current()
+    fusion.reset()
+    assert len(fusion) == 0
+    assert fusion.current().n_used == 0
+
+
+def test_an_outlier_is_left_out_and_counted(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    good = [e for e, _, _ in draws[:6]]
+    lk = good[0].likelihood
+    assert lk is not None
+    # a crossing whose likelihood says 5 %, sharply (a model mismatch)
+    bad_curve = dataclasses.replace(lk, nll=200.0 * np.log(lk.xi / 0.05) ** 2, dispersion=1.0, kappa=1.0)
+    bad = dataclasses.replace(good[0], damping_refined=0.05, likelihood=bad_curve)
+    fused = fuse_estimates([*good, bad])
+    # the mismatched crossing is left out (a genuine one may be too, at the 1 % level) and counted
+    assert fused.n_outliers >= 1
+    assert fused.n_rejected == fused.n_outliers
+    assert fused.n_used + fused.n_outliers == 7
+    assert 0.05 not in fused.estimates
+    assert fused.damping == pytest.approx(XI, rel=0.05)
+
+
+def test_ok_needs_a_narrow_interval_and_says_why_not(crossing: Crossing) -> None:
+    rec, x0 = _noisy(crossing, 20.0, 7)
+    sc = crossing.scenario
+    strict = IdentificationOptions(lowpass=100.0, ok_width=1e-3)
+    est = identify_damping(rec, sc.vehicle, sc.bridge, initial_state=x0, options=strict)
+    assert est.status == "low_confidence"
+    assert "ok_width 0.001" in est.reason
+    with pytest.raises(ValueError, match="ok_width"):
+        IdentificationOptions(ok_width=0.0)
+    assert PipelineConfig(ok_width=0.1).identification_options().ok_width == 0.1
+
+
+def test_the_bootstrap_is_seeded(crossing: Crossing) -> None:
+    rec, x0 = _noisy(crossing, 20.0, 3)
+    sc = crossing.scenario
+    a, b = (identify_damping(rec, sc.vehicle, sc.bridge, initial_state=x0) for _ in range(2))
+    assert a.damping_refined == b.damping_refined
+    assert a.interval == b.interval
+
+
+def test_vbi_identify_json_has_the_interval_and_the_combined_estimate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    sc = Scenario(bridge=Bridge.preset("15m"), road=RoadSpec(road_class="A", seed=3), approach=10.0, snr=20.0)
+    path = simulate_crossing(sc).save(tmp_path / "c.npz")
+    assert vbi(["identify", str(path), "--known-ic", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    est = doc["estimate"]
+    assert len(est["interval"]) == 2
+    assert est["std"] > 0
+    assert len(est["noise"]) == 2
+    assert est["interval"][0] < est["damping_refined"] < est["interval"][1]
+    comb = doc["combined"]
+    assert set(comb) >= {"damping", "interval", "n_used", "n_rejected"}
+    assert comb["n_used"] == 1
+    json.loads(json.dumps(comb), parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
