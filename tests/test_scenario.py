@@ -174,6 +174,8 @@ def test_cli_bad_input_exits_2_with_the_reason(tmp_path: Path, capsys: pytest.Ca
 def test_exponent_floats_are_numbers_as_in_ros_parameter_files(tmp_path: Path) -> None:
     # YAML 1.1 (PyYAML) reads 3.4e10 as a string; YAML 1.2 and ROS 2's parser read a number
     f = tmp_path / "s.yaml"
-    f.write_text("/**:\n  ros__parameters:\n    bridge: {youngs_modulus: 3.4e10, span: 2.5e1}\n    speed: 1.5e1\n")
+    f.write_text(
+        "/**:\n  ros__parameters:\n    bridge: {youngs_modulus: 3.4e10, span: 2.5e1}\n    speed: 1.5e1\n"
+    )
     sc = Scenario.from_file(f)
     assert (sc.bridge.youngs_modulus, sc.bridge.span, sc.speed) == (3.4e10, 25.0, 15.0)
