@@ -20,7 +20,8 @@ from vbi_core.studies.runner import ProgressBar, ResultCache, execute
 
 
 def test_paper_studies_cover_the_papers_figures_with_honest_twins() -> None:
-    figs = {s.figure for s in PAPER_STUDIES.values()}
+    figs = {s.figure for s in PAPER_STUDIES.values() if s.figure}
+    assert {s.kind for s in PAPER_STUDIES.values() if not s.figure} == {"noise", "fusion"}  # issue 12's
     assert figs == {
         "Figs. 4-9",
         "Fig. 10",

@@ -31,7 +31,7 @@ from .parameters import PARAMETERS
 from .pipeline.config import PIPELINE_KEYS
 from .simulation.crossing import load_crossing
 from .simulation.interaction import simulate_crossing
-from .studies.bags import BagCrossing, identify_bags, write_crossing_table
+from .studies.bags import BagCrossing, combined_text, identify_bags, write_crossing_table
 from .studies.runner import Backend
 
 __all__ = ["default_config_path", "main"]
@@ -178,7 +178,7 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
             )
         )
         return 0
-    print(f"bag         {args.file}: {len(results)} crossing(s)")
+    print(f"bag         {', '.join(map(str, [args.file, *args.more]))}: {len(results)} crossing(s)")
     if not results:
         print(
             f"no crossing found: the odometry never passed the bridge entrance at x = {cfg.bridge_start:g} m "
@@ -189,29 +189,16 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         xi = 100 * e.damping_refined
         print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
     if results:
-        print(_combined_text(combined))
+        print(combined_text(combined))
     print(f"identified  in {elapsed:.3f} s")
     return 0
 
 
 def _identify_bags(args: argparse.Namespace, cfg: Any) -> tuple[list[BagCrossing], CombinedEstimate]:
     backend: Backend = "dask" if args.dask else ("local" if (args.workers or 1) > 1 else "serial")
+    bags = [args.file, *args.more]
     return identify_bags(
-        [args.file, *args.more],
-        cfg,
-        backend=backend,
-        workers=args.workers,
-        dask_address=args.dask,
-        progress=args.progress,
-    )
-
-
-def _combined_text(c: CombinedEstimate) -> str:
-    lo, hi = c.interval
-    return (
-        f"combined    xi = {100 * c.damping:.3f} % (90 % interval {100 * lo:.3f}-{100 * hi:.3f} %), "
-        f"{c.n_used} crossing(s) used, {c.n_rejected} rejected ({c.n_outliers} outliers), "
-        f"{'ok' if c.ok else 'low_confidence'}"
+        bags, cfg, backend=backend, workers=args.workers, dask_address=args.dask, progress=args.progress
     )
 
 

@@ -25,7 +25,7 @@ from ..pipeline.config import PipelineConfig
 from ..pipeline.offline import identify_crossing
 from .runner import Backend, ProgressBar, execute
 
-__all__ = ["BagCrossing", "CrossingJob", "identify_bags", "write_crossing_table"]
+__all__ = ["BagCrossing", "CrossingJob", "combined_text", "identify_bags", "write_crossing_table"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,3 +130,13 @@ def write_crossing_table(crossings: Sequence[BagCrossing], path: str | Path) -> 
         for r in rows:
             w.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()})
     return out
+
+
+def combined_text(c: CombinedEstimate) -> str:
+    """One line on the joint estimate, for the terminal."""
+    lo, hi = c.interval
+    return (
+        f"combined    xi = {100 * c.damping:.3f} % (90 % interval {100 * lo:.3f}-{100 * hi:.3f} %), "
+        f"{c.n_used} crossing(s) used, {c.n_rejected} rejected ({c.n_outliers} outliers), "
+        f"{'ok' if c.ok else 'low_confidence'}"
+    )
