@@ -2,9 +2,12 @@
 
 Steps 1-3 are :class:`~vbi_core.identification.inversion.ProfileInversion`, step 4
 :class:`~vbi_core.identification.response.BridgeResponse`, steps 5-6 the objective
-(:mod:`~vbi_core.identification.objectives`, the paper's ``r_error`` by default); the estimate
-is the damping of least objective on the grid, refined by a bounded scalar minimisation between
-the neighbours of the grid minimum.
+(:mod:`~vbi_core.identification.objectives`); the estimate is the damping of least objective
+on the grid, refined by a bounded scalar minimisation between the neighbours of the grid
+minimum. An objective with an ``uncertainty()`` method (the default ``whittle`` likelihood,
+:mod:`~vbi_core.identification.likelihood`) gives the refined estimate on its own wider grid,
+its 90 % interval, standard error and the noise level; the estimate is then ``ok`` only when
+that interval is closed and no wider than ``ok_width`` of the estimate.
 
 The identification uses only what the vehicle measures (:class:`AxleRecord`) and the models of
 vehicle and bridge; nothing from the simulator's internal truth.
@@ -49,7 +52,8 @@ class DampingEstimate:
     damping_refined : float
         Refined estimate [-] (equal to ``damping`` without refinement).
     grid, error : ndarray, shape (n_grid,)
-        Damping ratios tried and ``r_error`` [m²] at each.
+        Damping ratios tried and the objective at each: ``r_error`` [m²], or the whitened
+        likelihood ℓ [-] of the default ``whittle`` objective.
     depth : float
         ``1 − min(error)/max(error)``: 0 for a flat curve.
     sharpness : float
