@@ -14,6 +14,7 @@ from ..config.files import flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
+from ..identification.fusion import fuse_estimates
 from ..identification.record import AxleRecord
 from ..simulation.crossing import load_crossing
 from .common import _grid, _json
@@ -36,11 +37,17 @@ def _identify_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     )
     p.add_argument("--pre-roll", type=float, help="seconds analysed before the bridge (default 0.25)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("more", nargs="*", type=Path, help="further bags (their crossings are fused with FILE's)")
+    p.add_argument("--table", type=Path, help="bags: write the per-crossing table (CSV) here")
+    p.add_argument("--workers", type=int, help="bags: local worker processes (default: 1)")
+    p.add_argument("--dask", metavar="ADDRESS", help="bags: identify on the Dask scheduler at ADDRESS")
+    p.add_argument("--progress", action="store_true", help="bags: progress bar on stderr")
 
 
 def _cmd_identify_bag(args: argparse.Namespace) -> int:
     from ..pipeline.config import PipelineConfig
-    from ..pipeline.offline import identify_bag
+    from ..studies.bags import combined_text, identify_bags, write_crossing_table
+    from ..studies.runner import Backend
 
     if args.known_ic:
         raise ConfigError("--known-ic needs the true initial state, which a bag does not hold (only .npz)")
@@ -59,38 +66,56 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         opts = dataclasses.replace(opts, grid=_grid(args.grid, "--grid"))
     if args.no_refine:
         opts = dataclasses.replace(opts, refine=False)
+    backend: Backend = "dask" if args.dask else ("local" if (args.workers or 1) > 1 else "serial")
+    paths = [args.file, *args.more]
     t0 = time.perf_counter()
-    results = identify_bag(args.file, cfg, opts)
+    bags, combined = identify_bags(
+        paths,
+        cfg,
+        backend=backend,
+        workers=args.workers,
+        dask_address=args.dask,
+        progress=args.progress,
+        options=opts,
+    )
     elapsed = time.perf_counter() - t0
+    if args.table is not None:
+        write_crossing_table(bags, args.table)
     if args.json:
         print(
             _json(
                 {
                     "bag": str(args.file),
+                    "bags": [str(p) for p in paths],
                     "crossings": [
                         {
-                            "index": c.index,
-                            "samples": c.samples,
-                            "problems": list(c.problems),
-                            "estimate": e.to_dict(),
+                            "bag": b.case.bag,
+                            "index": b.case.crossing.index,
+                            "samples": b.case.crossing.samples,
+                            "problems": list(b.case.crossing.problems),
+                            "estimate": b.estimate.to_dict(),
                         }
-                        for c, e in results
+                        for b in bags
                     ],
+                    "combined": combined.to_dict(),
                     "elapsed_s": elapsed,
                 }
             )
         )
         return 0
-    print(f"bag         {args.file}: {len(results)} crossing(s)")
-    if not results:
+    print(f"bag         {', '.join(map(str, paths))}: {len(bags)} crossing(s)")
+    if not bags:
         print(
             f"no crossing found: the odometry never passed the bridge entrance at x = {cfg.bridge_start:g} m "
             f"(span {cfg.scenario.bridge.span:g} m)"
         )
-    for c, e in results:
+    for b in bags:
+        c, e = b.case.crossing, b.estimate
         extra = f" ({e.reason})" if e.reason else ""
         xi = 100 * e.damping_refined
         print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
+    if bags:
+        print(combined_text(combined))
     print(f"identified  in {elapsed:.3f} s")
     return 0
 
@@ -133,6 +158,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     truth = crossing.scenario.bridge.damping_ratio
     if args.json:
         doc: dict[str, Any] = {"file": str(args.file), "estimate": est.to_dict(), "elapsed_s": elapsed}
+        doc["combined"] = fuse_estimates([est]).to_dict()
         doc["true_damping"] = truth
         if surface is not None:
             doc["surface"] = {
@@ -151,6 +177,12 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     )
     print(f"estimate    xi = {100 * est.damping_refined:.3f} % (grid {100 * est.damping:.1f} %)")
     print(f"status      {est.status}{': ' + est.reason if est.reason else ''}")
+    if np.isfinite(est.std):
+        lo, hi = est.interval
+        print(
+            f"interval    90 %: {100 * lo:.3f}-{100 * hi:.3f} % (std {100 * est.std:.3f} %); "
+            f"noise {est.noise[0]:.3g}, {est.noise[1]:.3g} m/s^2"
+        )
     print(
         f"quality     depth {est.depth:.3f}, sharpness {est.sharpness:.3g}, "
         + f"dynamic {est.dynamic_fraction:.3f}"
