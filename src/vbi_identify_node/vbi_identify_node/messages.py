@@ -10,7 +10,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 
 from vbi_core.identification import DampingEstimate as Estimate
-from vbi_core.identification import combine_estimates
+from vbi_core.identification.fusion import fuse_estimates
 from vbi_core.identification.profiles import estimated_profiles
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.pipeline.config import PipelineConfig
@@ -114,8 +114,9 @@ def profile_paths(
 
 
 def bridge_message(estimates: Sequence[Estimate], bridge: str, stamp: Time) -> BridgeEstimate:
-    """The running fused estimate of ``estimates`` (:func:`vbi_core.combine_estimates`)."""
-    comb = combine_estimates(estimates)
+    """The running joint estimate of ``estimates``: their likelihoods fused, outliers left out
+    (:func:`vbi_core.identification.fusion.fuse_estimates`)."""
+    comb = fuse_estimates(list(estimates))
     msg = BridgeEstimate()
     msg.header.stamp = stamp
     msg.header.frame_id = BRIDGE_FRAME

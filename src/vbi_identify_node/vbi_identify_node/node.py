@@ -10,7 +10,7 @@ and published latched:
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
 - ``bridge_estimate`` (vbi_interfaces/BridgeEstimate): the running fused estimate of the bridge
-  over the crossings since start or ``~/reset`` (``vbi_core.combine_estimates``);
+  over the crossings since start or ``~/reset`` (their likelihoods fused: ``fuse_estimates``);
 - ``road_profile/front``, ``road_profile/rear`` (nav_msgs/Path, frame ``bridge``: x the road
   position [m], z the estimated road elevation [m]) at the identified damping (paper Figs. 7–8).
 
@@ -39,7 +39,7 @@ from std_srvs.srv import Trigger
 
 from vbi_core import VbiError
 from vbi_core.identification import DampingEstimate as Estimate
-from vbi_core.identification import combine_estimates
+from vbi_core.identification.fusion import fuse_estimates
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.config import PipelineConfig
@@ -148,7 +148,7 @@ class IdentifyNode(Node):
         index, status, reason = self.last
         values.update({"last_crossing": index, "last_status": status, "last_reason": reason})
         values["last_latency_s"] = f"{self.latencies[-1]:.3f}" if self.latencies else ""
-        n = combine_estimates(self.fused) if self.fused else None
+        n = fuse_estimates(self.fused) if self.fused else None
         if n is not None:
             values.update({"fused_damping": f"{n.damping:.6f}", "fused_n_used": n.n_used})
         level = {"ok": OK, "low_confidence": WARN}.get(status, ERROR)

@@ -19,9 +19,9 @@ from typing import Any
 from ..identification.combine import CombinedEstimate
 from ..identification.estimate import DampingEstimate
 from ..identification.fusion import FusionOptions, fuse_estimates
+from ..identification.options import IdentificationOptions
 from ..io.assembler import AssembledCrossing
 from ..io.bag_reader import read_bag_crossings
-from ..identification.options import IdentificationOptions
 from ..pipeline.config import PipelineConfig
 from ..pipeline.offline import identify_crossing
 from .runner import Backend, ProgressBar, execute
