@@ -222,7 +222,7 @@ def _estimate(
     status: Status = "ok"
     reasons = []
     unc = _uncertainty(objective)
-    if unc is not None:
+    if unc is not None and opts.refine:
         # the likelihood's own wide grid and fine minimum (the paper grid only shows the curve)
         xi_ref = unc.damping
         at_edge = not (grid[0] <= xi_ref <= grid[-1])
