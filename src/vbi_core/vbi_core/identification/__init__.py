@@ -3,11 +3,15 @@
 Modules by step: :mod:`.record` (what the vehicle measures), :mod:`.inversion` (steps 1-3),
 :mod:`.response` (step 4), :mod:`.objectives` (steps 5-6, a registry), :mod:`.estimate` (the
 estimate of one crossing), :mod:`.surface` (damping × stiffness searches), :mod:`.profiles`
-(the road profile estimates), :mod:`.combine` (several crossings).
+(the road profile estimates), :mod:`.combine` (several crossings); :mod:`.calibration` (the vehicle
+calibrated on the approach road), :mod:`.location` (the bridge's position, the drift-projected
+objective), :mod:`.calibrated` (the chain of both with the misfit check, issue 11).
 """
 
 from __future__ import annotations
 
+from .calibrated import CalibrationOptions, identify_calibrated
+from .calibration_result import VehicleCalibration
 from .combine import CombinedEstimate, combine_estimates
 from .estimate import DampingEstimate, Status, identify_damping
 from .inversion import ProfileInversion
@@ -24,6 +28,7 @@ __all__ = [
     "PAPER_GRID",
     "AxleRecord",
     "BridgeResponse",
+    "CalibrationOptions",
     "CombinedEstimate",
     "DampingEstimate",
     "ErrorSurface",
@@ -33,9 +38,11 @@ __all__ = [
     "ProfileInversion",
     "RError",
     "Status",
+    "VehicleCalibration",
     "combine_estimates",
     "error_surface",
     "estimated_profiles",
+    "identify_calibrated",
     "identify_damping",
     "make_objective",
     "register_objective",

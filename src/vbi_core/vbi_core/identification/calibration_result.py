@@ -20,17 +20,35 @@ class VehicleCalibration:
     ----------
     k1_factor, k2_factor, c1_factor, c2_factor : float
         Axle stiffness and damping of the calibrated vehicle over the configured one [-].
+    inertia_factor : float
+        Pitch inertia of the calibrated vehicle over the configured one [-].
     distance_factor : float
         True distance over odometry distance [-].
     entrance_offset : float
         Bridge entrance along the odometry minus the configured one [m].
     time_offset : float
-        Odometry stamps minus accelerometer stamps [s].
+        Odometry stamps minus accelerometer stamps [s]. At constant speed an entrance error and a
+        time offset are one position offset (``position_offset``) and cannot be told apart from
+        one crossing: the whole offset is then reported as ``entrance_offset`` and this is 0.
+    position_offset : float
+        Found shift of the wheels against the bridge model: bridge coordinate =
+        ``distance_factor`` × odometry distance from the configured entrance + this [m].
     approach_residual : float
         RMS mismatch of the two wheels' profile estimates on the approach road after
         calibration [m]: the noise floor of the misfit check.
+    nominal_residual : float
+        The same mismatch with the configured vehicle [m].
     approach_length : float
         Road before the bridge the calibration used [m].
+    condition : float
+        Condition number of the calibration's Jacobian (identifiability; NaN when not run).
+    weakest : str
+        The least identifiable combination of log-factors (the last right singular vector).
+    bridge_residual : float
+        RMS per sample of the drift-projected bridge-section mismatch at the estimate [m].
+    misfit_ratio : float
+        ``bridge_residual / sqrt(approach_residual² + (1e-3 · bridge signal RMS)²)``: far above 1
+        means the models do not explain the bridge section (status ``model_mismatch``).
     status : {"calibrated", "nominal", "off"}
         ``nominal``: the record had too little approach road (the configured vehicle is used,
         the reason says why); ``off``: calibration was not asked for.
@@ -43,11 +61,18 @@ class VehicleCalibration:
     k2_factor: float = 1.0
     c1_factor: float = 1.0
     c2_factor: float = 1.0
+    inertia_factor: float = 1.0
     distance_factor: float = 1.0
     entrance_offset: float = 0.0
     time_offset: float = 0.0
+    position_offset: float = 0.0
     approach_residual: float = math.nan
+    nominal_residual: float = math.nan
     approach_length: float = 0.0
+    condition: float = math.nan
+    weakest: str = ""
+    bridge_residual: float = math.nan
+    misfit_ratio: float = math.nan
     status: CalibrationStatus = "off"
     reason: str = ""
     fixed: tuple[str, ...] = field(default=())

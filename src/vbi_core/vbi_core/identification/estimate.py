@@ -32,7 +32,7 @@ from .response import BridgeResponse
 __all__ = ["DampingEstimate", "Status", "identify_damping"]
 
 Float = np.float64
-Status = Literal["ok", "low_confidence", "rejected"]
+Status = Literal["ok", "low_confidence", "model_mismatch", "rejected"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +54,9 @@ class DampingEstimate:
     dynamic_fraction : float
         RMS of the bridge's dynamic (non-static) displacement under the front wheel over its RMS
         total, at the estimate: how much the crossing excited the bridge.
-    status : {"ok", "low_confidence", "rejected"}
+    status : {"ok", "low_confidence", "model_mismatch", "rejected"}
+        ``model_mismatch``: after calibration the bridge section's mismatch is far above the
+        approach road's: the models do not explain the data (:mod:`.calibrated`).
     reason : str
         Why the status is not ``ok`` (empty when ok).
     speed : float

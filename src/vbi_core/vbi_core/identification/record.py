@@ -81,6 +81,8 @@ class AxleRecord:
         crossing: Crossing,
         *,
         pre_roll: float = 0.25,
+        approach: float = 0.0,
+        run_out: float = 0.0,
         measured: bool = True,
         decimate: int = 1,
     ) -> tuple[AxleRecord, NDArray[Float]]:
@@ -91,6 +93,11 @@ class AxleRecord:
         crossing : Crossing
         pre_roll : float
             Seconds of data kept before the front axle enters the bridge [s].
+        approach : float
+            Also keep at least this road before the entrance [m] (what the approach-road
+            calibration needs; as much as the crossing has when it has less).
+        run_out : float
+            Road kept after the rear axle leaves the bridge [m] (as much as there is).
         measured : bool
             Use the noisy measured accelerations (default) or the true ones.
         decimate : int
@@ -106,8 +113,13 @@ class AxleRecord:
         positive_int("decimate", decimate, maximum=64)
         fs = crossing.sampling_rate
         start = max(0, crossing.enter_index - round(pre_roll * fs))
+        if approach > 0.0:
+            start = min(start, int(np.searchsorted(crossing.position, -approach)))
         start -= start % decimate  # keep the decimated grid aligned with sample 0
-        sl = slice(start, crossing.exit_index + decimate, decimate)
+        stop = crossing.exit_index
+        if run_out > 0.0:
+            stop = max(stop, int(np.searchsorted(crossing.position, crossing.position[stop] + run_out)))
+        sl = slice(start, min(stop + decimate, crossing.position.size), decimate)
         acc = crossing.measured_acceleration if measured else crossing.acceleration
         rec = cls(
             acceleration=acc[sl].copy(),

@@ -1,0 +1,297 @@
+"""Identification with the vehicle calibrated on the approach road, the bridge located on the
+bridge section and the fit checked (issue 11): the default chain of the pipeline and the CLI.
+
+1. :func:`~.calibration.calibrate_vehicle` on the approach road: ``K1, K2, C1, C2, I_s`` and the
+   odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads).
+2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
+   against the bridge (entrance error plus ``v τ`` of an odometry lag) found with ξ on the bridge
+   section (:class:`~.location.ShiftedCrossing`): a scan at 1 m steps, then ``least_squares``
+   in ``(ξ, δ)``.
+3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error``.
+4. Misfit check: ``bridge_rms / sqrt(noise_floor² + (1e-3 · signal_rms)²)`` above
+   ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason.
+
+Study and thresholds: ``/tmp/h11/REPORT.md``; measured on this code: ``docs/calibration.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+from numpy.typing import NDArray
+
+from .._validate import non_negative, positive
+from ..errors import ConfigError
+from ..models.bridge import Bridge
+from ..models.measurement import lowpass as lowpass_filter
+from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VehicleModel
+from .calibration import DEFAULT_FIT, ApproachFit, calibrate_vehicle
+from .calibration_result import VehicleCalibration
+from .estimate import DampingEstimate, _estimate
+from .inversion import ProfileInversion
+from .location import BRIDGE_CUTOFF, DriftProjectedRError, ShiftedCrossing
+from .options import IdentificationOptions
+from .record import AxleRecord
+from .response import BridgeResponse
+
+__all__ = [
+    "CALIBRATABLE",
+    "MISMATCH_THRESHOLD",
+    "MODEL_TOLERANCE",
+    "CalibrationOptions",
+    "identify_calibrated",
+]
+
+Float = np.float64
+#: Names that ``CalibrationOptions.fixed`` accepts: the fitted factors and ``"position"``.
+CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "position")
+#: ``misfit_ratio`` above which the estimate is ``model_mismatch`` (study: good runs ≤ 0.044
+#: noise-free and ≤ 1.32 at SNR 20; EJ ±3 % and entrance errors ≥ 5.1 noise-free).
+MISMATCH_THRESHOLD = 1.5
+#: Relative accuracy credited to the bridge model in the misfit floor.
+MODEL_TOLERANCE = 1e-3
+_NAMES = {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "inertia", "distance_factor": "distance"}
+
+
+@dataclass(frozen=True)
+class CalibrationOptions:
+    """Options of :func:`identify_calibrated`.
+
+    Parameters
+    ----------
+    calibrate : bool
+        Calibrate the vehicle on the approach road (False: the configured vehicle, status ``off``;
+        the bridge is still located unless ``"position"`` is fixed).
+    approach_length : float
+        Longest approach road compared [m] (study: 40 m; 10 m is exact noise-free, the SNR-20
+        scatter shrinks with length).
+    min_approach_length : float
+        Less available road → the configured vehicle, status ``nominal`` [m].
+    fixed : tuple of str
+        Held at their configured values, from :data:`CALIBRATABLE` (``"position"``: no search of
+        the bridge position).
+    max_offset : float
+        Largest position error of the wheels against the bridge searched [m] (an entrance error of
+        ±2 m plus ±50 ms at 30 m/s); also the road kept free before the entrance.
+    drift_cutoff : float
+        Drift-projection cut-off of the approach and the bridge mismatch [Hz].
+    mismatch_threshold : float
+        ``misfit_ratio`` above which the status is ``model_mismatch``.
+    """
+
+    calibrate: bool = True
+    approach_length: float = 40.0
+    min_approach_length: float = 30.0
+    fixed: tuple[str, ...] = ()
+    max_offset: float = 3.0
+    drift_cutoff: float = BRIDGE_CUTOFF
+    mismatch_threshold: float = MISMATCH_THRESHOLD
+
+    def __post_init__(self) -> None:
+        fixed = tuple(self.fixed)
+        bad = [n for n in fixed if n not in CALIBRATABLE]
+        if bad:
+            raise ConfigError(
+                f"fixed must name parameters of {', '.join(CALIBRATABLE)} (got {', '.join(bad)})"
+            )
+        object.__setattr__(self, "fixed", fixed)
+        positive("approach_length", self.approach_length)
+        positive("min_approach_length", self.min_approach_length)
+        non_negative("max_offset", self.max_offset)
+        non_negative("drift_cutoff", self.drift_cutoff)
+        positive("mismatch_threshold", self.mismatch_threshold)
+
+
+def _calibration(fit: ApproachFit | None, copts: CalibrationOptions, reason: str) -> VehicleCalibration:
+    fixed = copts.fixed
+    if fit is None or not copts.calibrate:
+        status = "off" if not copts.calibrate else "nominal"
+        return VehicleCalibration(
+            approach_residual=math.nan if fit is None else fit.noise_floor,
+            nominal_residual=math.nan if fit is None else fit.nominal_residual_rms,
+            approach_length=0.0 if fit is None else fit.approach_used,
+            status=status,  # type: ignore[arg-type]
+            reason=reason,
+            fixed=fixed,
+        )
+    f = fit.factors
+    return VehicleCalibration(
+        k1_factor=f["k1"],
+        k2_factor=f["k2"],
+        c1_factor=f["c1"],
+        c2_factor=f["c2"],
+        inertia_factor=f["inertia"],
+        distance_factor=f["distance_factor"],
+        approach_residual=fit.noise_floor,
+        nominal_residual=fit.nominal_residual_rms,
+        approach_length=fit.approach_used,
+        condition=fit.condition,
+        weakest=fit.weakest_combination(),
+        status="calibrated" if fit.ok else "nominal",
+        reason="; ".join(filter(None, [fit.reason, reason])),
+        fixed=fixed,
+    )
+
+
+def _trimmed(record: AxleRecord, lo: float, hi: float) -> AxleRecord:
+    x = record.position
+    a = max(int(np.searchsorted(x, lo)) - 1, 0)
+    b = min(int(np.searchsorted(x, hi)) + 1, x.size)
+    return AxleRecord(
+        record.acceleration[a:b], x[a:b], record.sampling_rate, record.t0 + a / record.sampling_rate
+    )
+
+
+def _locate(
+    record: AxleRecord,
+    vehicle: VehicleModel,
+    bridge: Bridge,
+    opts: IdentificationOptions,
+    max_offset: float,
+    cutoff: float,
+) -> tuple[float, int]:
+    """The offset ``δ`` [m] of the wheels against the bridge, and the residual evaluations."""
+    inv = ProfileInversion(record, vehicle, bridge.span, None, opts)
+    shifted = ShiftedCrossing(inv, BridgeResponse(inv, bridge, opts), max_offset, cutoff)
+    lo, hi = shifted.limits
+    if hi - lo < 1e-3:
+        return 0.0, 0
+    grid = opts.grid
+    xi0 = float(np.clip(0.03, grid[0], grid[-1]))
+    scan = np.unique(
+        np.concatenate([np.arange(0.0, lo - 1e-9, -1.0), np.arange(0.0, hi + 1e-9, 1.0), [lo, hi]])
+    )
+    e_scan = [shifted.error(xi0, float(d)) for d in scan]
+    d0 = float(scan[int(np.argmin(e_scan))])
+
+    def fun(p: NDArray[Float]) -> NDArray[Float]:
+        return shifted.residual(float(p[0]), float(p[1]))
+
+    res = scipy.optimize.least_squares(
+        fun,
+        np.array([xi0, float(np.clip(d0, lo + 1e-6, hi - 1e-6))]),
+        bounds=([grid[0], lo], [grid[-1], hi]),
+        x_scale=np.array([0.01, 0.1]),
+        diff_step=np.array([1e-4, 1e-5]),
+        xtol=1e-5,
+        ftol=1e-8,
+        max_nfev=12,
+    )
+    return float(res.x[1]), scan.size + 3 * int(res.nfev)
+
+
+def identify_calibrated(
+    record: AxleRecord,
+    vehicle: VehicleModel,
+    bridge: Bridge,
+    *,
+    options: IdentificationOptions | None = None,
+    calibration: CalibrationOptions | None = None,
+) -> DampingEstimate:
+    """Damping of one crossing with the vehicle calibrated on the approach road (module doc).
+
+    Parameters
+    ----------
+    record : AxleRecord
+        Positions 0 at the configured entrance, from ``min_approach_length + max_offset`` (+ the
+        suspension's settling distance) before it (less: the configured vehicle, calibration
+        status ``nominal``) until the rear axle has left the bridge (``max_offset`` more lets
+        the position search look that far; less narrows it).
+    vehicle : VehicleModel
+        Configured vehicle; the approach calibration is for the ``half_car`` model (others:
+        status ``nominal`` with the reason), body mass and CG from its weighed axle loads.
+    bridge : Bridge
+    options : IdentificationOptions, optional
+        ``lowpass`` filters the whole record once, before everything.
+    calibration : CalibrationOptions, optional
+
+    Returns
+    -------
+    DampingEstimate
+        With ``calibration`` filled in and status ``model_mismatch`` when the bridge section is
+        not explained by the (calibrated) models.
+    """
+    opts = options or IdentificationOptions()
+    copts = calibration or CalibrationOptions()
+    if opts.lowpass > 0.0:
+        acc = lowpass_filter(record.acceleration, record.sampling_rate, opts.lowpass)
+        record = AxleRecord(acc, record.position, record.sampling_rate, record.t0)
+        opts = dataclasses.replace(opts, lowpass=0.0)
+    fit: ApproachFit | None = None
+    reason = ""
+    if isinstance(vehicle, HalfCar):
+        names = () if not copts.calibrate else tuple(n for n in DEFAULT_FIT if n not in copts.fixed)
+        fit = calibrate_vehicle(
+            record,
+            vehicle,
+            approach_length=copts.approach_length,
+            min_approach_length=copts.min_approach_length,
+            margin=copts.max_offset,
+            fit=names,
+            drift_cutoff=copts.drift_cutoff,
+        )
+        if not fit.ok:
+            reason = "the configured vehicle is used"
+    else:
+        reason = f"approach calibration is implemented for the half_car model, not {type(vehicle).__name__}"
+    use_fit = fit is not None and fit.ok and copts.calibrate
+    model: VehicleModel = fit.vehicle if use_fit and fit is not None else vehicle
+    f_x = fit.distance_factor if use_fit and fit is not None else 1.0
+    scaled = AxleRecord(record.acceleration, f_x * record.position, record.sampling_rate, record.t0)
+    speed = float(np.max(np.gradient(scaled.position)) * scaled.sampling_rate)
+    # the approach road too: with a varying speed the linear correction is fixed on it
+    margin = copts.max_offset + model.settling_time * speed + max(copts.approach_length, 1.0)
+    end = bridge.span + model.wheelbase + copts.max_offset + 1.0
+    located = _trimmed(scaled, -margin, end)
+    delta = 0.0
+    if "position" not in copts.fixed and copts.max_offset > 0.0:
+        delta, _ = _locate(located, model, bridge, opts, copts.max_offset, copts.drift_cutoff)
+    final = AxleRecord(located.acceleration, located.position + delta, located.sampling_rate, located.t0)
+    inv = ProfileInversion(final, model, bridge.span, None, opts)
+    response = BridgeResponse(inv, bridge, opts)
+    objective = DriftProjectedRError(inv, response, copts.drift_cutoff)
+    est = _estimate(objective, inv, response, opts)
+    n_b = int(objective.front.size)
+    bridge_rms = (
+        math.sqrt(objective(est.damping_refined) / n_b) if math.isfinite(est.damping_refined) else math.nan
+    )
+    w_b = response.displacement(est.damping_refined)
+    signal = float(np.sqrt(np.mean(w_b[objective.front, 0] ** 2)))
+    cal = _calibration(fit, copts, reason)
+    floor = math.hypot(cal.approach_residual, MODEL_TOLERANCE * signal)
+    ratio = bridge_rms / floor if floor > 0 else math.nan
+    cal = dataclasses.replace(
+        cal,
+        position_offset=delta,
+        entrance_offset=-delta / f_x,
+        time_offset=0.0,
+        bridge_residual=bridge_rms,
+        misfit_ratio=ratio,
+    )
+    status = est.status
+    reasons = [est.reason] if est.reason else []
+    if cal.status == "nominal":
+        reasons.append(f"vehicle not calibrated ({cal.reason})")
+    if math.isfinite(ratio) and ratio > copts.mismatch_threshold:
+        status = "model_mismatch"
+        reasons.append(
+            f"bridge-section mismatch {bridge_rms:.3g} m is {ratio:.3g}× the floor {floor:.3g} m "
+            f"(approach noise floor and model tolerance; > {copts.mismatch_threshold:g}): the models "
+            "do not explain the data"
+        )
+    # enter/exit times in the record's own (odometry) frame
+    t = record.time
+    xb = f_x * record.position + delta
+    return dataclasses.replace(
+        est,
+        status=status,
+        reason="; ".join(reasons),
+        calibration=cal,
+        enter_time=float(np.interp(0.0, xb, t)),
+        exit_time=float(np.interp(bridge.span + model.wheelbase, xb, t)),
+    )

@@ -1,0 +1,468 @@
+"""Vehicle self-calibration on the approach road (issue 11), from the crossing's own record.
+
+On the road before the bridge both wheels run over the same profile, so the total displacements
+under the wheels (steps 1-3 of the paper) agree at every road position: ``w_v,1(x) = w_v,2(x)``.
+With ``w_v,i = z_i − e_i`` (``z = T q`` the integrated body motion above axle ``i``, ``e_i`` the
+tyre deflection of eq. 3, ``C_i ė_i + K_i e_i = F_t,i``, ``F_t = −T^{-T} diag(m_s, I_s) q̈`` from
+eqs. 1, 2, 8) the mismatch
+
+``d_j(p) = w_v,1(t_j) − w_v,2(t_j + lag_j)``,  ``lag_j``: when the rear axle reaches ``x_j``,
+
+over the front samples ``x_j`` in ``[−margin − L_a, −margin]`` is minimised over
+``p = ln(K1, K2, C1, C2, I_s, f_x)`` (``f_x``: true distance over odometry distance) by
+``scipy.optimize.least_squares`` with the analytic Jacobian of the sensitivity equations
+(``∂w/∂lnK = K G[e]``, ``∂w/∂lnC = e − K G[e]``, ``∂w/∂lnI = −G[F_I]``, ``G = 1/(K + C s)``).
+
+Nuisances, projected out (variable projection, ``r = (I − Q Qᵀ) d``): the unknown initial body
+state adds an affine function of each wheel's time (``1, t_1, t_2``), doubly integrated sensor
+noise a random walk; ``Q`` spans ``1, t_1, t_2`` and ``cos(π k τ)`` below ``drift_cutoff`` (2 Hz).
+
+Identifiability (study: ``/tmp/h11/REPORT.md`` §2, Jacobian SVD at the truth): scaling
+``m_s, I_s, K_i, C_i`` together leaves ``w_v`` unchanged, so the body mass is an exact null
+direction; it (and the CG) come from the weighed axle loads (``HalfCar.from_axle_loads``). With
+``m_s`` fixed the six parameters are determined (condition 88-103 at 10-30 m/s); the weakest
+direction is the common damping level ``C1 + C2``. :class:`ApproachFit` reports the singular
+values and the weakest combination of every fit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.optimize
+import scipy.signal
+from numpy.typing import NDArray
+
+from ..errors import ConfigError, DataError
+from ..models.measurement import lowpass as lowpass_filter
+from ..models.vehicle import HalfCar
+from .record import AxleRecord
+
+__all__ = [
+    "CALIBRATION_PARAMETERS",
+    "DEFAULT_FIT",
+    "FACTOR_BOUNDS",
+    "ApproachFit",
+    "calibrate_vehicle",
+    "cubic_at",
+    "drift_basis",
+]
+
+Float = np.float64
+#: Parameters the approach calibration can fit (log-factors on the configured vehicle).
+#: ``"mass"`` is for identifiability studies only (the exact null direction, see the module doc).
+CALIBRATION_PARAMETERS: tuple[str, ...] = ("k1", "k2", "c1", "c2", "inertia", "distance_factor", "mass")
+#: What is fitted by default: everything but the body mass (from the axle loads).
+DEFAULT_FIT: tuple[str, ...] = ("k1", "k2", "c1", "c2", "inertia", "distance_factor")
+#: Bounds of the fitted factors; a factor at its bound rejects the calibration (nominal fallback).
+FACTOR_BOUNDS: dict[str, tuple[float, float]] = {
+    "k1": (0.5, 2.0),
+    "k2": (0.5, 2.0),
+    "c1": (0.25, 4.0),
+    "c2": (0.25, 4.0),
+    "inertia": (0.5, 2.0),
+    "mass": (0.5, 2.0),
+    "distance_factor": (0.9, 1.1),
+}
+FitStatus = Literal["ok", "ill_conditioned", "fallback"]
+
+
+@dataclass(frozen=True, eq=False)
+class ApproachFit:
+    """Result of :func:`calibrate_vehicle`.
+
+    Attributes
+    ----------
+    factors : dict of str to float
+        Factor on the configured value for every name of :data:`CALIBRATION_PARAMETERS` (1.0 when
+        not fitted, all 1.0 on fallback).
+    vehicle : HalfCar
+        The calibrated vehicle (the configured one on fallback).
+    fit : tuple of str
+        The fitted parameters (column order of ``singular_vectors``).
+    residual_rms, nominal_residual_rms : float
+        RMS of the projected approach mismatch at the estimate / with the configured vehicle [m].
+    noise_floor : float
+        ``residual_rms · sqrt(n / (n − n_par − n_drift))`` [m]: the misfit check's reference.
+    singular_values : ndarray
+        Of the projected Jacobian ``∂r/∂ln(factor)`` per √sample [m], descending.
+    singular_vectors : ndarray
+        Rows: the right singular vectors, same order.
+    condition : float
+        ``s_max / s_min``.
+    approach_used : float
+        Road compared [m].
+    status : {"ok", "ill_conditioned", "fallback"}
+    reason : str
+    nfev : int
+    """
+
+    factors: dict[str, float]
+    vehicle: HalfCar
+    fit: tuple[str, ...]
+    residual_rms: float
+    nominal_residual_rms: float
+    noise_floor: float
+    singular_values: NDArray[Float]
+    singular_vectors: NDArray[Float]
+    condition: float
+    approach_used: float
+    status: FitStatus
+    reason: str
+    nfev: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.status != "fallback"
+
+    @property
+    def distance_factor(self) -> float:
+        return self.factors["distance_factor"]
+
+    def weakest_combination(self, tol: float = 0.1) -> str:
+        """The least identifiable combination of log-factors, e.g. ``"0.88 c2 + 0.46 c1"``."""
+        if self.singular_vectors.size == 0 or not np.all(np.isfinite(self.singular_vectors)):
+            return ""
+        v = self.singular_vectors[-1]
+        order = sorted(zip(v.tolist(), self.fit, strict=True), key=lambda t: -abs(t[0]))
+        terms = [(c, n) for c, n in order if abs(c) >= tol]
+        sign0 = np.sign(terms[0][0]) if terms else 1.0
+        out = ""
+        for i, (c, n) in enumerate(terms):
+            sep = "" if i == 0 else (" − " if np.sign(c) != sign0 else " + ")
+            out += f"{sep}{abs(c):.2f} {n}"
+        return out
+
+
+def integrate_body(q_acc: NDArray[Float], dt: float) -> tuple[NDArray[Float], NDArray[Float]]:
+    """Body displacement and velocity from rest (linear acceleration between samples, as
+    :meth:`HalfCar.wheel_motion`); the unknown initial state is a nuisance drift."""
+    q_vel = np.concatenate([[np.zeros(2)], np.cumsum(0.5 * dt * (q_acc[1:] + q_acc[:-1]), axis=0)])
+    incr = dt * q_vel[:-1] + dt**2 / 6.0 * (q_acc[1:] + 2.0 * q_acc[:-1])
+    q = np.concatenate([[np.zeros(2)], np.cumsum(incr, axis=0)])
+    return q, q_vel
+
+
+def first_order(
+    k: float, c: float, force: NDArray[Float], dt: float, e0: float | None = None
+) -> NDArray[Float]:
+    """``e`` of ``c ė + k e = force``, exact for a force linear between samples; ``e[0] = force[0]/k``
+    unless ``e0`` is given."""
+    a = k / c
+    ex = np.exp(-a * dt)
+    i0 = (1.0 - ex) / a
+    i1 = (dt / a - (1.0 - ex) / a**2) / dt
+    u = force / c
+    w0 = force[0] / k if e0 is None else e0
+    out = np.empty_like(force)
+    out[0] = w0
+    out[1:] = scipy.signal.lfilter([i1, i0 - i1], [1.0, -ex], u[1:], zi=[ex * w0 + (i0 - i1) * u[0]])[0]
+    return out
+
+
+def cubic_at(y: NDArray[Float], s: NDArray[Float]) -> tuple[NDArray[Float], NDArray[Float]]:
+    """4-point Lagrange interpolation of uniformly sampled ``y`` ((n,) or (n, m)) at fractional
+    indices ``s`` (in ``[1, n − 3]``), and its derivative per sample."""
+    k = np.floor(s).astype(np.intp)
+    u = s - k
+    if y.ndim == 2:
+        u = u[:, None]
+    ym1, y0, y1, y2 = y[k - 1], y[k], y[k + 1], y[k + 2]
+    val = (
+        -u * (u - 1.0) * (u - 2.0) / 6.0 * ym1
+        + (u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0 * y0
+        - (u + 1.0) * u * (u - 2.0) / 2.0 * y1
+        + (u + 1.0) * u * (u - 1.0) / 6.0 * y2
+    )
+    der = (
+        -(3 * u**2 - 6 * u + 2) / 6.0 * ym1
+        + (3 * u**2 - 4 * u - 1) / 2.0 * y0
+        - (3 * u**2 - 2 * u - 2) / 2.0 * y1
+        + (3 * u**2 - 1) / 6.0 * y2
+    )
+    return val, der
+
+
+def drift_basis(time: NDArray[Float], cutoff: float, extra: Sequence[NDArray[Float]] = ()) -> NDArray[Float]:
+    """Orthonormal basis of what the drift projection removes: ``1``, ``t``, the ``extra``
+    columns (e.g. the rear wheel's time) and ``cos(π j τ)``, ``j = 1 … ⌊2 T cutoff⌋`` (``τ`` in
+    [0, 1] over the duration ``T``)."""
+    duration = float(time[-1] - time[0])
+    tau = (time - time[0]) / max(duration, 1e-12)
+    cols = [np.ones_like(tau), 2.0 * tau - 1.0]
+    cols += [(e - e.mean()) / max(float(np.ptp(e)), 1e-12) for e in extra]
+    n_cos = int(np.floor(2.0 * duration * cutoff)) if cutoff > 0 else 0
+    cols += [np.cos(np.pi * j * tau) for j in range(1, n_cos + 1)]
+    basis = np.stack(cols, axis=1)
+    u, s, _ = np.linalg.svd(basis, full_matrices=False)
+    return np.ascontiguousarray(u[:, s > 1e-10 * s[0]])
+
+
+class _ApproachProblem:
+    """Residual and Jacobian of the approach mismatch for log-factors ``p``."""
+
+    def __init__(
+        self,
+        record: AxleRecord,
+        vehicle: HalfCar,
+        fit: tuple[str, ...],
+        window: tuple[float, float],
+        *,
+        stride: int,
+        drift_cutoff: float,
+        settle: float,
+    ) -> None:
+        self.vehicle = vehicle
+        self.fit = fit
+        self.dt = dt = 1.0 / record.sampling_rate
+        x = record.position
+        lo, hi = window
+        f_min = FACTOR_BOUNDS["distance_factor"][0]
+        i0 = max(int(np.searchsorted(x, lo - settle)) - 1, 0)
+        i1 = min(int(np.searchsorted(x, hi + vehicle.wheelbase / f_min)) + 8, x.size)
+        acc = record.acceleration[i0:i1]
+        self.x = x[i0:i1]
+        t = vehicle.contact_matrix
+        q_acc = np.asarray(np.linalg.solve(t, acc.T).T, dtype=np.float64)
+        q, _ = integrate_body(q_acc, dt)
+        self.z = q @ t.T
+        self.f_mass = np.asarray(-np.linalg.solve(t.T, (q_acc * [vehicle.body_mass, 0.0]).T).T, dtype=Float)
+        self.f_inertia = np.asarray(
+            -np.linalg.solve(t.T, (q_acc * [0.0, vehicle.pitch_inertia]).T).T, dtype=Float
+        )
+        self.front = np.arange(int(np.searchsorted(self.x, lo)), int(np.searchsorted(self.x, hi)), stride)
+        if self.front.size < 4 * (len(fit) + 8):
+            raise DataError(f"too few approach samples ({self.front.size})")
+        self.k_index = np.arange(self.x.size, dtype=float)
+        self.dxdk = np.gradient(self.x)
+        t_front = np.asarray(self.front * dt, dtype=Float)
+        t_rear = np.interp(self.x[self.front] + vehicle.wheelbase, self.x, self.k_index) * dt
+        self.q_drift = drift_basis(t_front, drift_cutoff, [t_rear])
+        self.n_drift = self.q_drift.shape[1]
+
+    def factors(self, p: NDArray[Float]) -> dict[str, float]:
+        out = dict.fromkeys(CALIBRATION_PARAMETERS, 1.0)
+        for n, v in zip(self.fit, p, strict=True):
+            out[n] = float(np.exp(v))
+        return out
+
+    def _project(self, a: NDArray[Float]) -> NDArray[Float]:
+        return a - self.q_drift @ (self.q_drift.T @ a)
+
+    def evaluate(self, p: NDArray[Float], jacobian: bool = True) -> tuple[NDArray[Float], NDArray[Float]]:
+        fac = self.factors(p)
+        veh = self.vehicle
+        kk = (veh.k1 * fac["k1"], veh.k2 * fac["k2"])
+        cc = (veh.c1 * fac["c1"], veh.c2 * fac["c2"])
+        mu, phi = fac["mass"], fac["inertia"]
+        dt = self.dt
+        w = np.empty_like(self.z)
+        cols = {n: np.zeros_like(self.z) for n in self.fit}
+        for i in range(2):
+            force = mu * self.f_mass[:, i] + phi * self.f_inertia[:, i]
+            e = first_order(kk[i], cc[i], force, dt)
+            w[:, i] = self.z[:, i] - e
+            if not jacobian:
+                continue
+            dk = kk[i] * first_order(kk[i], cc[i], e, dt, e0=e[0] / kk[i])
+            kname, cname = (("k1", "c1"), ("k2", "c2"))[i]
+            if kname in cols:
+                cols[kname][:, i] = dk
+            if cname in cols:
+                cols[cname][:, i] = e - dk
+            if "inertia" in cols:
+                cols["inertia"][:, i] = -first_order(kk[i], cc[i], phi * self.f_inertia[:, i], dt)
+            if "mass" in cols:
+                cols["mass"][:, i] = -first_order(kk[i], cc[i], mu * self.f_mass[:, i], dt)
+        lag = veh.wheelbase / fac["distance_factor"]
+        s = np.interp(self.x[self.front] + lag, self.x, self.k_index)
+        w2, dw2 = cubic_at(w[:, 1], s)
+        r = self._project(w[self.front, 0] - w2)
+        jac = np.empty((r.size, len(self.fit)))
+        if not jacobian:
+            return r, jac
+        for j, n in enumerate(self.fit):
+            if n == "distance_factor":
+                jac[:, j] = dw2 * lag / np.interp(s, self.k_index, self.dxdk)
+            else:
+                jac[:, j] = cols[n][self.front, 0] - cubic_at(cols[n][:, 1], s)[0]
+        return r, self._project(jac)
+
+
+def _fallback(vehicle: HalfCar, fit: tuple[str, ...], reason: str, approach: float = 0.0) -> ApproachFit:
+    nan = float("nan")
+    return ApproachFit(
+        factors=dict.fromkeys(CALIBRATION_PARAMETERS, 1.0),
+        vehicle=vehicle,
+        fit=fit,
+        residual_rms=nan,
+        nominal_residual_rms=nan,
+        noise_floor=nan,
+        singular_values=np.full(len(fit), nan),
+        singular_vectors=np.full((len(fit), len(fit)), nan),
+        condition=nan,
+        approach_used=approach,
+        status="fallback",
+        reason=reason,
+    )
+
+
+def calibrate_vehicle(
+    record: AxleRecord,
+    vehicle: HalfCar,
+    *,
+    approach_length: float = 40.0,
+    min_approach_length: float = 30.0,
+    margin: float = 3.0,
+    fit: Sequence[str] = DEFAULT_FIT,
+    stride: int = 4,
+    drift_cutoff: float = 2.0,
+    lowpass: float = 0.0,
+    max_condition: float = 1e4,
+    xtol: float = 1e-8,
+    max_nfev: int = 30,
+) -> ApproachFit:
+    """Calibrate the vehicle model on the approach road before the bridge (see the module doc).
+
+    Parameters
+    ----------
+    record : AxleRecord
+        Positions 0 at the configured entrance; it must start ``min_approach_length + margin``
+        (+ the suspension's settling distance) before it.
+    vehicle : HalfCar
+        The configured vehicle, body mass and CG from the weighed axle loads.
+    approach_length : float
+        Longest stretch compared [m] (the nearest to the bridge).
+    min_approach_length : float
+        Below this available length the result is ``fallback`` (the configured vehicle) [m].
+    margin : float
+        Road kept free before the configured entrance [m] (must exceed the entrance error).
+    fit : sequence of str
+        Fitted parameters from :data:`CALIBRATION_PARAMETERS`; empty: only evaluate the configured
+        model's mismatch (``noise_floor`` for the misfit check).
+    stride : int
+        Every ``stride``-th front sample is a residual.
+    drift_cutoff : float
+        Cosines below this frequency are projected out too [Hz].
+    lowpass : float
+        Zero-phase low-pass of the accelerations [Hz] (0: none; the record may be filtered already).
+    max_condition : float
+        Above this Jacobian condition the status is ``ill_conditioned`` (estimate kept).
+    xtol, max_nfev
+        Solver tolerance on the log-factors and evaluation cap.
+    """
+    fit_t = tuple(fit)
+    bad = [n for n in fit_t if n not in CALIBRATION_PARAMETERS]
+    if bad or len(set(fit_t)) != len(fit_t):
+        raise ConfigError(f"fit must name distinct parameters of {CALIBRATION_PARAMETERS} (got {fit_t!r})")
+    x = record.position
+    speed = float(np.max(np.gradient(x)) * record.sampling_rate)
+    settle = vehicle.settling_time * speed + 4.0 * speed / record.sampling_rate
+    start = float(x[0]) + settle
+    hi = -margin
+    available = hi - start
+    if available < min_approach_length:
+        return _fallback(
+            vehicle,
+            fit_t,
+            f"too little approach road: {max(available, 0.0):.3g} m < {min_approach_length:.3g} m "
+            f"(the record starts {-x[0]:.3g} m before the entrance)",
+            max(available, 0.0),
+        )
+    if lowpass > 0.0:
+        record = AxleRecord(
+            lowpass_filter(record.acceleration, record.sampling_rate, lowpass),
+            record.position,
+            record.sampling_rate,
+            record.t0,
+        )
+    lo = max(start, hi - approach_length)
+    prob = _ApproachProblem(
+        record, vehicle, fit_t, (lo, hi), stride=stride, drift_cutoff=drift_cutoff, settle=settle
+    )
+    p0 = np.zeros(len(fit_t))
+    r0, _ = prob.evaluate(p0, jacobian=False)
+    rms0 = float(np.sqrt(np.mean(r0**2)))
+    n = r0.size
+    if not fit_t:
+        floor0 = rms0 * float(np.sqrt(n / max(n - prob.n_drift, 1)))
+        return ApproachFit(
+            dict.fromkeys(CALIBRATION_PARAMETERS, 1.0), vehicle, (), rms0, rms0, floor0,
+            np.zeros(0), np.zeros((0, 0)), float("nan"), hi - lo, "ok", "",
+        )  # fmt: skip
+    cache: dict[bytes, tuple[NDArray[Float], NDArray[Float]]] = {}
+
+    def _eval(p: NDArray[Float]) -> tuple[NDArray[Float], NDArray[Float]]:
+        key = p.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = prob.evaluate(p)
+        return cache[key]
+
+    lower = np.log([FACTOR_BOUNDS[nm][0] for nm in fit_t])
+    upper = np.log([FACTOR_BOUNDS[nm][1] for nm in fit_t])
+    res = scipy.optimize.least_squares(
+        lambda p: _eval(p)[0],
+        p0,
+        jac=lambda p: _eval(p)[1],
+        bounds=(lower, upper),
+        method="trf",
+        x_scale="jac",
+        xtol=xtol,
+        ftol=1e-10,
+        gtol=1e-10,
+        max_nfev=max_nfev,
+    )
+    r, jac = _eval(res.x)
+    rms = float(np.sqrt(np.mean(r**2)))
+    floor = rms * float(np.sqrt(n / max(n - len(fit_t) - prob.n_drift, 1)))
+    _, sv, vt = np.linalg.svd(jac / np.sqrt(n), full_matrices=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+    fac = prob.factors(res.x)
+    at_bound = [
+        nm for j, nm in enumerate(fit_t) if min(abs(res.x[j] - lower[j]), abs(res.x[j] - upper[j])) < 1e-6
+    ]
+    common = {
+        "residual_rms": rms,
+        "nominal_residual_rms": rms0,
+        "noise_floor": floor,
+        "approach_used": hi - lo,
+    }
+    if at_bound:
+        out = _fallback(vehicle, fit_t, f"factor(s) {', '.join(at_bound)} at their bounds", hi - lo)
+        return dataclasses.replace(out, **common)  # type: ignore[arg-type]
+    if not rms < rms0 * (1.0 + 1e-9):
+        out = _fallback(vehicle, fit_t, "the fit did not reduce the approach mismatch", hi - lo)
+        return dataclasses.replace(out, **common)  # type: ignore[arg-type]
+    status: FitStatus = "ok"
+    reason = ""
+    if cond > max_condition:
+        status, reason = "ill_conditioned", f"Jacobian condition {cond:.3g} > {max_condition:.3g}"
+    calibrated = dataclasses.replace(
+        vehicle,
+        k1=vehicle.k1 * fac["k1"],
+        k2=vehicle.k2 * fac["k2"],
+        c1=vehicle.c1 * fac["c1"],
+        c2=vehicle.c2 * fac["c2"],
+        pitch_inertia=vehicle.pitch_inertia * fac["inertia"],
+        body_mass=vehicle.body_mass * fac["mass"],
+    )
+    return ApproachFit(
+        factors=fac,
+        vehicle=calibrated,
+        fit=fit_t,
+        residual_rms=rms,
+        nominal_residual_rms=rms0,
+        noise_floor=floor,
+        singular_values=sv,
+        singular_vectors=vt,
+        condition=cond,
+        approach_used=hi - lo,
+        status=status,
+        reason=reason,
+        nfev=int(res.nfev),
+    )

@@ -1,0 +1,192 @@
+"""The wheels' position relative to the bridge, found with the damping ratio (issue 11).
+
+A configured entrance off by ``ε`` and an odometry lagging the accelerometers by ``τ`` are
+invisible on the approach road; on the bridge they shift the wheels against the bridge model.
+At constant speed both are one offset ``δ = −ε + v τ``: bridge coordinate = record position + δ.
+It is found with ξ by minimising the drift-projected mismatch (:class:`DriftProjectedRError`)
+over ``(ξ, δ)``.
+
+Shifting the wheels by ``δ`` is, against a fixed bridge geometry, delaying the vehicle-derived
+signals (``w_v``, ``R``) by ``s_k = δ / Δx_k`` samples (``Δx_k`` the local distance per sample,
+so a varying speed is followed). Each trial ``δ`` therefore costs one fractional resampling: the
+mode shapes at the wheel positions, the comparison geometry and the static response of the high
+modes (``w_s,i = −Σ_l R_l G_il``, ``G_il = Σ_{j>n_dyn} φ_j(x_i) φ_j(x_l) / ω_j²``) are computed
+once (:class:`ShiftedCrossing`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+from ..errors import DataError
+from .calibration import cubic_at, drift_basis
+from .inversion import ProfileInversion
+from .objectives import RError, register_objective
+from .response import BridgeResponse
+
+__all__ = ["BRIDGE_CUTOFF", "DriftProjectedRError", "ShiftedCrossing"]
+
+Float = np.float64
+#: Drift-projection cut-off of the bridge mismatch [Hz]: below the bridges' first frequency
+#: (3.0-5.7 Hz), above the random walk of doubly integrated sensor noise.
+BRIDGE_CUTOFF = 2.0
+
+
+class DriftProjectedRError:
+    """The paper's ``r_error`` with the drift projected out of the mismatch:
+    ``‖(I − Q Qᵀ)(r_est,1 − r_est,2)‖²``, ``Q`` spanning ``1, t`` and ``cos(π j τ)`` below
+    ``cutoff`` over the compared samples (:func:`~.calibration.drift_basis`).
+
+    The affine term is what the paper's linear correction removes (here by least squares); the
+    low cosines hold the random walk of doubly integrated noise, which otherwise dominates the
+    mismatch at SNR 20 (study ``/tmp/h11/REPORT.md`` §3.3). Registered as ``"r_error_projected"``.
+    """
+
+    name = "r_error_projected"
+
+    def __init__(
+        self, inv: ProfileInversion, response: BridgeResponse, cutoff: float = BRIDGE_CUTOFF
+    ) -> None:
+        self.base = base = RError(inv, response)
+        self.inv, self.response = inv, response
+        self.front = base.front
+        self.q = drift_basis(inv.record.time[base.front], cutoff)
+
+    def residuals(self, xis: NDArray[Float]) -> NDArray[Float]:
+        """Projected per-sample mismatch for each damping ratio, (len(xis), n_front) [m]."""
+        b = self.base
+        q = self.response.modal_histories(np.asarray(xis, dtype=float))
+        bridge = (
+            np.einsum("mf,gmf->gf", b._a, q[:, :, b._f])
+            - np.einsum("mf,gmf->gf", b._b, q[:, :, b._r])
+            - np.einsum("mf,gmf->gf", b._c, q[:, :, b._r1])
+            + b._static
+        )
+        d = b.dv - bridge
+        return np.asarray(d - (d @ self.q) @ self.q.T)
+
+    def errors(self, xis: NDArray[Float], *, chunk: int = 8) -> NDArray[Float]:
+        xis = np.asarray(xis, dtype=float)
+        out = np.empty(xis.size)
+        for s0 in range(0, xis.size, chunk):
+            d = self.residuals(xis[s0 : s0 + chunk])
+            out[s0 : s0 + chunk] = np.einsum("gf,gf->g", d, d)
+        return out
+
+    def __call__(self, xi: float) -> float:
+        return float(self.errors(np.array([xi]))[0])
+
+
+register_objective(DriftProjectedRError.name, DriftProjectedRError)
+
+
+class ShiftedCrossing:
+    """``r_est,1 − r_est,2`` over the bridge (drift projected) for the wheels shifted by ``δ``.
+
+    Parameters
+    ----------
+    inv, response
+        Steps 1-4 of the crossing at ``δ = 0``.
+    max_offset : float
+        Largest shift searched [m]; the record must extend this far beyond the crossing, on the
+        side the shift needs (``limits`` gives what the record allows).
+    cutoff : float
+        Drift-projection cut-off [Hz].
+    """
+
+    def __init__(
+        self,
+        inv: ProfileInversion,
+        response: BridgeResponse,
+        max_offset: float,
+        cutoff: float = BRIDGE_CUTOFF,
+    ) -> None:
+        self.inv, self.response = inv, response
+        base = RError(inv, response)
+        n = inv.x.shape[0]
+        self.k = np.arange(n, dtype=float)
+        self.dxdk = np.gradient(inv.x[:, 0])
+        r0 = response.start
+        on = (inv.x >= 0.0) & (inv.x <= inv.span)
+        last = int(max(base.front.max(), base.rear.max() + 1, np.flatnonzero(on.any(axis=1))[-1])) + 3
+        self.lo, self.hi = r0, min(last + 1, n)
+        m = self.hi - r0
+        self.on = on[r0 : self.hi].astype(float)
+        # how far the record allows the shift: sample k reads k − s, within [1, n − 3]
+        per_m = 1.0 / float(np.median(self.dxdk))
+        room_before = (r0 - 1) / per_m  # δ > 0 reads earlier samples
+        room_after = (n - 3 - self.hi) / per_m
+        self.limits = (
+            -min(max_offset, max(room_after - 0.05, 0.0)),
+            min(max_offset, max(room_before - 0.05, 0.0)),
+        )
+        nd = response.n_dyn
+        om = response.beam.circular_frequencies
+        ph = [p[nd:, :m] for p in response.phi]
+        inv_w2 = 1.0 / om[nd:, None] ** 2
+        self.g = np.array(
+            [[np.einsum("mn,mn->n", ph[i], ph[j] * inv_w2) for j in range(2)] for i in range(2)]
+        )
+        self.phi_dyn = [p[:nd, :m] for p in response.phi]
+        self.om = om[:nd]
+        self.unit_xi = response._unit_xi[:nd]
+        self.front, self.rear, self.weight = base.front, base.rear, base.weight
+        self.s_rear = np.interp(inv.x[base.front, 0], inv.x[:, 1], self.k)
+        self.f_idx, self.r_idx = base.front - r0, base.rear - r0
+        self.a, self.b, self.c = base._a, base._b, base._c
+        self.q = drift_basis(inv.record.time[base.front], cutoff)
+        self.signals = np.hstack([inv.w_v, inv.contact_force])
+        self._cache: dict[float, tuple[NDArray[Float], NDArray[Float], NDArray[Float]]] = {}
+
+    def _state(self, delta: float) -> tuple[NDArray[Float], NDArray[Float], NDArray[Float]]:
+        """``(dv, modal_force, static)`` for shift ``delta``."""
+        key = float(delta)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        inv, n = self.inv, self.k.size
+        idx = np.clip(self.k - delta / self.dxdk, 1.0, n - 3.0 - 1e-9)
+        sig = cubic_at(self.signals, idx)[0]
+        w_v = sig[:, :2]
+        lo, hi = self.lo, self.hi
+        forces = sig[lo:hi, 2:] * self.on
+        mf = -(forces[:, 0] * self.phi_dyn[0] + forces[:, 1] * self.phi_dyn[1])
+        wsh = np.stack(
+            [-(forces[:, 0] * self.g[i, 0] + forces[:, 1] * self.g[i, 1]) for i in range(2)], axis=1
+        )
+        wc = inv.linear_correction(w_v)
+        dv = wc[self.front, 0] - cubic_at(wc[:, 1], self.s_rear)[0]
+        f, r, w = self.f_idx, self.r_idx, self.weight
+        static = wsh[f, 0] - ((1.0 - w) * wsh[r, 1] + w * wsh[r + 1, 1])
+        if len(self._cache) > 64:
+            self._cache.clear()
+        out = (dv, mf, static)
+        self._cache[key] = out
+        return out
+
+    def residual(self, xi: float, delta: float) -> NDArray[Float]:
+        """Projected per-sample mismatch over the bridge at ``(ξ, δ)`` [m]."""
+        dv, mf, static = self._state(delta)
+        num, den = self.response.wilson.sdof_filters(self.om, xi * self.unit_xi)
+        q = np.stack([scipy.signal.lfilter(num[j, 0], den[j], mf[j]) for j in range(self.om.size)])
+        f, r = self.f_idx, self.r_idx
+        bridge = (
+            np.einsum("mf,mf->f", self.a, q[:, f])
+            - np.einsum("mf,mf->f", self.b, q[:, r])
+            - np.einsum("mf,mf->f", self.c, q[:, r + 1])
+            + static
+        )
+        d = dv - bridge
+        return np.asarray(d - self.q @ (self.q.T @ d))
+
+    def error(self, xi: float, delta: float) -> float:
+        d = self.residual(xi, delta)
+        return float(d @ d)
+
+
+def check_shift_room(shifted: ShiftedCrossing, needed: float) -> None:
+    """Raise when the record leaves no room at all to search the position."""
+    if shifted.limits[1] - shifted.limits[0] < min(needed, 0.1):
+        raise DataError("the record leaves no road around the crossing to search the bridge position")
