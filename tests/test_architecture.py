@@ -64,7 +64,7 @@ def test_a_registered_objective_is_selected_by_name(short_scenario: Scenario, cl
     assert _WeightedRError.calls > 0
     np.testing.assert_allclose(toy.error, 2.0 * paper.error, rtol=1e-12)
     assert toy.damping == paper.damping
-    with pytest.raises(ValueError, match=r"objective must be one of 'r_error', 'toy' \(got 'nope'\)"):
+    with pytest.raises(ValueError, match=r"objective must be one of 'r_error', .*'toy' \(got 'nope'\)"):
         IdentificationOptions(objective="nope")
 
 

@@ -17,12 +17,9 @@ Nuisances, projected out (variable projection, ``r = (I − Q Qᵀ) d``): the un
 state adds an affine function of each wheel's time (``1, t_1, t_2``), doubly integrated sensor
 noise a random walk; ``Q`` spans ``1, t_1, t_2`` and ``cos(π k τ)`` below ``drift_cutoff`` (2 Hz).
 
-Identifiability (study: ``/tmp/h11/REPORT.md`` §2, Jacobian SVD at the truth): scaling
-``m_s, I_s, K_i, C_i`` together leaves ``w_v`` unchanged, so the body mass is an exact null
-direction; it (and the CG) come from the weighed axle loads (``HalfCar.from_axle_loads``). With
-``m_s`` fixed the six parameters are determined (condition 88-103 at 10-30 m/s); the weakest
-direction is the common damping level ``C1 + C2``. :class:`ApproachFit` reports the singular
-values and the weakest combination of every fit.
+Identifiability (``docs/calibration.md``): scaling ``m_s, I_s, K_i, C_i`` together leaves ``w_v``
+unchanged (an exact null direction), so ``m_s`` and the CG come from the weighed axle loads; the six
+others are determined (condition ~100), the weakest direction is the common damping level.
 """
 
 from __future__ import annotations
@@ -34,12 +31,12 @@ from typing import Literal
 
 import numpy as np
 import scipy.optimize
-import scipy.signal
 from numpy.typing import NDArray
 
 from ..errors import ConfigError, DataError
 from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle import HalfCar
+from .projection import cubic_at, drift_basis, first_order, integrate_body
 from .record import AxleRecord
 
 __all__ = [
@@ -48,8 +45,6 @@ __all__ = [
     "FACTOR_BOUNDS",
     "ApproachFit",
     "calibrate_vehicle",
-    "cubic_at",
-    "drift_basis",
 ]
 
 Float = np.float64
@@ -136,70 +131,6 @@ class ApproachFit:
             sep = "" if i == 0 else (" − " if np.sign(c) != sign0 else " + ")
             out += f"{sep}{abs(c):.2f} {n}"
         return out
-
-
-def integrate_body(q_acc: NDArray[Float], dt: float) -> tuple[NDArray[Float], NDArray[Float]]:
-    """Body displacement and velocity from rest (linear acceleration between samples, as
-    :meth:`HalfCar.wheel_motion`); the unknown initial state is a nuisance drift."""
-    q_vel = np.concatenate([[np.zeros(2)], np.cumsum(0.5 * dt * (q_acc[1:] + q_acc[:-1]), axis=0)])
-    incr = dt * q_vel[:-1] + dt**2 / 6.0 * (q_acc[1:] + 2.0 * q_acc[:-1])
-    q = np.concatenate([[np.zeros(2)], np.cumsum(incr, axis=0)])
-    return q, q_vel
-
-
-def first_order(
-    k: float, c: float, force: NDArray[Float], dt: float, e0: float | None = None
-) -> NDArray[Float]:
-    """``e`` of ``c ė + k e = force``, exact for a force linear between samples; ``e[0] = force[0]/k``
-    unless ``e0`` is given."""
-    a = k / c
-    ex = np.exp(-a * dt)
-    i0 = (1.0 - ex) / a
-    i1 = (dt / a - (1.0 - ex) / a**2) / dt
-    u = force / c
-    w0 = force[0] / k if e0 is None else e0
-    out = np.empty_like(force)
-    out[0] = w0
-    out[1:] = scipy.signal.lfilter([i1, i0 - i1], [1.0, -ex], u[1:], zi=[ex * w0 + (i0 - i1) * u[0]])[0]
-    return out
-
-
-def cubic_at(y: NDArray[Float], s: NDArray[Float]) -> tuple[NDArray[Float], NDArray[Float]]:
-    """4-point Lagrange interpolation of uniformly sampled ``y`` ((n,) or (n, m)) at fractional
-    indices ``s`` (in ``[1, n − 3]``), and its derivative per sample."""
-    k = np.floor(s).astype(np.intp)
-    u = s - k
-    if y.ndim == 2:
-        u = u[:, None]
-    ym1, y0, y1, y2 = y[k - 1], y[k], y[k + 1], y[k + 2]
-    val = (
-        -u * (u - 1.0) * (u - 2.0) / 6.0 * ym1
-        + (u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0 * y0
-        - (u + 1.0) * u * (u - 2.0) / 2.0 * y1
-        + (u + 1.0) * u * (u - 1.0) / 6.0 * y2
-    )
-    der = (
-        -(3 * u**2 - 6 * u + 2) / 6.0 * ym1
-        + (3 * u**2 - 4 * u - 1) / 2.0 * y0
-        - (3 * u**2 - 2 * u - 2) / 2.0 * y1
-        + (3 * u**2 - 1) / 6.0 * y2
-    )
-    return val, der
-
-
-def drift_basis(time: NDArray[Float], cutoff: float, extra: Sequence[NDArray[Float]] = ()) -> NDArray[Float]:
-    """Orthonormal basis of what the drift projection removes: ``1``, ``t``, the ``extra``
-    columns (e.g. the rear wheel's time) and ``cos(π j τ)``, ``j = 1 … ⌊2 T cutoff⌋`` (``τ`` in
-    [0, 1] over the duration ``T``)."""
-    duration = float(time[-1] - time[0])
-    tau = (time - time[0]) / max(duration, 1e-12)
-    cols = [np.ones_like(tau), 2.0 * tau - 1.0]
-    cols += [(e - e.mean()) / max(float(np.ptp(e)), 1e-12) for e in extra]
-    n_cos = int(np.floor(2.0 * duration * cutoff)) if cutoff > 0 else 0
-    cols += [np.cos(np.pi * j * tau) for j in range(1, n_cos + 1)]
-    basis = np.stack(cols, axis=1)
-    u, s, _ = np.linalg.svd(basis, full_matrices=False)
-    return np.ascontiguousarray(u[:, s > 1e-10 * s[0]])
 
 
 class _ApproachProblem:

@@ -21,9 +21,9 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from ..errors import DataError
-from .calibration import cubic_at, drift_basis
 from .inversion import ProfileInversion
 from .objectives import RError, register_objective
+from .projection import cubic_at, drift_basis
 from .response import BridgeResponse
 
 __all__ = ["BRIDGE_CUTOFF", "DriftProjectedRError", "ShiftedCrossing"]
