@@ -121,8 +121,18 @@ def test_identify_bag_applies_grid_no_refine_pre_roll_and_elements(
     assert fixed["damping_refined"] == fixed["damping"] == pytest.approx(0.03)
     grid = _identify(bag, capsys, "--grid", "0.02", "0.04", "0.005", "--no-refine")["crossings"][1]
     assert grid["estimate"]["grid"] == pytest.approx([0.02, 0.025, 0.03, 0.035, 0.04])
-    longer = _identify(bag, capsys, "--pre-roll", "0.4")["crossings"][1]
-    assert longer["samples"] == base["samples"] + round(0.15 * 8192)
+    short = _identify(bag, capsys, "--record-approach", "0")["crossings"][1]
+    longer = _identify(bag, capsys, "--pre-roll", "0.4", "--record-approach", "0")["crossings"][1]
+    assert longer["samples"] == short["samples"] + round(0.15 * 8192)
+    # issue 11: the whole 15 m approach is kept, too short to calibrate: the configured vehicle
+    assert base["samples"] > short["samples"] + round(8192 * 8.0 / 25.0)
+    cal = base["estimate"]["calibration"]
+    assert cal["status"] == "nominal"
+    assert "too little approach road" in cal["reason"]
+    for key in ("k1_factor", "k2_factor", "c1_factor", "c2_factor", "distance_factor", "approach_residual"):
+        assert key in cal
+    off = _identify(bag, capsys, "--no-calibrate")["crossings"][1]["estimate"]
+    assert off["calibration"]["status"] == "off"
     coarse = _identify(bag, capsys, "--elements", "4", "--no-refine")["crossings"][1]["estimate"]
     assert not np.allclose(coarse["error"], fixed["error"], rtol=1e-3)
 

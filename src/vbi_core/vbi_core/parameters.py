@@ -239,12 +239,36 @@ _TABLE: tuple[Parameter, ...] = (
     _p("namespace", "topic namespace", kind="str"),
     _p("pre_roll", "seconds analysed before the front axle enters", "s", minimum=0.05, maximum=5.0),
     _p(
+        "record_approach",
+        "road kept before the bridge entrance for the approach-road calibration (0 = pre_roll only)",
+        "m",
+        minimum=0.0,
+        maximum=1000.0,
+    ),
+    _p(
+        "calibrate",
+        "calibrate the vehicle on the approach road and locate the bridge",
+        kind="bool",
+    ),
+    _p(
+        "calibration_fixed",
+        "comma-separated parameters held at their configured values: k1, k2, c1, c2, inertia, "
+        "distance_factor, position",
+        kind="str",
+    ),
+    _p(
+        "calibration_approach",
+        "longest approach road the calibration compares (less than min 30 m available: nominal vehicle)",
+        "m",
+        minimum=10.0,
+        maximum=1000.0,
+    ),
+    _p(
         "lowpass",
         "low-pass of the accelerations before identification (0 = off)",
         "Hz",
         minimum=0.0,
         maximum=4000.0,
-        runtime=True,
     ),
     _p("crossings", "crossings the simulator drives", kind="int", minimum=1, maximum=100000),
     _p("real_time_factor", "simulator pace: 1 real time, 0 as fast as possible", minimum=0.0, maximum=1000.0),

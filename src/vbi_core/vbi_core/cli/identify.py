@@ -14,7 +14,10 @@ from ..config.files import flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
+from ..identification.calibrated import identify_calibrated
+from ..identification.calibration_result import VehicleCalibration
 from ..identification.record import AxleRecord
+from ..pipeline.config import PipelineConfig
 from ..simulation.crossing import load_crossing
 from .common import _grid, _json
 
@@ -35,11 +38,39 @@ def _identify_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         "--stiffness", type=float, nargs=3, metavar=("MIN", "MAX", "STEP"), default=[0.9, 1.1, 0.01]
     )
     p.add_argument("--pre-roll", type=float, help="seconds analysed before the bridge (default 0.25)")
+    p.add_argument(
+        "--no-calibrate",
+        action="store_true",
+        help="do not calibrate the vehicle on the approach road nor locate the bridge (the paper's method)",
+    )
+    p.add_argument(
+        "--fix",
+        default=None,
+        metavar="NAMES",
+        help="comma-separated calibration parameters held at their configured values "
+        "(k1, k2, c1, c2, inertia, distance_factor, position)",
+    )
+    p.add_argument(
+        "--record-approach",
+        type=float,
+        help="road before the bridge kept for the calibration [m] (default 45)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
 
+def _with_calibration_args(cfg: PipelineConfig, args: argparse.Namespace) -> PipelineConfig:
+    """``cfg`` with ``--no-calibrate``, ``--fix`` and ``--record-approach`` applied."""
+    kw: dict[str, Any] = {}
+    if args.no_calibrate:
+        kw["calibrate"] = False
+    if args.fix is not None:
+        kw["calibration_fixed"] = args.fix
+    if args.record_approach is not None:
+        kw["record_approach"] = args.record_approach
+    return dataclasses.replace(cfg, **kw) if kw else cfg
+
+
 def _cmd_identify_bag(args: argparse.Namespace) -> int:
-    from ..pipeline.config import PipelineConfig
     from ..pipeline.offline import identify_bag
 
     if args.known_ic:
@@ -51,6 +82,7 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         cfg = dataclasses.replace(cfg, lowpass=args.lowpass)
     if args.pre_roll is not None:
         cfg = dataclasses.replace(cfg, pre_roll=args.pre_roll)
+    cfg = _with_calibration_args(cfg, args)
     if args.elements is not None:
         bridge = dataclasses.replace(cfg.scenario.bridge, n_elements=args.elements)
         cfg = dataclasses.replace(cfg, scenario=cfg.scenario.replace(bridge=bridge))
@@ -91,6 +123,7 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         extra = f" ({e.reason})" if e.reason else ""
         xi = 100 * e.damping_refined
         print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
+        _print_calibration(e.calibration)
     print(f"identified  in {elapsed:.3f} s")
     return 0
 
@@ -113,10 +146,22 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         kw["grid"] = _grid(args.grid, "--grid")
     opts = IdentificationOptions(**kw)
     pre_roll = 0.25 if args.pre_roll is None else args.pre_roll
-    record, state0 = AxleRecord.from_crossing(crossing, pre_roll=pre_roll)
+    cfg = _with_calibration_args(PipelineConfig(), args)
+    calibrate = cfg.calibrate and not args.known_ic
+    record, state0 = AxleRecord.from_crossing(
+        crossing,
+        pre_roll=pre_roll,
+        approach=cfg.record_approach if calibrate else 0.0,
+        run_out=cfg.calibration_options().max_offset + 0.5 if calibrate else 0.0,
+    )
     ic = state0 if args.known_ic else None
     t0 = time.perf_counter()
-    est = identify_damping(record, sc.vehicle, bridge, initial_state=ic, options=opts)
+    if calibrate:  # the same chain as the bag path and the live identifier
+        est = identify_calibrated(
+            record, sc.vehicle, bridge, options=opts, calibration=cfg.calibration_options()
+        )
+    else:
+        est = identify_damping(record, sc.vehicle, bridge, initial_state=ic, options=opts)
     elapsed = time.perf_counter() - t0
     surface = None
     if args.search:
@@ -151,6 +196,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     )
     print(f"estimate    xi = {100 * est.damping_refined:.3f} % (grid {100 * est.damping:.1f} %)")
     print(f"status      {est.status}{': ' + est.reason if est.reason else ''}")
+    _print_calibration(est.calibration)
     print(
         f"quality     depth {est.depth:.3f}, sharpness {est.sharpness:.3g}, "
         + f"dynamic {est.dynamic_fraction:.3f}"
@@ -164,3 +210,17 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         )
     print(f"identified  in {elapsed:.3f} s")
     return 0
+
+
+def _print_calibration(cal: VehicleCalibration) -> None:
+    if cal.status == "off":
+        return
+    if cal.status == "nominal":
+        print(f"calibration nominal vehicle: {cal.reason}")
+        return
+    print(
+        f"calibration K1 x {cal.k1_factor:.4f}, K2 x {cal.k2_factor:.4f}, C1 x {cal.c1_factor:.3f}, "
+        f"C2 x {cal.c2_factor:.3f}, I x {cal.inertia_factor:.4f}, distance x {cal.distance_factor:.5f}, "
+        f"entrance {cal.entrance_offset:+.3f} m; approach residual {cal.approach_residual:.3g} m, "
+        f"misfit ratio {cal.misfit_ratio:.3g}"
+    )

@@ -10,6 +10,7 @@ no usable odometry is emitted with its problems listed, never as if complete.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -79,8 +80,13 @@ class CrossingAssembler:
         sensor or data in g are recognised, corrected and noted (:mod:`~vbi_core.io.checks`).
     pre_roll : float
         Seconds kept before the front axle enters [s].
+    approach : float
+        Also keep this road before the entrance [m] (for the approach-road calibration), or what
+        the pass has; if that stretch has problems, only ``pre_roll`` (with a note).
     post : float
         Metres after the rear axle has left the bridge before the crossing closes [m].
+    min_post : float
+        A pass that ends (or stops 1 s) ``min_post`` past the bridge is still a crossing [m].
     imu_timeout : float
         Seconds of odometry after the crossing closed to wait for late Imu samples [s].
     max_acceleration : float
@@ -97,7 +103,9 @@ class CrossingAssembler:
         sampling_rate: float,
         gravity: float,
         pre_roll: float = 0.25,
+        approach: float = 0.0,
         post: float = 0.5,
+        min_post: float = 0.5,
         imu_timeout: float = 2.0,
         max_acceleration: float = 16.0 * 9.80665,
     ) -> None:
@@ -107,7 +115,9 @@ class CrossingAssembler:
         self.fs = positive("sampling_rate", sampling_rate)
         self.gravity = positive("gravity", gravity)
         self.pre_roll = non_negative("pre_roll", pre_roll)
+        self.approach = non_negative("approach", approach)
         self.post = non_negative("post", post)
+        self.min_post = min(non_negative("min_post", min_post), self.post)
         self.imu_timeout = non_negative("imu_timeout", imu_timeout)
         self.max_acceleration = positive("max_acceleration", max_acceleration)
         #: Imu samples discarded because no odometry placed them (bounded buffers).
@@ -200,6 +210,12 @@ class CrossingAssembler:
                 stream.chunks = [c for c in stream.chunks if c[0] >= p.epoch]
             t, x = p.arrays()
             reached = not p.done and t.size >= 2 and bool(np.any(x >= close_x))
+            if not reached and not p.done and t.size >= 2:
+                # the data end (or the vehicle stops 1 s) before `post` but `min_post` past the bridge
+                short_x = close_x - self.post + self.min_post
+                past = np.flatnonzero(x >= short_x)
+                if past.size and (p.closed or final or t[-1] - t[past[0]] > 1e9) and past[-1] > 0:
+                    close_x, reached = float(x.max()), True
             if not reached:
                 if p.closed or (final and p is self._passes[-1]):
                     if not p.done and t.size and x.max() >= enter_x:
@@ -226,17 +242,25 @@ class CrossingAssembler:
             t_enter = t[e] + (enter_x - x[e]) / (x[e + 1] - x[e]) * float(t[e + 1] - t[e])
             t_close = t[k - 1] + (close_x - x[k - 1]) / (x[k] - x[k - 1]) * float(t[k] - t[k - 1])
             t0 = t_enter - self.pre_roll * 1e9
+            fs, fv = self._front.take(p.epoch)
+            rs, rv = self._rear.take(p.epoch)
+            if self.approach > 0.0:  # the approach road, as much of it as odometry and Imu have
+                far = np.flatnonzero(x[: e + 1] <= enter_x - self.approach)
+                t_far = float(t[far[-1]]) if far.size else float(t[0])
+                first = max([float(t[0])] + [float(s[0]) for s in (fs, rs) if s.size])
+                t0 = min(t0, max(t_far, first))
             before = np.flatnonzero(t[: e + 1] <= t0)
             if not before.size:
                 self._problem(t, TOO_CLOSE)
                 p.done = True
                 continue
             j = int(before[-1])  # the analysed window's odometry: j..k
-            fs, fv = self._front.take(p.epoch)
-            rs, rv = self._rear.take(p.epoch)
+            t_short = t_enter - self.pre_roll * 1e9
+            j_short = int(np.flatnonzero(t[: e + 1] <= t_short)[-1]) if t_short > t0 else j
             if not final and self._waiting(p, t, t_close, fs, rs):
                 return
-            self._emit(t0, t_close, (t[j : k + 1], x[j : k + 1]), (fs, fv), (rs, rv))
+            short = (t_short, (t[j_short : k + 1], x[j_short : k + 1])) if j_short > j else None
+            self._emit(t0, t_close, (t[j : k + 1], x[j : k + 1]), (fs, fv), (rs, rv), short)
             p.done = True
             self._front.drop_before(int(t_close), p.epoch)
             self._rear.drop_before(int(t_close), p.epoch)
@@ -271,10 +295,14 @@ class CrossingAssembler:
         """Bounded memory on the open pass: far before the bridge, and once its crossing is
         emitted (driving on), only the last seconds of samples are kept."""
         if p.done or (x[-1] < self.bridge_start - 1.0 and len(self._passes) == 1):
-            keep_from = int(t[-1] - (self.pre_roll + 1.0) * 1e9)
+            keep_s = self.pre_roll + 1.0
+            if self.approach > 0.0 and not p.done:  # the approach road at the current speed
+                v = float(x[-1] - x[0]) / max(float(t[-1] - t[0]) * 1e-9, 1e-9)
+                keep_s += min(1.5 * self.approach / max(v, 0.5), 120.0)
+            keep_from = int(t[-1] - keep_s * 1e9)
             self._front.drop_before(keep_from, p.epoch)
             self._rear.drop_before(keep_from, p.epoch)
-            p.drop_before(int(t[-1] - 2e9))
+            p.drop_before(int(t[-1] - max(2.0, keep_s + 1.0) * 1e9))
 
     def _trim_without_odometry(self, keep_s: float = 10.0) -> None:
         """Imu arriving without any odometry: keep the last ``keep_s`` seconds only."""
@@ -301,6 +329,7 @@ class CrossingAssembler:
         odom: tuple[NDArray[np.int64], NDArray[np.float64]],
         front: tuple[NDArray[np.int64], NDArray[np.float64]],
         rear: tuple[NDArray[np.int64], NDArray[np.float64]],
+        short: tuple[float, tuple[NDArray[np.int64], NDArray[np.float64]]] | None = None,
     ) -> None:
         problems: list[str] = []
         notes: list[str] = []
@@ -351,6 +380,12 @@ class CrossingAssembler:
                 )
             except DataError as err:
                 problems.append(str(err))
+        if problems and short is not None:  # the approach road is unusable: pre_roll only
+            self._emit(short[0], t1, short[1], front, rear)
+            c = self.pending[-1]
+            note = f"approach road not usable ({'; '.join(problems)}): only pre_roll analysed"
+            self.pending[-1] = dataclasses.replace(c, notes=(*c.notes, note))
+            return
         self.pending.append(
             AssembledCrossing(
                 index=self._count,

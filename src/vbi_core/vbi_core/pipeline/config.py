@@ -11,6 +11,7 @@ from typing import Any
 from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
+from ..identification.calibrated import CalibrationOptions
 from ..identification.options import IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.messages import TOPICS, topic_name
@@ -19,7 +20,19 @@ from ..parameters import check
 __all__ = ["PIPELINE_KEYS", "PipelineConfig"]
 
 #: Keys of the shared parameter file that configure the nodes, not the :class:`Scenario`.
-PIPELINE_KEYS = ("namespace", "pre_roll", "lowpass", "crossings", "real_time_factor", "storage", "seed_step")
+PIPELINE_KEYS = (
+    "namespace",
+    "pre_roll",
+    "lowpass",
+    "crossings",
+    "real_time_factor",
+    "storage",
+    "seed_step",
+    "record_approach",
+    "calibrate",
+    "calibration_fixed",
+    "calibration_approach",
+)
 
 
 @dataclass(frozen=True)
@@ -43,6 +56,17 @@ class PipelineConfig:
         Bag storage plugin.
     seed_step : int
         Road and noise seeds advance by this much per crossing.
+    record_approach : float
+        Road kept before the entrance for the approach-road calibration [m] (default 45: the
+        calibration's 40 m plus the 3 m position margin and the suspension's settling; with less,
+        the calibration falls back to the configured vehicle).
+    calibrate : bool
+        Calibrate the vehicle on the approach road and locate the bridge (issue 11).
+    calibration_fixed : str
+        Comma-separated names held at their configured values (``k1, k2, c1, c2, inertia,
+        distance_factor, position``).
+    calibration_approach : float
+        Longest approach road the calibration compares [m].
     """
 
     scenario: Scenario = field(default_factory=Scenario)
@@ -53,13 +77,18 @@ class PipelineConfig:
     real_time_factor: float = 1.0
     storage: str = "mcap"
     seed_step: int = 1
+    record_approach: float = 45.0
+    calibrate: bool = True
+    calibration_fixed: str = ""
+    calibration_approach: float = 40.0
 
     def __post_init__(self) -> None:
         check("namespace", self.namespace)
         if not self.namespace.startswith("/"):
             raise ConfigError(f"namespace must start with '/' (got {self.namespace!r})")
-        for name in ("pre_roll", "lowpass", "crossings", "real_time_factor", "storage", "seed_step"):
+        for name in PIPELINE_KEYS[1:]:
             check(name, getattr(self, name))
+        self.calibration_options()  # the fixed names are checked
 
     @property
     def bridge_start(self) -> float:
@@ -84,6 +113,16 @@ class PipelineConfig:
     def identification_options(self) -> IdentificationOptions:
         return IdentificationOptions(lowpass=self.lowpass, gravity=self.scenario.gravity)
 
+    def calibration_options(self) -> CalibrationOptions:
+        """The approach-road calibration's options (:func:`~vbi_core.identification.identify_calibrated`)."""
+        fixed = tuple(n.strip() for n in self.calibration_fixed.split(",") if n.strip())
+        return CalibrationOptions(
+            calibrate=self.calibrate,
+            fixed=fixed,
+            approach_length=self.calibration_approach,
+            min_approach_length=min(30.0, self.calibration_approach),
+        )
+
     def assembler(self) -> CrossingAssembler:
         sc = self.scenario
         return CrossingAssembler(
@@ -93,6 +132,9 @@ class PipelineConfig:
             sampling_rate=sc.sampling_rate,
             gravity=sc.gravity,
             pre_roll=self.pre_roll,
+            approach=self.record_approach if self.calibrate else 0.0,
+            # room for the bridge-position search after the crossing (a bag may end sooner)
+            post=CalibrationOptions().max_offset + 0.5 if self.calibrate else 0.5,
         )
 
     @classmethod

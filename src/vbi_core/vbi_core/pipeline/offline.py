@@ -10,6 +10,7 @@ import dataclasses
 from pathlib import Path
 
 from ..errors import VbiError
+from ..identification.calibrated import identify_calibrated
 from ..identification.estimate import DampingEstimate, identify_damping
 from ..identification.options import IdentificationOptions
 from ..io.assembler import AssembledCrossing
@@ -33,14 +34,21 @@ def identify_crossing(
 ) -> DampingEstimate:
     """Identify one assembled crossing; incomplete or unusable data give a ``rejected`` estimate.
 
-    ``options`` default to :meth:`PipelineConfig.identification_options`.
+    ``options`` default to :meth:`PipelineConfig.identification_options`. With
+    ``cfg.calibrate`` (the default) the vehicle is calibrated on the record's approach road and
+    the bridge located (:func:`~vbi_core.identification.identify_calibrated`).
     """
     if not crossing.complete or crossing.record is None:
         return rejected("; ".join(crossing.problems) or "no data", crossing)
     sc = cfg.scenario
     opts = cfg.identification_options() if options is None else options
     try:
-        est = identify_damping(crossing.record, sc.vehicle, sc.bridge, options=opts)
+        if cfg.calibrate:
+            est = identify_calibrated(
+                crossing.record, sc.vehicle, sc.bridge, options=opts, calibration=cfg.calibration_options()
+            )
+        else:
+            est = identify_damping(crossing.record, sc.vehicle, sc.bridge, options=opts)
     except VbiError as err:
         return rejected("; ".join([*crossing.notes, str(err)]), crossing)
     if crossing.notes:  # what was corrected in the data is said with the estimate

@@ -1,0 +1,145 @@
+"""Issue 11: the vehicle calibrated on the approach road, the bridge located, the misfit check.
+
+Honest data (2× elements, Δt/2, decimated) from a perturbed vehicle and distorted odometry,
+identified with the configured (nominal) vehicle.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vbi_core import Bridge, RoadSpec, Scenario, simulate_crossing
+from vbi_core.errors import ConfigError
+from vbi_core.identification import AxleRecord, CalibrationOptions, identify_calibrated
+from vbi_core.io.bag_writer import write_drive_bag
+from vbi_core.io.drive import drive_messages
+from vbi_core.models.vehicle import HalfCar
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import identify_bag
+
+BRIDGE = Bridge.preset("15m")
+
+
+def _honest(
+    vehicle: HalfCar | None = None, bridge: Bridge = BRIDGE, approach: float = 37.0, **kw: float
+) -> AxleRecord:
+    """Record of a crossing simulated on a model twice as fine as the identifier's."""
+    sc = Scenario(
+        bridge=bridge,
+        vehicle=vehicle or HalfCar(),
+        road=RoadSpec(road_class="A", seed=5),
+        approach=approach,
+        run_out=4.0,
+        **kw,  # type: ignore[arg-type]
+    )
+    fine = sc.replace(
+        bridge=dataclasses.replace(bridge, n_elements=2 * bridge.n_elements), sampling_rate=2 * 8192.0
+    )
+    record, _ = AxleRecord.from_crossing(simulate_crossing(fine), approach=approach, run_out=4.0, decimate=2)
+    return record
+
+
+@pytest.fixture(scope="module")
+def perturbed() -> AxleRecord:
+    """K1 +5 %, C2 −20 %, pitch inertia +3 %; odometry reads 1 % short and the entrance is
+    configured 1 m too early (the bridge is at odometry x = +1 m)."""
+    car = HalfCar()
+    true = dataclasses.replace(car, k1=1.05 * car.k1, c2=0.8 * car.c2, pitch_inertia=1.03 * car.pitch_inertia)
+    rec = _honest(true, approach=38.0)
+    return AxleRecord(rec.acceleration, rec.position / 1.01 + 1.0, rec.sampling_rate, rec.t0)
+
+
+def test_calibration_recovers_the_perturbed_vehicle_odometry_and_entrance(perturbed: AxleRecord) -> None:
+    est = identify_calibrated(perturbed, HalfCar(), BRIDGE)
+    cal = est.calibration
+    assert cal.status == "calibrated", cal.reason
+    assert cal.k1_factor == pytest.approx(1.05, rel=5e-3)
+    assert cal.k2_factor == pytest.approx(1.0, rel=5e-3)
+    assert cal.c1_factor == pytest.approx(1.0, rel=0.05)
+    assert cal.c2_factor == pytest.approx(0.8, rel=0.05)
+    assert cal.inertia_factor == pytest.approx(1.03, rel=5e-3)
+    assert cal.distance_factor == pytest.approx(1.01, rel=5e-4)
+    assert cal.entrance_offset == pytest.approx(1.0, abs=0.02)
+    assert cal.approach_length == pytest.approx(30.0, abs=4.0)
+    assert np.isfinite(cal.condition)
+    assert cal.weakest
+    assert est.status == "ok", est.reason
+    assert est.damping_refined == pytest.approx(0.03, rel=0.03)
+    doc = est.to_dict()["calibration"]
+    assert isinstance(doc, dict)
+    for key in ("k1_factor", "k2_factor", "c1_factor", "c2_factor", "distance_factor", "approach_residual"):
+        assert isinstance(doc[key], float)
+
+
+def test_without_calibration_the_same_record_is_badly_off(perturbed: AxleRecord) -> None:
+    est = identify_calibrated(perturbed, HalfCar(), BRIDGE, calibration=CalibrationOptions(calibrate=False))
+    assert est.calibration.status == "off"
+    assert abs(est.damping_refined / 0.03 - 1.0) > 0.1
+
+
+def test_fixed_parameters_stay_at_their_configured_values(perturbed: AxleRecord) -> None:
+    est = identify_calibrated(
+        perturbed, HalfCar(), BRIDGE, calibration=CalibrationOptions(fixed=("c1", "c2", "position"))
+    )
+    cal = est.calibration
+    assert cal.c1_factor == cal.c2_factor == 1.0
+    assert cal.position_offset == 0.0
+    assert cal.fixed == ("c1", "c2", "position")
+    with pytest.raises(ConfigError, match="fixed must name"):
+        CalibrationOptions(fixed=("mass",))
+
+
+def test_a_stiffer_bridge_than_modelled_is_a_model_mismatch() -> None:
+    """EJ +5 % in the data, noise-free: no vehicle factor explains it, the misfit check sees it."""
+    rec = _honest(bridge=dataclasses.replace(BRIDGE, stiffness_factor=1.05), approach=36.0)
+    est = identify_calibrated(rec, HalfCar(), BRIDGE)
+    assert est.calibration.status == "calibrated"
+    assert est.status == "model_mismatch"
+    assert "the floor" in est.reason
+    assert est.calibration.misfit_ratio > 1.5
+
+
+def test_too_little_approach_road_falls_back_to_the_configured_vehicle() -> None:
+    rec = _honest(approach=12.0)
+    est = identify_calibrated(rec, HalfCar(), BRIDGE)
+    assert est.calibration.status == "nominal"
+    assert "too little approach road" in est.calibration.reason
+    assert est.calibration.k1_factor == 1.0
+    assert "vehicle not calibrated" in est.reason
+    assert est.damping_refined == pytest.approx(0.03, rel=0.03)
+
+
+def test_braking_over_the_bridge_is_identified() -> None:
+    rec = _honest(approach=36.0, acceleration=-2.0)
+    est = identify_calibrated(rec, HalfCar(), BRIDGE)
+    assert est.status == "ok", est.reason
+    assert est.damping_refined == pytest.approx(0.03, rel=0.01)
+
+
+def test_bag_path_and_record_path_give_the_same_calibration(tmp_path: Path) -> None:
+    """A bag from the configured drive, through the assembler: the same calibration as the
+    crossing's record (custom bridge and vehicle from the configuration)."""
+    cfg = PipelineConfig.from_file(
+        None, {"approach": 50.0, "bridge.preset": "25m", "speed": 25.0, "vehicle.k1": 2.2e6, "run_out": 4.0}
+    )
+    crossing = simulate_crossing(cfg.scenario)
+    d = drive_messages(crossing, bridge_start=cfg.bridge_start)
+    write_drive_bag(tmp_path / "bag", [d], namespace=cfg.namespace, storage=cfg.storage)
+    ((c, from_bag),) = identify_bag(tmp_path / "bag", cfg)
+    assert c.complete
+    assert c.record is not None
+    assert c.record.position[0] < -cfg.record_approach + 0.5
+    record, _ = AxleRecord.from_crossing(crossing, approach=cfg.record_approach, run_out=3.5, measured=True)
+    direct = identify_calibrated(
+        record, cfg.scenario.vehicle, cfg.scenario.bridge, options=cfg.identification_options()
+    )
+    a, b = from_bag.calibration, direct.calibration
+    assert a.status == b.status == "calibrated"
+    for key in ("k1_factor", "k2_factor", "c1_factor", "c2_factor", "distance_factor"):
+        assert getattr(a, key) == pytest.approx(getattr(b, key), rel=1e-3), key
+    assert from_bag.damping_refined == pytest.approx(direct.damping_refined, rel=2e-3)
+    assert from_bag.damping_refined == pytest.approx(0.03, rel=0.02)
