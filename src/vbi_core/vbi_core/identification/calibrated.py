@@ -24,7 +24,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
-from .._validate import non_negative, positive
+from .._validate import non_negative, positive, positive_int
 from ..errors import ConfigError
 from ..models.bridge import Bridge
 from ..models.measurement import lowpass as lowpass_filter
@@ -82,6 +82,13 @@ class CalibrationOptions:
         Drift-projection cut-off of the approach and the bridge mismatch [Hz].
     mismatch_threshold : float
         ``misfit_ratio`` above which the status is ``model_mismatch``.
+    grid_stride : int
+        The final ξ search evaluates every ``grid_stride``-th value of the options' grid (the
+        bounded refinement then searches between the neighbours of the minimum): 2 halves the
+        cost and changed no estimate by more than the refinement tolerance in the study.
+    scan_step : float
+        Step of the initial scan of the bridge position [m] (the basin of the minimum is about
+        ±1 m wide at 10-30 m/s).
     """
 
     calibrate: bool = True
@@ -91,6 +98,8 @@ class CalibrationOptions:
     max_offset: float = 3.0
     drift_cutoff: float = BRIDGE_CUTOFF
     mismatch_threshold: float = MISMATCH_THRESHOLD
+    grid_stride: int = 2
+    scan_step: float = 1.5
 
     def __post_init__(self) -> None:
         fixed = tuple(self.fixed)
@@ -105,6 +114,8 @@ class CalibrationOptions:
         non_negative("max_offset", self.max_offset)
         non_negative("drift_cutoff", self.drift_cutoff)
         positive("mismatch_threshold", self.mismatch_threshold)
+        positive_int("grid_stride", self.grid_stride, maximum=10)
+        positive("scan_step", self.scan_step)
 
 
 def _calibration(fit: ApproachFit | None, copts: CalibrationOptions, reason: str) -> VehicleCalibration:
@@ -154,6 +165,7 @@ def _locate(
     opts: IdentificationOptions,
     max_offset: float,
     cutoff: float,
+    step: float,
 ) -> tuple[float, int]:
     """The offset ``δ`` [m] of the wheels against the bridge, and the residual evaluations."""
     inv = ProfileInversion(record, vehicle, bridge.span, None, opts)
@@ -164,7 +176,7 @@ def _locate(
     grid = opts.grid
     xi0 = float(np.clip(0.03, grid[0], grid[-1]))
     scan = np.unique(
-        np.concatenate([np.arange(0.0, lo - 1e-9, -1.0), np.arange(0.0, hi + 1e-9, 1.0), [lo, hi]])
+        np.concatenate([np.arange(0.0, lo - 1e-9, -step), np.arange(0.0, hi + 1e-9, step), [lo, hi]])
     )
     e_scan = [shifted.error(xi0, float(d)) for d in scan]
     d0 = float(scan[int(np.argmin(e_scan))])
@@ -249,13 +261,23 @@ def identify_calibrated(
     end = bridge.span + model.wheelbase + copts.max_offset + 1.0
     located = _trimmed(scaled, -margin, end)
     delta = 0.0
-    if "position" not in copts.fixed and copts.max_offset > 0.0:
-        delta, _ = _locate(located, model, bridge, opts, copts.max_offset, copts.drift_cutoff)
+    if "position" not in copts.fixed and copts.max_offset > 0.0:  # on a shorter approach: faster
+        v = np.gradient(located.position)
+        steady = float(np.ptp(v)) <= 1e-3 * float(np.mean(v))  # the linear correction needs no approach
+        search = (
+            _trimmed(located, -(margin - max(copts.approach_length, 1.0) + 10.0), end) if steady else located
+        )
+        delta, _ = _locate(search, model, bridge, opts, copts.max_offset, copts.drift_cutoff, copts.scan_step)
     final = AxleRecord(located.acceleration, located.position + delta, located.sampling_rate, located.t0)
     inv = ProfileInversion(final, model, bridge.span, None, opts)
     response = BridgeResponse(inv, bridge, opts)
     objective = DriftProjectedRError(inv, response, copts.drift_cutoff)
-    est = _estimate(objective, inv, response, opts)
+    coarse = opts.grid[:: copts.grid_stride]
+    if coarse[-1] != opts.grid[-1]:
+        coarse = (*coarse, opts.grid[-1])
+    est = _estimate(
+        objective, inv, response, dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
+    )
     n_b = int(objective.front.size)
     bridge_rms = (
         math.sqrt(objective(est.damping_refined) / n_b) if math.isfinite(est.damping_refined) else math.nan

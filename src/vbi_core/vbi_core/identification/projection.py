@@ -74,6 +74,6 @@ def drift_basis(time: NDArray[Float], cutoff: float, extra: Sequence[NDArray[Flo
     cols += [(e - e.mean()) / max(float(np.ptp(e)), 1e-12) for e in extra]
     n_cos = int(np.floor(2.0 * duration * cutoff)) if cutoff > 0 else 0
     cols += [np.cos(np.pi * j * tau) for j in range(1, n_cos + 1)]
-    basis = np.stack(cols, axis=1)
-    u, s, _ = np.linalg.svd(basis, full_matrices=False)
-    return np.ascontiguousarray(u[:, s > 1e-10 * s[0]])
+    q, r = np.linalg.qr(np.stack(cols, axis=1))
+    d = np.abs(np.diag(r))
+    return np.ascontiguousarray(q[:, d > 1e-8 * d.max()])

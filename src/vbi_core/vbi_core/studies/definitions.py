@@ -38,6 +38,7 @@ from ..models.bridge import BRIDGE_PRESETS
 from ..models.road import ISO8608_CLASSES
 from .cases import HALF_CAR, STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
 from .kinds import STUDY_KINDS
+from .model_error import perturbation
 
 __all__ = ["PAPER_STUDIES", "Study", "load_study", "select"]
 
@@ -79,6 +80,9 @@ class Study:
         Surface studies: which stiffness is scaled.
     stiffness_grid, damping_grid : tuple of float
         Surface studies: the grid [-].
+    perturbations : tuple of str
+        Model-error studies (``kind="model_error"``): the perturbations run
+        (:data:`~vbi_core.studies.model_error.MODEL_ERRORS` when empty).
     """
 
     name: str
@@ -99,6 +103,7 @@ class Study:
     search: Literal["bridge", "suspension"] = "bridge"
     stiffness_grid: tuple[float, ...] = STIFFNESS_GRID
     damping_grid: tuple[float, ...] = SURFACE_DAMPING_GRID
+    perturbations: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.name or not all(ch.isalnum() or ch in "-_" for ch in self.name):
@@ -128,6 +133,8 @@ class Study:
         for seed in self.seeds:
             if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
                 raise ConfigError(f"seeds must be non-negative integers (got {seed!r})")
+        for spec in self.perturbations:
+            perturbation(spec)
         if self.kind == "surface":
             SurfaceCase(
                 search=self.search, stiffness_grid=self.stiffness_grid, damping_grid=self.damping_grid
@@ -170,6 +177,9 @@ class Study:
             seeds=self.seeds[:1],
             stiffness_grid=(0.95, 1.0, 1.05),
             damping_grid=(0.02, 0.03, 0.04),
+            perturbations=("none", "k1+5", "entrance+1")
+            if self.kind == "model_error"
+            else self.perturbations,
         )
 
 
@@ -222,6 +232,15 @@ def _paper_studies() -> dict[str, Study]:
             pothole=True,
         ),
     ]
+    base.append(
+        Study(
+            "model-error",
+            "Model errors (K, C, masses, EJ, odometry, entrance, timing, braking), before and after "
+            "the approach-road calibration; 3 spans × 10/20/30 m/s",
+            kind="model_error",
+            speeds=(10.0, 20.0, 30.0),
+        )
+    )
     out: dict[str, Study] = {}
     for s in base:
         out[s.name] = s
@@ -255,6 +274,7 @@ _LIST_FIELDS = (
     "seeds",
     "stiffness_grid",
     "damping_grid",
+    "perturbations",
 )
 
 

@@ -135,6 +135,10 @@ def summarise(
         out["spans"] = spans
         if study.kind == "traces":
             out["estimate"] = {"grid": 100 * cases[0].damping_grid, "refined": 100 * cases[0].damping_refined}
+    if study.kind == "model_error":
+        from .model_error import summary
+
+        out["model_error"] = summary(results)
     if surfaces:
         out["minima"] = [
             {
@@ -204,6 +208,10 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
             "",
             f"Paper, all spans: {paper['within1']:g} % within 1 %, {paper['over30']} runs above 30 %.",
         ]
+    elif s["kind"] == "model_error":
+        from .model_error import table
+
+        lines += table(s["model_error"])
     elif s["kind"] == "crossings":
         lines += [
             "| span | paper mean abs. error (sd) | ours mean (sd) | ours max | within 10 % "
