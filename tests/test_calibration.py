@@ -109,7 +109,7 @@ def test_too_little_approach_road_falls_back_to_the_configured_vehicle() -> None
     assert est.calibration.status == "nominal"
     assert "too little approach road" in est.calibration.reason
     assert est.calibration.k1_factor == 1.0
-    assert "vehicle not calibrated" in est.reason
+    assert est.reason == ""  # the estimate is fine; the calibration says why it did not run
     assert est.damping_refined == pytest.approx(0.03, rel=0.03)
 
 

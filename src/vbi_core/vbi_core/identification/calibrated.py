@@ -297,8 +297,6 @@ def identify_calibrated(
     )
     status = est.status
     reasons = [est.reason] if est.reason else []
-    if cal.status == "nominal":
-        reasons.append(f"vehicle not calibrated ({cal.reason})")
     if math.isfinite(ratio) and ratio > copts.mismatch_threshold:
         status = "model_mismatch"
         reasons.append(

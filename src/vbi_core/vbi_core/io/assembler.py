@@ -47,6 +47,8 @@ class AssembledCrossing:
         Front-axle samples received in the window.
     notes : tuple of str
         What was corrected in the data (e.g. an inverted sensor), for the estimate's reason.
+    approach_note : str
+        Why the approach road was not kept (for the calibration's reason).
     """
 
     index: int
@@ -56,6 +58,7 @@ class AssembledCrossing:
     end_ns: int
     samples: int
     notes: tuple[str, ...] = ()
+    approach_note: str = ""
 
     @property
     def complete(self) -> bool:
@@ -81,12 +84,11 @@ class CrossingAssembler:
     pre_roll : float
         Seconds kept before the front axle enters [s].
     approach : float
-        Also keep this road before the entrance [m] (for the approach-road calibration), or what
-        the pass has; if that stretch has problems, only ``pre_roll`` (with a note).
+        Also keep this road before the entrance, or what there is [m] (approach-road calibration).
     post : float
         Metres after the rear axle has left the bridge before the crossing closes [m].
     min_post : float
-        A pass that ends (or stops 1 s) ``min_post`` past the bridge is still a crossing [m].
+        A pass that ends (or stops 1 s) ``min_post`` past the bridge is a crossing too [m].
     imu_timeout : float
         Seconds of odometry after the crossing closed to wait for late Imu samples [s].
     max_acceleration : float
@@ -115,8 +117,7 @@ class CrossingAssembler:
         self.fs = positive("sampling_rate", sampling_rate)
         self.gravity = positive("gravity", gravity)
         self.pre_roll = non_negative("pre_roll", pre_roll)
-        self.approach = non_negative("approach", approach)
-        self.post = non_negative("post", post)
+        self.approach, self.post = non_negative("approach", approach), non_negative("post", post)
         self.min_post = min(non_negative("min_post", min_post), self.post)
         self.imu_timeout = non_negative("imu_timeout", imu_timeout)
         self.max_acceleration = positive("max_acceleration", max_acceleration)
@@ -382,9 +383,8 @@ class CrossingAssembler:
                 problems.append(str(err))
         if problems and short is not None:  # the approach road is unusable: pre_roll only
             self._emit(short[0], t1, short[1], front, rear)
-            c = self.pending[-1]
             note = f"approach road not usable ({'; '.join(problems)}): only pre_roll analysed"
-            self.pending[-1] = dataclasses.replace(c, notes=(*c.notes, note))
+            self.pending[-1] = dataclasses.replace(self.pending[-1], approach_note=note)
             return
         self.pending.append(
             AssembledCrossing(

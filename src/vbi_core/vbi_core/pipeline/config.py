@@ -133,9 +133,16 @@ class PipelineConfig:
             gravity=sc.gravity,
             pre_roll=self.pre_roll,
             approach=self.record_approach if self.calibrate else 0.0,
-            # room for the bridge-position search after the crossing (a bag may end sooner)
-            post=CalibrationOptions().max_offset + 0.5 if self.calibrate else 0.5,
+            post=self._post(),
         )
+
+    def _post(self) -> float:
+        """Road kept after the rear axle leaves the bridge [m]: room for the bridge-position search
+        (3.5 m), but no more than the configured drive goes on (``run_out``), so that the last
+        crossing of a drive closes."""
+        if not self.calibrate:
+            return 0.5
+        return max(0.5, min(CalibrationOptions().max_offset + 0.5, self.scenario.run_out - 0.1))
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PipelineConfig:

@@ -47,6 +47,10 @@ def identify_crossing(
             est = identify_calibrated(
                 crossing.record, sc.vehicle, sc.bridge, options=opts, calibration=cfg.calibration_options()
             )
+            if crossing.approach_note:  # why the calibration had only pre_roll
+                cal = est.calibration
+                why = "; ".join(filter(None, [crossing.approach_note, cal.reason]))
+                est = dataclasses.replace(est, calibration=dataclasses.replace(cal, reason=why))
         else:
             est = identify_damping(crossing.record, sc.vehicle, sc.bridge, options=opts)
     except VbiError as err:
