@@ -20,7 +20,7 @@ from vbi_core.studies.runner import ProgressBar, ResultCache, execute
 
 
 def test_paper_studies_cover_the_papers_figures_with_honest_twins() -> None:
-    figs = {s.figure for s in PAPER_STUDIES.values()}
+    figs = {s.figure for s in PAPER_STUDIES.values() if s.kind != "model_error"}
     assert figs == {
         "Figs. 4-9",
         "Fig. 10",
@@ -55,6 +55,11 @@ def test_every_paper_study_runs_on_a_reduced_grid_and_writes_table_figure_summar
             for m in summary["minima"]:
                 assert m["damping"] == pytest.approx(3.0, abs=1e-9), st.name
                 assert m["stiffness_change"] == pytest.approx(0.0, abs=1e-9), st.name
+        elif st.kind == "model_error":
+            # issue 11: K1 +5 % and the entrance 1 m off, calibrated away (measured ≤ 0.02 %)
+            me = summary["model_error"]
+            assert me["all"]["after_max"] < 1.0, st.name
+            assert me["k1+5"]["before_mean"] > 10.0, st.name
         elif st.snrs == (0.0,):
             # noise-free: within 0.5 % of the true damping (measured ≤ 0.4 %; the paper's best
             # cases are 1-2 %)

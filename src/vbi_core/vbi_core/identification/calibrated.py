@@ -35,7 +35,7 @@ from .calibration_result import VehicleCalibration
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
 from .location import BRIDGE_CUTOFF, DriftProjectedRError, ShiftedCrossing
-from .options import IdentificationOptions
+from .options import PAPER_GRID, IdentificationOptions
 from .record import AxleRecord
 from .response import BridgeResponse
 
@@ -83,9 +83,9 @@ class CalibrationOptions:
     mismatch_threshold : float
         ``misfit_ratio`` above which the status is ``model_mismatch``.
     grid_stride : int
-        The final ξ search evaluates every ``grid_stride``-th value of the options' grid (the
-        bounded refinement then searches between the neighbours of the minimum): 2 halves the
-        cost and changed no estimate by more than the refinement tolerance in the study.
+        With the paper's grid (the default), the final ξ search evaluates every
+        ``grid_stride``-th value (0.2 % steps; the bounded refinement then searches between the
+        neighbours of the minimum): half the cost. A grid given by the user is used as it is.
     scan_step : float
         Step of the initial scan of the bridge position [m] (the basin of the minimum is about
         ±1 m wide at 10-30 m/s).
@@ -272,7 +272,7 @@ def identify_calibrated(
     inv = ProfileInversion(final, model, bridge.span, None, opts)
     response = BridgeResponse(inv, bridge, opts)
     objective = DriftProjectedRError(inv, response, copts.drift_cutoff)
-    coarse = opts.grid[:: copts.grid_stride]
+    coarse = opts.grid[:: copts.grid_stride] if opts.grid == PAPER_GRID else opts.grid
     if coarse[-1] != opts.grid[-1]:
         coarse = (*coarse, opts.grid[-1])
     est = _estimate(
