@@ -116,7 +116,9 @@ def test_identify_bag_applies_grid_no_refine_pre_roll_and_elements(
 ) -> None:
     """Item 10: each flag changes the bag's result as it does for a crossing file."""
     base = _identify(bag, capsys)["crossings"][1]
-    assert base["estimate"]["damping_refined"] != base["estimate"]["damping"]
+    # the paper's method refines off the grid (the calibrated chain's minimum is exactly 3 % here)
+    plain = _identify(bag, capsys, "--no-calibrate")["crossings"][1]
+    assert plain["estimate"]["damping_refined"] != plain["estimate"]["damping"]
     fixed = _identify(bag, capsys, "--no-refine")["crossings"][1]["estimate"]
     assert fixed["damping_refined"] == fixed["damping"] == pytest.approx(0.03)
     grid = _identify(bag, capsys, "--grid", "0.02", "0.04", "0.005", "--no-refine")["crossings"][1]
@@ -137,14 +139,23 @@ def test_identify_bag_applies_grid_no_refine_pre_roll_and_elements(
     assert not np.allclose(coarse["error"], fixed["error"], rtol=1e-3)
 
 
-@pytest.mark.parametrize(
-    ("flags", "message"),
-    [
-        (["--known-ic"], "--known-ic needs the true initial state, which a bag does not hold"),
-        (["--search", "bridge"], "--search is not available for bags"),
-    ],
-)
 def test_identify_bag_refuses_what_a_bag_cannot_do(
-    bag: tuple[Path, Path], flags: list[str], message: str, capsys: pytest.CaptureFixture[str]
+    bag: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert message in _err(["identify", str(bag[0]), *flags], capsys)
+    message = "--known-ic needs the true initial state, which a bag does not hold"
+    assert message in _err(["identify", str(bag[0]), "--known-ic"], capsys)
+
+
+def test_identify_bag_searches_damping_and_bridge_stiffness(
+    bag: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Issue 11 item 5: the paper's joint (ξ, EJ) search on a bag, as on a crossing file."""
+    bad, good = _identify(bag, capsys, "--search", "bridge", "--stiffness", "0.98", "1.02", "0.02")[
+        "crossings"
+    ]
+    assert "surface" not in bad
+    srf = good["surface"]
+    assert srf["kind"] == "bridge"
+    assert srf["stiffness_grid"] == pytest.approx([0.98, 1.0, 1.02])
+    assert srf["stiffness_factor"] == pytest.approx(1.0)
+    assert srf["damping"] == pytest.approx(0.03, abs=1.5e-3)

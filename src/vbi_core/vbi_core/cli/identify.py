@@ -14,7 +14,7 @@ from ..config.files import flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
-from ..identification.calibrated import identify_calibrated
+from ..identification.calibrated import calibrated_inputs, identify_calibrated
 from ..identification.calibration_result import VehicleCalibration
 from ..identification.record import AxleRecord
 from ..pipeline.config import PipelineConfig
@@ -75,8 +75,6 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
 
     if args.known_ic:
         raise ConfigError("--known-ic needs the true initial state, which a bag does not hold (only .npz)")
-    if args.search:
-        raise ConfigError("--search is not available for bags: identify a crossing .npz with it")
     cfg = PipelineConfig.from_file(args.config)
     if args.lowpass is not None:
         cfg = dataclasses.replace(cfg, lowpass=args.lowpass)
@@ -93,6 +91,13 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         opts = dataclasses.replace(opts, refine=False)
     t0 = time.perf_counter()
     results = identify_bag(args.file, cfg, opts)
+    surfaces: list[dict[str, Any] | None] = []
+    for c, e in results:  # the paper's joint (ξ, EJ) or (ξ, K1) search, on the calibrated inputs
+        if not args.search or c.record is None or e.status == "rejected":
+            surfaces.append(None)
+            continue
+        rec, veh = calibrated_inputs(c.record, cfg.scenario.vehicle, e.calibration)
+        surfaces.append(_surface(rec, veh, cfg.scenario.bridge, args, opts, None))
     elapsed = time.perf_counter() - t0
     if args.json:
         print(
@@ -105,8 +110,9 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
                             "samples": c.samples,
                             "problems": list(c.problems),
                             "estimate": e.to_dict(),
+                            **({"surface": srf} if srf is not None else {}),
                         }
-                        for c, e in results
+                        for (c, e), srf in zip(results, surfaces, strict=True)
                     ],
                     "elapsed_s": elapsed,
                 }
@@ -119,11 +125,13 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
             f"no crossing found: the odometry never passed the bridge entrance at x = {cfg.bridge_start:g} m "
             f"(span {cfg.scenario.bridge.span:g} m)"
         )
-    for c, e in results:
+    for (c, e), srf in zip(results, surfaces, strict=True):
         extra = f" ({e.reason})" if e.reason else ""
         xi = 100 * e.damping_refined
         print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
         _print_calibration(e.calibration)
+        if srf is not None:
+            _print_surface(srf)
     print(f"identified  in {elapsed:.3f} s")
     return 0
 
@@ -165,29 +173,16 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     surface = None
     if args.search:
-        surface = error_surface(
-            record,
-            sc.vehicle,
-            bridge,
-            kind=args.search,
-            stiffness_grid=_grid(args.stiffness, "--stiffness"),
-            damping_grid=opts.grid,
-            initial_state=ic,
-            options=opts,
+        rec, veh = (
+            calibrated_inputs(record, sc.vehicle, est.calibration) if calibrate else (record, sc.vehicle)
         )
+        surface = _surface(rec, veh, bridge, args, opts, ic)
     truth = crossing.scenario.bridge.damping_ratio
     if args.json:
         doc: dict[str, Any] = {"file": str(args.file), "estimate": est.to_dict(), "elapsed_s": elapsed}
         doc["true_damping"] = truth
         if surface is not None:
-            doc["surface"] = {
-                "kind": surface.kind,
-                "damping": surface.damping,
-                "stiffness_factor": surface.stiffness_factor,
-                "damping_grid": surface.damping_grid.tolist(),
-                "stiffness_grid": surface.stiffness_grid.tolist(),
-                "error": surface.error.tolist(),
-            }
+            doc["surface"] = surface
         print(_json(doc))
         return 0
     print(
@@ -203,11 +198,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     )
     print(f"simulated   xi = {100 * truth:.3f} % (truth stored in the file)")
     if surface is not None:
-        label = "EJ" if surface.kind == "bridge" else "K1"
-        print(
-            f"surface     minimum at xi = {100 * surface.damping:.1f} %, "
-            + f"{label} x {surface.stiffness_factor:.3f}"
-        )
+        _print_surface(surface)
     print(f"identified  in {elapsed:.3f} s")
     return 0
 
@@ -223,4 +214,41 @@ def _print_calibration(cal: VehicleCalibration) -> None:
         f"C2 x {cal.c2_factor:.3f}, I x {cal.inertia_factor:.4f}, distance x {cal.distance_factor:.5f}, "
         f"entrance {cal.entrance_offset:+.3f} m; approach residual {cal.approach_residual:.3g} m, "
         f"misfit ratio {cal.misfit_ratio:.3g}"
+    )
+
+
+def _surface(
+    record: AxleRecord,
+    vehicle: Any,
+    bridge: Any,
+    args: argparse.Namespace,
+    opts: IdentificationOptions,
+    ic: Any,
+) -> dict[str, Any]:
+    """The (ξ, stiffness factor) error surface of ``--search`` as JSON-ready data."""
+    surface = error_surface(
+        record,
+        vehicle,
+        bridge,
+        kind=args.search,
+        stiffness_grid=_grid(args.stiffness, "--stiffness"),
+        damping_grid=opts.grid,
+        initial_state=ic,
+        options=opts,
+    )
+    return {
+        "kind": surface.kind,
+        "damping": surface.damping,
+        "stiffness_factor": surface.stiffness_factor,
+        "damping_grid": surface.damping_grid.tolist(),
+        "stiffness_grid": surface.stiffness_grid.tolist(),
+        "error": surface.error.tolist(),
+    }
+
+
+def _print_surface(surface: dict[str, Any]) -> None:
+    label = "EJ" if surface["kind"] == "bridge" else "K1"
+    print(
+        f"surface     minimum at xi = {100 * surface['damping']:.1f} %, "
+        + f"{label} x {surface['stiffness_factor']:.3f}"
     )

@@ -44,6 +44,7 @@ __all__ = [
     "MISMATCH_THRESHOLD",
     "MODEL_TOLERANCE",
     "CalibrationOptions",
+    "calibrated_inputs",
     "identify_calibrated",
 ]
 
@@ -83,9 +84,10 @@ class CalibrationOptions:
     mismatch_threshold : float
         ``misfit_ratio`` above which the status is ``model_mismatch``.
     grid_stride : int
-        With the paper's grid (the default), the final ξ search evaluates every
-        ``grid_stride``-th value (0.2 % steps; the bounded refinement then searches between the
-        neighbours of the minimum): half the cost. A grid given by the user is used as it is.
+        With the paper's grid (the default) and the refinement on, the final ξ search evaluates
+        every ``grid_stride``-th value (0.5, 0.6, 0.8 … 6 % for 2; the bounded refinement then
+        searches between the neighbours of the minimum): half the cost. A grid given by the user,
+        or no refinement, uses the grid as it is.
     scan_step : float
         Step of the initial scan of the bridge position [m] (the basin of the minimum is about
         ±1 m wide at 10-30 m/s).
@@ -272,9 +274,10 @@ def identify_calibrated(
     inv = ProfileInversion(final, model, bridge.span, None, opts)
     response = BridgeResponse(inv, bridge, opts)
     objective = DriftProjectedRError(inv, response, copts.drift_cutoff)
-    coarse = opts.grid[:: copts.grid_stride] if opts.grid == PAPER_GRID else opts.grid
-    if coarse[-1] != opts.grid[-1]:
-        coarse = (*coarse, opts.grid[-1])
+    coarse = opts.grid
+    if opts.grid == PAPER_GRID and opts.refine and copts.grid_stride > 1:  # 0.5, 0.6, 0.8 … 6 %
+        k = copts.grid_stride
+        coarse = tuple(sorted({opts.grid[0], *opts.grid[k - 1 :: k], opts.grid[-1]}))
     est = _estimate(
         objective, inv, response, dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
     )
@@ -315,3 +318,24 @@ def identify_calibrated(
         enter_time=float(np.interp(0.0, xb, t)),
         exit_time=float(np.interp(bridge.span + model.wheelbase, xb, t)),
     )
+
+
+def calibrated_inputs(
+    record: AxleRecord, vehicle: VehicleModel, calibration: VehicleCalibration
+) -> tuple[AxleRecord, VehicleModel]:
+    """The record in bridge coordinates and the vehicle as an estimate's calibration found them
+    (for further analyses of the same crossing, e.g. the (ξ, EJ) surface)."""
+    cal = calibration
+    x = cal.distance_factor * record.position + cal.position_offset
+    out = AxleRecord(record.acceleration, x, record.sampling_rate, record.t0)
+    if cal.status != "calibrated" or not isinstance(vehicle, HalfCar):
+        return out, vehicle
+    fitted = dataclasses.replace(
+        vehicle,
+        k1=vehicle.k1 * cal.k1_factor,
+        k2=vehicle.k2 * cal.k2_factor,
+        c1=vehicle.c1 * cal.c1_factor,
+        c2=vehicle.c2 * cal.c2_factor,
+        pitch_inertia=vehicle.pitch_inertia * cal.inertia_factor,
+    )
+    return out, fitted

@@ -5,7 +5,8 @@ approach-road calibration (:func:`~vbi_core.identification.identify_calibrated`)
 
 A perturbation is a name and a signed size, e.g. ``k1+3`` (K1 × 1.03), ``c2-30``, ``mass+3``,
 ``inertia-3``, ``ej+3`` (the bridge's EJ), ``distance+1`` (true distance = 1.01 × odometry),
-``accel-2`` (braking at 2 m/s² over the drive), ``entrance+1`` (the configured entrance 1 m
+``accel-2`` (braking at 2 m/s² over the drive; runs where the vehicle would stop are left out,
+accelerating from a low speed shortens the approach road), ``entrance+1`` (the configured entrance 1 m
 before the real one), ``timing+20`` (the odometry lagging the accelerometers by 20 ms) or
 ``none``. Body mass and CG of the identifier's vehicle come from the (true) weighed axle loads,
 the other vehicle parameters are the configured ones.
@@ -153,7 +154,7 @@ def _truth(case: ModelErrorCase) -> tuple[Scenario, HalfCar, Bridge]:
         road=RoadSpec(road_class=case.road_class, seed=case.seed),
         speed=case.speed,
         acceleration=size if kind == "accel" else 0.0,
-        approach=APPROACH,
+        approach=_approach(case),
         run_out=5.0,
         snr=case.snr,
         noise_seed=case.seed * 1000 + round(case.speed * 10),
@@ -162,6 +163,24 @@ def _truth(case: ModelErrorCase) -> tuple[Scenario, HalfCar, Bridge]:
     fields = {k: getattr(car, k) for k in ("pitch_inertia", "k1", "k2", "c1", "c2")}
     weighed = HalfCar.from_axle_loads(p1, p2, wheelbase=car.wheelbase, gravity=sc.gravity, **fields)
     return sc, weighed, bridge
+
+
+def _approach(case: ModelErrorCase) -> float:
+    """Road simulated before the bridge: 50 m, less when accelerating from a low speed (the
+    speed must stay above half the bridge speed: ``v² − 2 a x ≥ v²/4``)."""
+    kind, size = perturbation(case.perturbation)
+    if kind == "accel" and size > 0:
+        return min(APPROACH, 0.95 * 0.75 * case.speed**2 / (2.0 * size))
+    return APPROACH
+
+
+def feasible(case: ModelErrorCase, span: float) -> bool:
+    """Whether the drive can be simulated: braking must not stop the vehicle (to half the bridge
+    speed) before the rear axle has left the bridge and the run-out."""
+    kind, size = perturbation(case.perturbation)
+    if kind != "accel" or size >= 0:
+        return True
+    return span + HalfCar().wheelbase + 5.0 <= 0.75 * case.speed**2 / (2.0 * -size)
 
 
 def _odometry(case: ModelErrorCase, record: AxleRecord) -> AxleRecord:
@@ -244,6 +263,7 @@ def _jobs(study: Study) -> list[Job]:
         for xi in study.dampings
         for snr in study.snrs
         for seed in study.seeds
+        if feasible(ModelErrorCase(speed=float(v), perturbation=p), Bridge.preset(s).span)
     ]
 
 
