@@ -14,8 +14,11 @@ from ..config.files import flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
+from ..identification.calibrated import calibrated_inputs, identify_calibrated
+from ..identification.calibration_result import VehicleCalibration
 from ..identification.fusion import fuse_estimates
 from ..identification.record import AxleRecord
+from ..pipeline.config import PipelineConfig
 from ..simulation.crossing import load_crossing
 from .common import _grid, _json
 
@@ -36,12 +39,41 @@ def _identify_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         "--stiffness", type=float, nargs=3, metavar=("MIN", "MAX", "STEP"), default=[0.9, 1.1, 0.01]
     )
     p.add_argument("--pre-roll", type=float, help="seconds analysed before the bridge (default 0.25)")
+    p.add_argument(
+        "--no-calibrate",
+        action="store_true",
+        help="do not calibrate the vehicle on the approach road nor locate the bridge (the paper's method)",
+    )
+    p.add_argument(
+        "--fix",
+        default=None,
+        metavar="NAMES",
+        help="comma-separated calibration parameters held at their configured values "
+        "(k1, k2, c1, c2, inertia, distance_factor, position)",
+    )
+    p.add_argument(
+        "--record-approach",
+        type=float,
+        help="road before the bridge kept for the calibration [m] (default 45)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("more", nargs="*", type=Path, help="further bags (their crossings are fused with FILE's)")
     p.add_argument("--table", type=Path, help="bags: write the per-crossing table (CSV) here")
     p.add_argument("--workers", type=int, help="bags: local worker processes (default: 1)")
     p.add_argument("--dask", metavar="ADDRESS", help="bags: identify on the Dask scheduler at ADDRESS")
     p.add_argument("--progress", action="store_true", help="bags: progress bar on stderr")
+
+
+def _with_calibration_args(cfg: PipelineConfig, args: argparse.Namespace) -> PipelineConfig:
+    """``cfg`` with ``--no-calibrate``, ``--fix`` and ``--record-approach`` applied."""
+    kw: dict[str, Any] = {}
+    if args.no_calibrate:
+        kw["calibrate"] = False
+    if args.fix is not None:
+        kw["calibration_fixed"] = args.fix
+    if args.record_approach is not None:
+        kw["record_approach"] = args.record_approach
+    return dataclasses.replace(cfg, **kw) if kw else cfg
 
 
 def _cmd_identify_bag(args: argparse.Namespace) -> int:
@@ -51,13 +83,12 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
 
     if args.known_ic:
         raise ConfigError("--known-ic needs the true initial state, which a bag does not hold (only .npz)")
-    if args.search:
-        raise ConfigError("--search is not available for bags: identify a crossing .npz with it")
     cfg = PipelineConfig.from_file(args.config)
     if args.lowpass is not None:
         cfg = dataclasses.replace(cfg, lowpass=args.lowpass)
     if args.pre_roll is not None:
         cfg = dataclasses.replace(cfg, pre_roll=args.pre_roll)
+    cfg = _with_calibration_args(cfg, args)
     if args.elements is not None:
         bridge = dataclasses.replace(cfg.scenario.bridge, n_elements=args.elements)
         cfg = dataclasses.replace(cfg, scenario=cfg.scenario.replace(bridge=bridge))
@@ -78,6 +109,14 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         progress=args.progress,
         options=opts,
     )
+    surfaces: list[dict[str, Any] | None] = []
+    for b in bags:  # the paper's joint (ξ, EJ) or (ξ, K1) search, on the calibrated inputs
+        c, e = b.case.crossing, b.estimate
+        if not args.search or c.record is None or e.status == "rejected":
+            surfaces.append(None)
+            continue
+        rec, veh = calibrated_inputs(c.record, cfg.scenario.vehicle, e.calibration)
+        surfaces.append(_surface(rec, veh, cfg.scenario.bridge, args, opts, None))
     elapsed = time.perf_counter() - t0
     if args.table is not None:
         write_crossing_table(bags, args.table)
@@ -94,8 +133,9 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
                             "samples": b.case.crossing.samples,
                             "problems": list(b.case.crossing.problems),
                             "estimate": b.estimate.to_dict(),
+                            **({"surface": srf} if srf is not None else {}),
                         }
-                        for b in bags
+                        for b, srf in zip(bags, surfaces, strict=True)
                     ],
                     "combined": combined.to_dict(),
                     "elapsed_s": elapsed,
@@ -109,11 +149,14 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
             f"no crossing found: the odometry never passed the bridge entrance at x = {cfg.bridge_start:g} m "
             f"(span {cfg.scenario.bridge.span:g} m)"
         )
-    for b in bags:
+    for b, srf in zip(bags, surfaces, strict=True):
         c, e = b.case.crossing, b.estimate
         extra = f" ({e.reason})" if e.reason else ""
         xi = 100 * e.damping_refined
         print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
+        _print_calibration(e.calibration)
+        if srf is not None:
+            _print_surface(srf)
     if bags:
         print(combined_text(combined))
     print(f"identified  in {elapsed:.3f} s")
@@ -138,37 +181,36 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         kw["grid"] = _grid(args.grid, "--grid")
     opts = IdentificationOptions(**kw)
     pre_roll = 0.25 if args.pre_roll is None else args.pre_roll
-    record, state0 = AxleRecord.from_crossing(crossing, pre_roll=pre_roll)
+    cfg = _with_calibration_args(PipelineConfig(), args)
+    calibrate = cfg.calibrate and not args.known_ic
+    record, state0 = AxleRecord.from_crossing(
+        crossing,
+        pre_roll=pre_roll,
+        approach=cfg.record_approach if calibrate else 0.0,
+        run_out=cfg.calibration_options().max_offset + 0.5 if calibrate else 0.0,
+    )
     ic = state0 if args.known_ic else None
     t0 = time.perf_counter()
-    est = identify_damping(record, sc.vehicle, bridge, initial_state=ic, options=opts)
+    if calibrate:  # the same chain as the bag path and the live identifier
+        est = identify_calibrated(
+            record, sc.vehicle, bridge, options=opts, calibration=cfg.calibration_options()
+        )
+    else:
+        est = identify_damping(record, sc.vehicle, bridge, initial_state=ic, options=opts)
     elapsed = time.perf_counter() - t0
     surface = None
     if args.search:
-        surface = error_surface(
-            record,
-            sc.vehicle,
-            bridge,
-            kind=args.search,
-            stiffness_grid=_grid(args.stiffness, "--stiffness"),
-            damping_grid=opts.grid,
-            initial_state=ic,
-            options=opts,
+        rec, veh = (
+            calibrated_inputs(record, sc.vehicle, est.calibration) if calibrate else (record, sc.vehicle)
         )
+        surface = _surface(rec, veh, bridge, args, opts, ic)
     truth = crossing.scenario.bridge.damping_ratio
     if args.json:
         doc: dict[str, Any] = {"file": str(args.file), "estimate": est.to_dict(), "elapsed_s": elapsed}
         doc["combined"] = fuse_estimates([est]).to_dict()
         doc["true_damping"] = truth
         if surface is not None:
-            doc["surface"] = {
-                "kind": surface.kind,
-                "damping": surface.damping,
-                "stiffness_factor": surface.stiffness_factor,
-                "damping_grid": surface.damping_grid.tolist(),
-                "stiffness_grid": surface.stiffness_grid.tolist(),
-                "error": surface.error.tolist(),
-            }
+            doc["surface"] = surface
         print(_json(doc))
         return 0
     print(
@@ -183,16 +225,64 @@ def _cmd_identify(args: argparse.Namespace) -> int:
             f"interval    90 %: {100 * lo:.3f}-{100 * hi:.3f} % (std {100 * est.std:.3f} %); "
             f"noise {est.noise[0]:.3g}, {est.noise[1]:.3g} m/s^2"
         )
+    _print_calibration(est.calibration)
     print(
         f"quality     depth {est.depth:.3f}, sharpness {est.sharpness:.3g}, "
         + f"dynamic {est.dynamic_fraction:.3f}"
     )
     print(f"simulated   xi = {100 * truth:.3f} % (truth stored in the file)")
     if surface is not None:
-        label = "EJ" if surface.kind == "bridge" else "K1"
-        print(
-            f"surface     minimum at xi = {100 * surface.damping:.1f} %, "
-            + f"{label} x {surface.stiffness_factor:.3f}"
-        )
+        _print_surface(surface)
     print(f"identified  in {elapsed:.3f} s")
     return 0
+
+
+def _print_calibration(cal: VehicleCalibration) -> None:
+    if cal.status == "off":
+        return
+    if cal.status == "nominal":
+        print(f"calibration nominal vehicle: {cal.reason}")
+        return
+    print(
+        f"calibration K1 x {cal.k1_factor:.4f}, K2 x {cal.k2_factor:.4f}, C1 x {cal.c1_factor:.3f}, "
+        f"C2 x {cal.c2_factor:.3f}, I x {cal.inertia_factor:.4f}, distance x {cal.distance_factor:.5f}, "
+        f"entrance {cal.entrance_offset:+.3f} m; approach residual {cal.approach_residual:.3g} m, "
+        f"misfit ratio {cal.misfit_ratio:.3g}"
+    )
+
+
+def _surface(
+    record: AxleRecord,
+    vehicle: Any,
+    bridge: Any,
+    args: argparse.Namespace,
+    opts: IdentificationOptions,
+    ic: Any,
+) -> dict[str, Any]:
+    """The (ξ, stiffness factor) error surface of ``--search`` as JSON-ready data."""
+    surface = error_surface(
+        record,
+        vehicle,
+        bridge,
+        kind=args.search,
+        stiffness_grid=_grid(args.stiffness, "--stiffness"),
+        damping_grid=opts.grid,
+        initial_state=ic,
+        options=opts,
+    )
+    return {
+        "kind": surface.kind,
+        "damping": surface.damping,
+        "stiffness_factor": surface.stiffness_factor,
+        "damping_grid": surface.damping_grid.tolist(),
+        "stiffness_grid": surface.stiffness_grid.tolist(),
+        "error": surface.error.tolist(),
+    }
+
+
+def _print_surface(surface: dict[str, Any]) -> None:
+    label = "EJ" if surface["kind"] == "bridge" else "K1"
+    print(
+        f"surface     minimum at xi = {100 * surface['damping']:.1f} %, "
+        + f"{label} x {surface['stiffness_factor']:.3f}"
+    )

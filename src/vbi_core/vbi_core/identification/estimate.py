@@ -38,7 +38,7 @@ from .uncertainty import LikelihoodCurve
 __all__ = ["DampingEstimate", "Status", "identify_damping"]
 
 Float = np.float64
-Status = Literal["ok", "low_confidence", "rejected"]
+Status = Literal["ok", "low_confidence", "model_mismatch", "rejected"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,7 +61,9 @@ class DampingEstimate:
     dynamic_fraction : float
         RMS of the bridge's dynamic (non-static) displacement under the front wheel over its RMS
         total, at the estimate: how much the crossing excited the bridge.
-    status : {"ok", "low_confidence", "rejected"}
+    status : {"ok", "low_confidence", "model_mismatch", "rejected"}
+        ``model_mismatch``: after calibration the bridge section's mismatch is far above the
+        approach road's: the models do not explain the data (:mod:`.calibrated`).
     reason : str
         Why the status is not ``ok`` (empty when ok).
     speed : float
@@ -222,7 +224,7 @@ def _estimate(
     status: Status = "ok"
     reasons = []
     unc = _uncertainty(objective)
-    if unc is not None:
+    if unc is not None and opts.refine:
         # the likelihood's own wide grid and fine minimum (the paper grid only shows the curve)
         xi_ref = unc.damping
         at_edge = not (grid[0] <= xi_ref <= grid[-1])

@@ -11,6 +11,7 @@ from typing import Any
 from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
+from ..identification.calibrated import CalibrationOptions
 from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.messages import TOPICS, topic_name
@@ -29,6 +30,10 @@ PIPELINE_KEYS = (
     "real_time_factor",
     "storage",
     "seed_step",
+    "record_approach",
+    "calibrate",
+    "calibration_fixed",
+    "calibration_approach",
 )
 
 
@@ -57,6 +62,17 @@ class PipelineConfig:
         Bag storage plugin.
     seed_step : int
         Road and noise seeds advance by this much per crossing.
+    record_approach : float
+        Road kept before the entrance for the approach-road calibration [m] (default 45: the
+        calibration's 40 m plus the 3 m position margin and the suspension's settling; with less,
+        the calibration falls back to the configured vehicle).
+    calibrate : bool
+        Calibrate the vehicle on the approach road and locate the bridge (issue 11).
+    calibration_fixed : str
+        Comma-separated names held at their configured values (``k1, k2, c1, c2, inertia,
+        distance_factor, position``).
+    calibration_approach : float
+        Longest approach road the calibration compares [m].
     """
 
     scenario: Scenario = field(default_factory=Scenario)
@@ -69,22 +85,18 @@ class PipelineConfig:
     real_time_factor: float = 1.0
     storage: str = "mcap"
     seed_step: int = 1
+    record_approach: float = 45.0
+    calibrate: bool = True
+    calibration_fixed: str = ""
+    calibration_approach: float = 40.0
 
     def __post_init__(self) -> None:
         check("namespace", self.namespace)
         if not self.namespace.startswith("/"):
             raise ConfigError(f"namespace must start with '/' (got {self.namespace!r})")
-        for name in (
-            "pre_roll",
-            "lowpass",
-            "objective",
-            "ok_width",
-            "crossings",
-            "real_time_factor",
-            "storage",
-            "seed_step",
-        ):
+        for name in PIPELINE_KEYS[1:]:
             check(name, getattr(self, name))
+        self.calibration_options()  # the fixed names are checked
 
     @property
     def bridge_start(self) -> float:
@@ -114,6 +126,16 @@ class PipelineConfig:
             ok_width=self.ok_width,
         )
 
+    def calibration_options(self) -> CalibrationOptions:
+        """The approach-road calibration's options (:func:`~vbi_core.identification.identify_calibrated`)."""
+        fixed = tuple(n.strip() for n in self.calibration_fixed.split(",") if n.strip())
+        return CalibrationOptions(
+            calibrate=self.calibrate,
+            fixed=fixed,
+            approach_length=self.calibration_approach,
+            min_approach_length=min(30.0, self.calibration_approach),
+        )
+
     def assembler(self) -> CrossingAssembler:
         sc = self.scenario
         return CrossingAssembler(
@@ -123,7 +145,17 @@ class PipelineConfig:
             sampling_rate=sc.sampling_rate,
             gravity=sc.gravity,
             pre_roll=self.pre_roll,
+            approach=self.record_approach if self.calibrate else 0.0,
+            post=self._post(),
         )
+
+    def _post(self) -> float:
+        """Road kept after the rear axle leaves the bridge [m]: room for the bridge-position search
+        (3.5 m), but no more than the configured drive goes on (``run_out``), so that the last
+        crossing of a drive closes."""
+        if not self.calibrate:
+            return 0.5
+        return max(0.5, min(CalibrationOptions().max_offset + 0.5, self.scenario.run_out - 0.1))
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PipelineConfig:

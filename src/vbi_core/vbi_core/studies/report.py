@@ -141,6 +141,10 @@ def summarise(
             out["fusion"] = fusion_table(cases)
         if study.kind == "traces":
             out["estimate"] = {"grid": 100 * cases[0].damping_grid, "refined": 100 * cases[0].damping_refined}
+    if study.kind == "model_error":
+        from .model_error import summary
+
+        out["model_error"] = summary(results)
     if surfaces:
         out["minima"] = [
             {
@@ -234,6 +238,10 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
                     f"| {r['span']} | {r['n']} | {r['mae']:.2f} % | {r['width']:.2f} % "
                     f"| {r['coverage']:.0f} % | {r['outliers']:.2f} |"
                 )
+    elif s["kind"] == "model_error":
+        from .model_error import table
+
+        lines += table(s["model_error"])
     elif s["kind"] == "crossings":
         lines += [
             "| span | paper mean abs. error (sd) | ours mean (sd) | ours max | within 10 % "
