@@ -6,11 +6,15 @@ estimate of one crossing), :mod:`.surface` (damping × stiffness searches), :mod
 (the road profile estimates), :mod:`.combine` (several crossings, the median),
 :mod:`.noise` (accelerometer noise from the data), :mod:`.likelihood` (the whitened-likelihood
 objective), :mod:`.uncertainty` (intervals), :mod:`.fusion` (several crossings, the joint
-likelihood).
+likelihood); :mod:`.calibration` (the vehicle
+calibrated on the approach road), :mod:`.location` (the bridge's position, the drift-projected
+objective), :mod:`.calibrated` (the chain of both with the misfit check, issue 11).
 """
 
 from __future__ import annotations
 
+from .calibrated import CalibrationOptions, identify_calibrated
+from .calibration_result import VehicleCalibration
 from .combine import CombinedEstimate, combine_estimates
 from .estimate import DampingEstimate, Status, identify_damping
 from .fusion import Fusion, FusionOptions, fuse_estimates
@@ -29,6 +33,7 @@ __all__ = [
     "PAPER_GRID",
     "AxleRecord",
     "BridgeResponse",
+    "CalibrationOptions",
     "CombinedEstimate",
     "DampingEstimate",
     "ErrorSurface",
@@ -40,11 +45,13 @@ __all__ = [
     "ProfileInversion",
     "RError",
     "Status",
+    "VehicleCalibration",
     "WhittleLikelihood",
     "combine_estimates",
     "error_surface",
     "estimated_profiles",
     "fuse_estimates",
+    "identify_calibrated",
     "identify_damping",
     "make_objective",
     "register_objective",
