@@ -16,8 +16,10 @@ Study and thresholds: ``/tmp/h11/REPORT.md``; measured on this code: ``docs/cali
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 
 import numpy as np
@@ -230,6 +232,25 @@ def identify_calibrated(
         With ``calibration`` filled in and status ``model_mismatch`` when the bridge section is
         not explained by the (calibrated) models.
     """
+    with _one_blas_thread():  # small dense algebra: threads only cost (3× under load, measured)
+        return _identify_calibrated(record, vehicle, bridge, options, calibration)
+
+
+def _one_blas_thread() -> AbstractContextManager[object]:
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # optional: without it BLAS keeps its own threads
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _identify_calibrated(
+    record: AxleRecord,
+    vehicle: VehicleModel,
+    bridge: Bridge,
+    options: IdentificationOptions | None,
+    calibration: CalibrationOptions | None,
+) -> DampingEstimate:
     opts = options or IdentificationOptions()
     copts = calibration or CalibrationOptions()
     if opts.lowpass > 0.0:
