@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -12,6 +13,8 @@ CORE = ROOT / "src" / "vbi_core"
 
 
 def test_the_core_wheel_holds_every_subpackage_and_data_file(tmp_path: Path) -> None:
+    src = tmp_path / "vbi_core"  # a copy: building leaves build/ and egg-info beside setup.py
+    shutil.copytree(CORE, src, ignore=shutil.ignore_patterns("__pycache__", "build", "*.egg-info"))
     subprocess.run(
         [
             sys.executable,

@@ -27,6 +27,7 @@ STATUS = {
     "ok": DampingEstimate.STATUS_OK,
     "low_confidence": DampingEstimate.STATUS_LOW_CONFIDENCE,
     "rejected": DampingEstimate.STATUS_REJECTED,
+    "model_mismatch": DampingEstimate.STATUS_MODEL_MISMATCH,
 }
 
 

@@ -6,6 +6,7 @@
 uint8 STATUS_OK = 0
 uint8 STATUS_LOW_CONFIDENCE = 1
 uint8 STATUS_REJECTED = 2
+uint8 STATUS_MODEL_MISMATCH = 3   # calibrated, but the models do not explain the bridge section
 
 std_msgs/Header header
 
