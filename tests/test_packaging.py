@@ -26,7 +26,7 @@ def test_the_core_wheel_holds_every_subpackage_and_data_file(tmp_path: Path) -> 
             "--no-build-isolation",
             "-w",
             str(tmp_path),
-            str(CORE),
+            str(src),
         ],
         check=True,
         capture_output=True,

@@ -174,7 +174,8 @@ def test_every_stamp_and_the_bags_log_times_share_the_datas_clock(context: Any, 
     assert end - 1e8 <= t_est <= end_ns + 5e9  # logged once the data's clock had passed the end
     assert est.header.frame_id == "bridge"
     assert (est.bridge_id, est.crossing_index, est.status) == ("bridge_25m", 0, 0)
-    assert 0.0 <= est.std < 0.01 and est.interval_low <= est.damping_refined <= est.interval_high
+    assert 0.0 <= est.std < 0.01
+    assert est.interval_low <= est.damping_refined <= est.interval_high
     assert est.calibration_status in {"off", "nominal", "calibrated"}
     ((_, raw, conn),) = msgs["/vbi/bridge_estimate"]
     fused = _deserialize(raw, conn.msgtype)
