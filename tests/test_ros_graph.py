@@ -138,7 +138,7 @@ def test_every_stamp_and_the_bags_log_times_share_the_datas_clock(context: Any, 
     rec = RecorderNode(context=context, parameter_overrides=[sim_time, Parameter("bag", value=str(bag))])
     sim = SimNode(
         context=context,
-        parameter_overrides=_params({**SETTINGS, "real_time_factor": 2.0, "startup_wait": 10.0}),
+        parameter_overrides=_params({**SETTINGS, "real_time_factor": 1.0, "startup_wait": 10.0}),
     )
     ex = EventsExecutor(context=context)
     for n in (ident, rec, sim):
@@ -146,6 +146,9 @@ def test_every_stamp_and_the_bags_log_times_share_the_datas_clock(context: Any, 
     try:
         assert spin_until(ex, lambda: sim.done.is_set() and len(ident.estimates) >= 1, timeout=120)
         spin_until(ex, lambda: False, timeout=1.5)  # profiles, fused estimate, one more heartbeat
+        # the recorder shares the executor: let it take its backlog before the bag is closed
+        front_topic = "/vbi/axle_front/imu"
+        spin_until(ex, lambda: rec.bag.counts.get(front_topic, 0) >= sim.published, timeout=60)
         rec.close()
         published = sim.published
     finally:
@@ -299,7 +302,8 @@ def test_identifier_services_flush_and_reset_and_a_1_hz_status_on_diagnostics(
     ident = IdentifyNode(context=context, parameter_overrides=_params(SETTINGS))
     player = PlayerNode(
         context=context,
-        parameter_overrides=[Parameter("bag", value=str(tmp_path / "bag")), Parameter("rate", value=0.0)],
+        # real time: as fast as possible, the shared executor overflows the identifier's queues
+        parameter_overrides=[Parameter("bag", value=str(tmp_path / "bag")), Parameter("rate", value=1.0)],
     )
     helper = rclpy.create_node("helper", context=context)
     got = _Listener(helper, {"/diagnostics": DiagnosticArray, "/vbi/bridge_estimate": BridgeEstimate}).got
