@@ -10,7 +10,9 @@ from typing import Any
 
 import pytest
 
-from vbi_core import Bridge, RoadSpec, Scenario
+from vbi_core import Bridge, RoadSpec, Scenario, simulate_crossing
+from vbi_core.io.drive import DriveMessages, drive_messages
+from vbi_core.pipeline.config import PipelineConfig
 
 
 @pytest.fixture
@@ -41,3 +43,15 @@ def context(ros_env: dict[str, str]) -> Iterator[Any]:
     rclpy.init(context=ctx)
     yield ctx
     rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture(scope="module")
+def cfg() -> PipelineConfig:
+    """The corpus' pipeline: 25 m bridge, 25 m/s, 15 m approach."""
+    return PipelineConfig.from_file(None, {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0})
+
+
+@pytest.fixture(scope="module")
+def drive(cfg: PipelineConfig) -> DriveMessages:
+    """One simulated drive of :func:`cfg` as the topic contract's messages."""
+    return drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)

@@ -6,26 +6,14 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-import pytest
 
-from vbi_core import simulate_crossing
 from vbi_core.io.assembler import AssembledCrossing, CrossingAssembler
-from vbi_core.io.drive import DriveMessages, drive_messages
+from vbi_core.io.drive import DriveMessages
 from vbi_core.io.messages import decode_imu, encode_imu
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_crossing
 
 G = 9.806
-
-
-@pytest.fixture(scope="module")
-def cfg() -> PipelineConfig:
-    return PipelineConfig.from_file(None, {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0})
-
-
-@pytest.fixture(scope="module")
-def drive(cfg: PipelineConfig) -> DriveMessages:
-    return drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)
 
 
 def _batches(

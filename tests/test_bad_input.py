@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from corpus.bags import BAD_DRIVES, ODD_DRIVES, corpus_bag, odd_bag, shifted, write_bag
 
-from vbi_core import ConfigError, DataError, simulate_crossing
+from vbi_core import ConfigError, DataError
 from vbi_core.cli import main as vbi
 from vbi_core.io.bag_writer import BagRecorder
-from vbi_core.io.drive import DriveMessages, drive_messages
+from vbi_core.io.drive import DriveMessages
 from vbi_core.io.messages import TOPICS, decode_imu, decode_odometry
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_bag
@@ -29,16 +29,6 @@ def _expected(path: Path) -> str:
     first = path.read_bytes().decode("utf-8", "replace").splitlines()[0]
     assert first.startswith("# expect: "), f"{path.name} must start with '# expect: <text>'"
     return first.removeprefix("# expect: ")
-
-
-@pytest.fixture(scope="module")
-def cfg() -> PipelineConfig:
-    return PipelineConfig.from_file(None, {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0})
-
-
-@pytest.fixture(scope="module")
-def drive(cfg: PipelineConfig) -> DriveMessages:
-    return drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)
 
 
 @pytest.fixture(scope="module")
