@@ -124,11 +124,9 @@ class ProfileInversion:
         d1 = np.interp(span, xf, w_v[:, 0]) - np.interp(span, xr, w_v[:, 1])
         out = w_v.copy()
         t = self.record.time
-        ends = np.array([0.0, span])
-        t1_ends, t2_ends = np.interp(ends, xf, t), np.interp(ends, xr, t)
-        lag = t2_ends - t1_ends
+        t1_ends, t2_ends = self._support_times()
         approach = self._approach_samples()
-        if abs(lag[1] - lag[0]) <= 1e-6 * lag[0] or approach.size < 16:
+        if self.steady or approach.size < 16:
             out[:, 1] += d0 + (d1 - d0) * xr / span
             return out
         # constrained least squares: min |d_app − G c|² subject to H c = (Δ0, ΔL), c = (A, B, C)
@@ -142,6 +140,21 @@ class ProfileInversion:
         # added to the rear wheel's samples: its own time, and when the front wheel was there
         out[:, 1] += c[0] + c[1] * np.interp(xr, xf, t) + c[2] * t
         return out
+
+    def _support_times(self) -> tuple[NDArray[Float], NDArray[Float]]:
+        """When the front and the rear wheel are at the entrance and the exit support, (2,) each [s]."""
+        xf, xr = self.x[:, 0], self.x[:, 1]
+        t = self.record.time
+        ends = np.array([0.0, self.span])
+        return np.interp(ends, xf, t), np.interp(ends, xr, t)
+
+    @property
+    def steady(self) -> bool:
+        """True when the wheels' time lag is the same at both supports (to 1e-6 of itself): the
+        speed is constant over the bridge for the linear correction, which then needs no approach."""
+        t1_ends, t2_ends = self._support_times()
+        lag = t2_ends - t1_ends
+        return bool(abs(lag[1] - lag[0]) <= 1e-6 * lag[0])
 
     def _approach_samples(self) -> NDArray[np.intp]:
         """Front samples before the bridge whose position the rear wheel also covers, after the

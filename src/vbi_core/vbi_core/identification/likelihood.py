@@ -157,10 +157,12 @@ class WhittleLikelihood:
         pure-noise record started at rest, with the static axle loads taken out of the forces."""
         lk, inv = self.options, self.inv
         rng = np.random.default_rng(lk.seed)
-        rec = inv.record
+        rec, offset = _bridge_window(inv)
+        response = self.response if offset == 0 and rec is inv.record else None
         loads = np.asarray(inv.vehicle.static_axle_loads(inv.options.gravity), dtype=float)
         rest = np.zeros(inv.initial_state.size)
         mc = np.empty((lk.n_bootstrap, self.n_band), dtype=Complex)
+        objective: RError | None = None
         for j in range(lk.n_bootstrap):
             noise = rng.standard_normal(rec.acceleration.shape) * self._sig
             ninv = ProfileInversion(
@@ -170,8 +172,11 @@ class WhittleLikelihood:
                 rest,
                 inv.options,
             )
-            nresp = self.response.with_forces(ninv.contact_force - loads)
-            d = RError(ninv, nresp).differences(np.array([xi_pilot]))
+            if response is None:  # the same positions in every draw
+                response = self.response.window(ninv, offset)
+            nresp = response.with_forces(ninv.contact_force - loads)
+            objective = RError(ninv, nresp) if objective is None else objective.for_record(ninv, nresp)
+            d = objective.differences(np.array([xi_pilot]))
             mc[j] = self._tapered_fft(d)[0]
         self._mc = mc
         per = np.mean(np.abs(mc) ** 2, axis=0) / self.w2
@@ -226,6 +231,40 @@ class WhittleLikelihood:
         curve = LikelihoodCurve(xi=xs, nll=vals - f_min, dispersion=disp, kappa=kappa, n_band=self.n_band)
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)
+
+
+#: How long before the front wheel enters, and after the rear wheel leaves, the bootstrap's noise
+#: records run, beyond the vehicle's settling time [s] (the low-pass' transients are ~10 ms).
+_NOISE_LEAD = 0.1
+
+
+def _bridge_window(inv: ProfileInversion) -> tuple[AxleRecord, int]:
+    """The part of ``inv``'s record a pure-noise record needs (for the bootstrap), and the index
+    of its first sample in the record.
+
+    At constant speed, ``D² d`` on the bridge does not depend on when the noise's integration
+    started: a double integration started earlier only adds a random state at the entrance,
+    whose drift is affine in time and removed by ``D²`` (and by the linear correction), and the
+    bridge starts at rest when the first wheel enters. So the noise record can start the
+    vehicle's settling time (plus :data:`_NOISE_LEAD`) before the entrance and end as long after
+    the rear wheel leaves, instead of spanning the whole approach road: 2-3 times fewer samples in
+    the calibrated chain. When the speed varies, the linear correction is fitted on the approach
+    road, and the whole record is used.
+    """
+    rec = inv.record
+    if not inv.steady:
+        return rec, 0
+    (t_in, _), (_, t_out) = inv._support_times()
+    lead = inv.vehicle.settling_time + _NOISE_LEAD
+    t = rec.time
+    start = int(np.searchsorted(t, t_in - lead))
+    stop = int(np.searchsorted(t, t_out + _NOISE_LEAD)) + 1
+    if start <= 0 and stop >= t.size:
+        return rec, 0
+    window = AxleRecord(
+        rec.acceleration[start:stop], rec.position[start:stop], rec.sampling_rate, float(t[start])
+    )
+    return window, start
 
 
 register_objective(WhittleLikelihood.name, WhittleLikelihood)

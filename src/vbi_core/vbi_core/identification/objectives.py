@@ -109,6 +109,20 @@ class RError:
         self._r = _as_slice(r_idx)
         self._r1 = _as_slice(r_idx + 1)
 
+    def for_record(self, inv: ProfileInversion, response: BridgeResponse) -> RError:
+        """The same objective for another record at the **same positions** (e.g. a bootstrap
+        noise record, its inversion ``inv`` and ``response`` under its forces): the mode shapes
+        at the compared positions are reused; ``d`` and the static term are recomputed."""
+        other = object.__new__(RError)
+        other.__dict__.update(self.__dict__)
+        other.inv, other.response = inv, response
+        other.dv = inv.profile_difference(inv.w_v_corrected)
+        r0 = response.start
+        f_idx, r_idx, w = self.front - r0, self.rear - r0, self.weight
+        sh = response.w_static_high
+        other._static = sh[f_idx, 0] - ((1.0 - w) * sh[r_idx, 1] + w * sh[r_idx + 1, 1])
+        return other
+
     def with_profile(self, w_v_corrected: NDArray[Float]) -> RError:
         """The same objective for another estimate of ``w_v`` (the suspension search)."""
         other = object.__new__(RError)

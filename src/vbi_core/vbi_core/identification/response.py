@@ -40,16 +40,31 @@ class BridgeResponse:
         x = inv.x[self.start :]
         # mode-major layout (n_modes, n): contiguous rows for lfilter and the modal sums
         self.phi = [np.ascontiguousarray(beam.modal_interpolation(x[:, i])[0].T) for i in range(2)]
-        forces = inv.contact_force[self.start :] * on[self.start :]
-        self.modal_force = -(forces[:, 0] * self.phi[0] + forces[:, 1] * self.phi[1])
         n_all = beam.circular_frequencies.size
         self.n_dyn = nd = n_all if options.n_modes == 0 else min(options.n_modes, n_all)
-        om = beam.circular_frequencies
-        # higher modes: static response p_j / ω_j² (mode-acceleration method)
-        q_static = self.modal_force[nd:] / om[nd:, None] ** 2
-        self.w_static_high = np.stack([np.einsum("mn,mn->n", p[nd:], q_static) for p in self.phi], axis=1)
+        om2 = beam.circular_frequencies[nd:, None] ** 2
+        # higher modes by their static response p_j / ω_j² (mode-acceleration method), through the
+        # flexibility between the wheels' positions G_ik = Σ_{j>nd} φ_j(x_i) φ_j(x_k) / ω_j², (n', 2, 2)
+        self._flex = np.stack(
+            [
+                np.stack([np.einsum("mn,mn->n", pi[nd:], pk[nd:] / om2) for pk in self.phi], axis=1)
+                for pi in self.phi
+            ],
+            axis=1,
+        )
         self.phi_dynamic = [np.ascontiguousarray(p[:nd]) for p in self.phi]
         self._unit_xi = beam.modal_damping_ratios / bridge.damping_ratio  # ξ_j = ξ · c_j (Rayleigh)
+        self._set_forces(inv.contact_force)
+
+    def _set_forces(self, contact_force: NDArray[Float]) -> None:
+        """Modal forces of the dynamic modes and the higher modes' static displacement under the
+        wheels for contact forces (n, 2) [N] (zero while a wheel is off the beam)."""
+        x = self.inv.x[self.start :]
+        on = (x >= 0.0) & (x <= self.beam.bridge.span)
+        self._forces = forces = np.asarray(contact_force, dtype=float)[self.start :] * on
+        p1, p2 = self.phi_dynamic
+        self.modal_force = -(forces[:, 0] * p1 + forces[:, 1] * p2)  # (n_dyn, n')
+        self.w_static_high = -np.einsum("nik,nk->ni", self._flex, forces)
 
     def with_forces(self, contact_force: NDArray[Float]) -> BridgeResponse:
         """The same beam and wheel positions under other contact forces (n, 2) [N], e.g. a noise
@@ -57,14 +72,25 @@ class BridgeResponse:
         under the wheels are reused, not recomputed."""
         other = object.__new__(BridgeResponse)
         other.__dict__.update(self.__dict__)
-        on = (self.inv.x[self.start :] >= 0.0) & (self.inv.x[self.start :] <= self.beam.bridge.span)
-        forces = np.asarray(contact_force, dtype=float)[self.start :] * on
-        other.modal_force = -(forces[:, 0] * self.phi[0] + forces[:, 1] * self.phi[1])
-        nd = self.n_dyn
-        om = self.beam.circular_frequencies
-        q_static = other.modal_force[nd:] / om[nd:, None] ** 2
-        other.w_static_high = np.stack([np.einsum("mn,mn->n", p[nd:], q_static) for p in self.phi], axis=1)
+        other._set_forces(contact_force)
         return other
+
+    def window(self, inv: ProfileInversion, offset: int) -> BridgeResponse:
+        """The same beam for ``inv``, the inversion of a part of this response's record that starts
+        ``offset`` samples later, no later than the sample before the first wheel enters (e.g. a
+        bootstrap noise record, :func:`~vbi_core.identification.likelihood._bridge_window`); the
+        mode shapes under the wheels are reused. Use :meth:`with_forces` for its forces."""
+        if not 0 <= offset <= self.start or offset + inv.x.shape[0] <= self.start:
+            raise ValueError(f"window at {offset} does not contain the entrance (sample {self.start})")
+        other = object.__new__(BridgeResponse)
+        other.__dict__.update(self.__dict__)
+        other.inv = inv
+        other.start = self.start - offset
+        m = inv.x.shape[0] - other.start
+        other.phi = [p[:, :m] for p in self.phi]
+        other.phi_dynamic = [p[:, :m] for p in self.phi_dynamic]
+        other._flex = self._flex[:m]
+        return other.with_forces(inv.contact_force)
 
     def modal_histories(self, xis: NDArray[Float]) -> NDArray[Float]:
         """Displacements of the dynamic modes for each damping ratio, (len(xis), n_dyn, n)."""
@@ -90,7 +116,8 @@ class BridgeResponse:
     def static_displacement(self) -> NDArray[Float]:
         """Quasi-static ``w_b,i`` (every mode by ``p_j / ω_j²``), (n, 2) [m]."""
         om = self.beam.circular_frequencies
-        q = self.modal_force / om[:, None] ** 2
+        f = self._forces
+        q = -(f[:, 0] * self.phi[0] + f[:, 1] * self.phi[1]) / om[:, None] ** 2
         out = np.zeros((self.inv.x.shape[0], 2))
         out[self.start :] = np.stack([np.einsum("mn,mn->n", p, q) for p in self.phi], axis=1)
         return out
