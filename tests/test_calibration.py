@@ -14,7 +14,9 @@ import pytest
 
 from vbi_core import Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.errors import ConfigError
-from vbi_core.identification import AxleRecord, CalibrationOptions, identify_calibrated
+from vbi_core.identification import AxleRecord, CalibrationOptions, IdentificationOptions, identify_calibrated
+from vbi_core.identification.inversion import ProfileInversion
+from vbi_core.identification.response import BridgeResponse
 from vbi_core.io.bag_writer import write_drive_bag
 from vbi_core.io.drive import drive_messages
 from vbi_core.models.vehicle import HalfCar
@@ -93,14 +95,35 @@ def test_fixed_parameters_stay_at_their_configured_values(perturbed: AxleRecord)
         CalibrationOptions(fixed=("mass",))
 
 
-def test_a_stiffer_bridge_than_modelled_is_a_model_mismatch() -> None:
-    """EJ +5 % in the data, noise-free: no vehicle factor explains it, the misfit check sees it."""
+def test_a_stiffer_bridge_than_modelled_is_identified_with_its_stiffness() -> None:
+    """EJ +5 % in the data, noise-free: no vehicle factor explains it; the joint (ξ, EJ) fit with
+    the wheels located again finds both (paper 4.7.1), and the misfit check then passes."""
     rec = _honest(bridge=dataclasses.replace(BRIDGE, stiffness_factor=1.05), approach=36.0)
     est = identify_calibrated(rec, HalfCar(), BRIDGE)
     assert est.calibration.status == "calibrated"
-    assert est.status == "model_mismatch"
-    assert "the floor" in est.reason
+    assert est.status == "ok", est.reason
+    assert est.damping_refined == pytest.approx(BRIDGE.damping_ratio, rel=0.01)
+    assert est.calibration.bridge_stiffness_factor == pytest.approx(1.05, rel=0.002)
+    assert est.calibration.misfit_ratio < 1.5
+    assert "bridge EJ × 1.05" in est.reason
+    # held at the configured EJ, the same data are a model mismatch
+    fixed = identify_calibrated(
+        rec, HalfCar(), BRIDGE, calibration=CalibrationOptions(fixed=("bridge_stiffness",))
+    )
+    assert fixed.status == "model_mismatch"
+    assert "the floor" in fixed.reason
+    assert fixed.calibration.misfit_ratio > 1.5
+    assert fixed.calibration.bridge_stiffness_factor == 1.0
+
+
+def test_a_heavier_bridge_than_modelled_is_a_model_mismatch() -> None:
+    """Mass +15 % in the data: the frequencies drop as from a softer bridge, but the static
+    deflection does not; no EJ factor explains both, and the estimate is not called ok."""
+    heavy = dataclasses.replace(BRIDGE, mass_per_length=1.15 * BRIDGE.mass_per_length)
+    est = identify_calibrated(_honest(bridge=heavy, approach=36.0), HalfCar(), BRIDGE)
+    assert est.status == "model_mismatch", (est.status, est.reason, est.damping_refined)
     assert est.calibration.misfit_ratio > 1.5
+    assert est.calibration.bridge_stiffness_factor == 1.0
 
 
 def test_too_little_approach_road_falls_back_to_the_configured_vehicle() -> None:
@@ -143,3 +166,19 @@ def test_bag_path_and_record_path_give_the_same_calibration(tmp_path: Path) -> N
         assert getattr(a, key) == pytest.approx(getattr(b, key), rel=1e-3), key
     assert from_bag.damping_refined == pytest.approx(direct.damping_refined, rel=2e-3)
     assert from_bag.damping_refined == pytest.approx(0.03, rel=0.02)
+
+
+def test_a_stiffness_scaled_response_equals_the_response_of_the_scaled_bridge() -> None:
+    """``with_stiffness`` scales ω by √f and the static part by 1/f; an FE model solved again with
+    EJ × f (its own eigen-solution) gives the same bridge displacement under the wheels."""
+    rec = _honest(approach=36.0)
+    opts = IdentificationOptions()
+    inv = ProfileInversion(rec, HalfCar(), BRIDGE.span, None, opts)
+    base = BridgeResponse(inv, BRIDGE, opts)
+    for f in (0.85, 1.07):
+        scaled = BridgeResponse(inv, dataclasses.replace(BRIDGE, stiffness_factor=f), opts)
+        for xi in (0.01, 0.05):
+            want = scaled.displacement(xi)
+            np.testing.assert_allclose(
+                base.with_stiffness(f).displacement(xi), want, rtol=0, atol=1e-8 * np.abs(want).max()
+            )

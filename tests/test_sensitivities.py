@@ -1,5 +1,6 @@
 """Inputs the estimate is sensitive to (issue 14), after calibration: odometry lag and a wrong
-bridge entrance are found and corrected, a wrong bridge stiffness is flagged, not called ok."""
+bridge entrance are found and corrected, a wrong bridge stiffness is identified with ξ (within the
+factors searched) or flagged, not called ok."""
 
 from __future__ import annotations
 
@@ -52,8 +53,16 @@ def test_a_bridge_entrance_half_a_metre_off_is_located_and_corrected() -> None:
     assert est.calibration.entrance_offset == pytest.approx(0.5, abs=0.02)
 
 
-def test_a_bridge_model_ten_percent_too_soft_is_flagged_as_a_model_mismatch() -> None:
+def test_a_bridge_model_ten_percent_too_soft_is_identified_with_its_stiffness() -> None:
     est = _identify(_record(), dataclasses.replace(SC.bridge, stiffness_factor=1 / 1.1))
+    assert est.status == "ok", est.reason
+    assert est.damping_refined == pytest.approx(0.03, rel=0.01)
+    assert est.calibration.bridge_stiffness_factor == pytest.approx(1.1, rel=0.002)
+
+
+def test_a_bridge_model_forty_percent_too_soft_is_flagged_as_a_model_mismatch() -> None:
+    """Beyond the EJ factors searched (0.8-1.25): not explained, not ok."""
+    est = _identify(_record(), dataclasses.replace(SC.bridge, stiffness_factor=1 / 1.4))
     assert est.status == "model_mismatch"
     assert "do not explain the data" in est.reason
 

@@ -212,7 +212,8 @@ def test_the_bootstrap_on_the_bridge_window_has_the_whole_record_s_noise_spectru
         opts = dataclasses.replace(base, likelihood=lk)
         inv = ProfileInversion(rec, sc.vehicle, sc.bridge.span, x0, opts)
         window, offset = likelihood._bridge_window(inv)
-        assert window.n_samples < rec.n_samples and offset > 0
+        assert window.n_samples < rec.n_samples
+        assert offset > 0
         if whole:
             monkeypatch.setattr(likelihood, "_bridge_window", lambda inv: (inv.record, 0))
         psd[whole] = likelihood.WhittleLikelihood(inv, BridgeResponse(inv, sc.bridge, opts)).psd

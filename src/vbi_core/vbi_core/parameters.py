@@ -253,7 +253,7 @@ _TABLE: tuple[Parameter, ...] = (
     _p(
         "calibration_fixed",
         "comma-separated parameters held at their configured values: k1, k2, c1, c2, inertia, "
-        "distance_factor, position",
+        "distance_factor, position, bridge_stiffness",
         kind="str",
     ),
     _p(

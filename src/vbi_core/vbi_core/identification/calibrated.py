@@ -41,6 +41,7 @@ from .objectives import Objective, make_objective
 from .options import PAPER_GRID, IdentificationOptions
 from .record import AxleRecord
 from .response import BridgeResponse
+from .stiffness import Stage, refit_bridge_stiffness
 
 __all__ = [
     "CALIBRATABLE",
@@ -53,7 +54,7 @@ __all__ = [
 
 Float = np.float64
 #: Names that ``CalibrationOptions.fixed`` accepts: the fitted factors and ``"position"``.
-CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "position")
+CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "position", "bridge_stiffness")
 #: ``misfit_ratio`` above which the estimate is ``model_mismatch`` (study: good runs ≤ 0.044
 #: noise-free and ≤ 1.32 at SNR 20; EJ ±3 % and entrance errors ≥ 5.1 noise-free).
 MISMATCH_THRESHOLD = 1.5
@@ -78,7 +79,8 @@ class CalibrationOptions:
         Less available road → the configured vehicle, status ``nominal`` [m].
     fixed : tuple of str
         Held at their configured values, from :data:`CALIBRATABLE` (``"position"``: no search of
-        the bridge position).
+        the bridge position; ``"bridge_stiffness"``: no joint (ξ, EJ) estimate when the
+        configured bridge does not explain the data, :mod:`.stiffness`).
     max_offset : float
         Largest position error of the wheels against the bridge searched [m] (an entrance error of
         ±2 m plus ±50 ms at 30 m/s); also the road kept free before the entrance.
@@ -284,40 +286,63 @@ def _identify_calibrated(
     margin = copts.max_offset + model.settling_time * speed + max(copts.approach_length, 1.0)
     end = bridge.span + model.wheelbase + copts.max_offset + 1.0
     located = _trimmed(scaled, -margin, end)
-    delta = 0.0
+    search: AxleRecord | None = None
     if "position" not in copts.fixed and copts.max_offset > 0.0:  # on a shorter approach: faster
         v = np.gradient(located.position)
         steady = float(np.ptp(v)) <= 1e-3 * float(np.mean(v))  # the linear correction needs no approach
         search = (
             _trimmed(located, -(margin - max(copts.approach_length, 1.0) + 10.0), end) if steady else located
         )
-        delta, _ = _locate(search, model, bridge, opts, copts.max_offset, copts.drift_cutoff, copts.scan_step)
-    final = AxleRecord(located.acceleration, located.position + delta, located.sampling_rate, located.t0)
-    inv = ProfileInversion(final, model, bridge.span, None, opts)
-    response = BridgeResponse(inv, bridge, opts)
-    projected = DriftProjectedRError(inv, response, copts.drift_cutoff)
+
+    def stage(b: Bridge) -> Stage:
+        """The wheels located against bridge model ``b``, steps 1-4 and the projected r_error."""
+        d = 0.0
+        if search is not None:
+            d, _ = _locate(search, model, b, opts, copts.max_offset, copts.drift_cutoff, copts.scan_step)
+        final = AxleRecord(located.acceleration, located.position + d, located.sampling_rate, located.t0)
+        inv = ProfileInversion(final, model, b.span, None, opts)
+        response = BridgeResponse(inv, b, opts)
+        return d, inv, response, DriftProjectedRError(inv, response, copts.drift_cutoff)
+
     coarse = opts.grid
     if opts.grid == PAPER_GRID and opts.refine and copts.grid_stride > 1:  # 0.5, 0.6, 0.8 … 6 %
         k = copts.grid_stride
         coarse = tuple(sorted({opts.grid[0], *opts.grid[k - 1 :: k], opts.grid[-1]}))
-    # the final ξ by the configured objective on the calibrated, located record (the paper's
-    # r_error in its drift-projected form; any other, e.g. the whitened likelihood, as it is)
-    objective: Objective = (
-        projected if opts.objective == "r_error" else make_objective(opts.objective, inv, response)
-    )
-    est = _estimate(
-        objective, inv, response, dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
-    )
-    objective = projected  # the misfit check compares the projected bridge mismatch
-    n_b = int(objective.front.size)
-    bridge_rms = (
-        math.sqrt(objective(est.damping_refined) / n_b) if math.isfinite(est.damping_refined) else math.nan
-    )
-    w_b = response.displacement(est.damping_refined)
-    signal = float(np.sqrt(np.mean(w_b[objective.front, 0] ** 2)))
+    final_opts = dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
     cal = _calibration(fit, copts, reason)
-    floor = math.hypot(cal.approach_residual, MODEL_TOLERANCE * signal)
-    ratio = bridge_rms / floor if floor > 0 else math.nan
+
+    def identify(st: Stage) -> tuple[DampingEstimate, float, float, float]:
+        """ξ by the configured objective (the paper's r_error in its drift-projected form; any
+        other, e.g. the whitened likelihood, as it is), and the misfit check of the projected
+        bridge mismatch: (estimate, its rms [m], the floor [m], their ratio)."""
+        _, inv, response, projected = st
+        objective: Objective = (
+            projected if opts.objective == "r_error" else make_objective(opts.objective, inv, response)
+        )
+        est = _estimate(objective, inv, response, final_opts)
+        xi = est.damping_refined
+        rms = math.sqrt(projected(xi) / projected.front.size) if math.isfinite(xi) else math.nan
+        w_b = response.displacement(xi)
+        signal = float(np.sqrt(np.mean(w_b[projected.front, 0] ** 2)))
+        floor = math.hypot(cal.approach_residual, MODEL_TOLERANCE * signal)
+        return est, rms, floor, rms / floor if floor > 0 else math.nan
+
+    current = stage(bridge)
+    est, bridge_rms, floor, ratio = identify(current)
+    notes: list[str] = []
+    stiffness = 1.0
+    if math.isfinite(ratio) and ratio > copts.mismatch_threshold and "bridge_stiffness" not in copts.fixed:
+        refit = refit_bridge_stiffness(stage, bridge, current, est.damping_refined)
+        if refit is not None:
+            again = identify(refit.stage)
+            if again[3] <= copts.mismatch_threshold:  # the stiffness explains the data
+                current, stiffness = refit.stage, refit.factor
+                est, bridge_rms, floor, ratio = again
+                notes.append(
+                    f"bridge EJ × {stiffness:.4f} of the configured model's, identified with ξ "
+                    "(the configured bridge did not explain the data)"
+                )
+    delta = current[0]
     cal = dataclasses.replace(
         cal,
         position_offset=delta,
@@ -325,9 +350,11 @@ def _identify_calibrated(
         time_offset=0.0,
         bridge_residual=bridge_rms,
         misfit_ratio=ratio,
+        bridge_stiffness_factor=stiffness,
     )
     status = est.status
     reasons = [est.reason] if est.reason else []
+    reasons += notes
     if math.isfinite(ratio) and ratio > copts.mismatch_threshold:
         status = "model_mismatch"
         reasons.append(

@@ -49,6 +49,9 @@ class VehicleCalibration:
     misfit_ratio : float
         ``bridge_residual / sqrt(approach_residual² + (1e-3 · bridge signal RMS)²)``: far above 1
         means the models do not explain the bridge section (status ``model_mismatch``).
+    bridge_stiffness_factor : float
+        EJ of the bridge identified with ξ, of the configured model's (1: the configured bridge
+        explained the data, or the joint fit did not, :mod:`.stiffness`) [-].
     status : {"calibrated", "nominal", "off"}
         ``nominal``: the record had too little approach road (the configured vehicle is used,
         the reason says why); ``off``: calibration was not asked for.
@@ -73,6 +76,7 @@ class VehicleCalibration:
     weakest: str = ""
     bridge_residual: float = math.nan
     misfit_ratio: float = math.nan
+    bridge_stiffness_factor: float = 1.0
     status: CalibrationStatus = "off"
     reason: str = ""
     fixed: tuple[str, ...] = field(default=())

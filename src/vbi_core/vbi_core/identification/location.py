@@ -54,6 +54,15 @@ class DriftProjectedRError:
         self.front = base.front
         self.q = drift_basis(inv.record.time[base.front], cutoff)
 
+    def with_response(self, response: BridgeResponse) -> DriftProjectedRError:
+        """The same objective for another response at the same positions, e.g.
+        :meth:`BridgeResponse.with_stiffness`: the drift basis and the mode shapes are reused."""
+        other = object.__new__(DriftProjectedRError)
+        other.__dict__.update(self.__dict__)
+        other.response = response
+        other.base = self.base.for_record(self.inv, response)
+        return other
+
     def residuals(self, xis: NDArray[Float]) -> NDArray[Float]:
         """Projected per-sample mismatch for each damping ratio, (len(xis), n_front) [m]."""
         b = self.base

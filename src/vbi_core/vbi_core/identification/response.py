@@ -40,9 +40,11 @@ class BridgeResponse:
         x = inv.x[self.start :]
         # mode-major layout (n_modes, n): contiguous rows for lfilter and the modal sums
         self.phi = [np.ascontiguousarray(beam.modal_interpolation(x[:, i])[0].T) for i in range(2)]
-        n_all = beam.circular_frequencies.size
+        #: circular frequencies of the modes [rad/s]
+        self.omega = np.asarray(beam.circular_frequencies, dtype=float)
+        n_all = self.omega.size
         self.n_dyn = nd = n_all if options.n_modes == 0 else min(options.n_modes, n_all)
-        om2 = beam.circular_frequencies[nd:, None] ** 2
+        om2 = self.omega[nd:, None] ** 2
         # higher modes by their static response p_j / ω_j² (mode-acceleration method), through the
         # flexibility between the wheels' positions G_ik = Σ_{j>nd} φ_j(x_i) φ_j(x_k) / ω_j², (n', 2, 2)
         self._flex = np.stack(
@@ -75,6 +77,20 @@ class BridgeResponse:
         other._set_forces(contact_force)
         return other
 
+    def with_stiffness(self, factor: float) -> BridgeResponse:
+        """The same beam with every ``EJ`` multiplied by ``factor`` (the mass unchanged): the
+        mass-normalised mode shapes and the modal damping ratios stay, each ``ω_j`` becomes
+        ``√factor ω_j`` and the higher modes' static response ``1/factor`` of itself. Equal to
+        ``BridgeResponse`` of the scaled bridge, without its eigen-solution and mode shapes."""
+        if not factor > 0.0:
+            raise ValueError(f"factor must be > 0 (got {factor!r})")
+        other = object.__new__(BridgeResponse)
+        other.__dict__.update(self.__dict__)
+        other.omega = self.omega * np.sqrt(factor)
+        other._flex = self._flex / factor
+        other.w_static_high = self.w_static_high / factor
+        return other
+
     def window(self, inv: ProfileInversion, offset: int) -> BridgeResponse:
         """The same beam for ``inv``, the inversion of a part of this response's record that starts
         ``offset`` samples later, no later than the sample before the first wheel enters (e.g. a
@@ -95,7 +111,7 @@ class BridgeResponse:
     def modal_histories(self, xis: NDArray[Float]) -> NDArray[Float]:
         """Displacements of the dynamic modes for each damping ratio, (len(xis), n_dyn, n)."""
         nd = self.n_dyn
-        om = np.tile(self.beam.circular_frequencies[:nd], xis.size)
+        om = np.tile(self.omega[:nd], xis.size)
         num, den = self.wilson.sdof_filters(om, np.outer(xis, self._unit_xi[:nd]).ravel())
         q = np.empty((xis.size, nd, self.modal_force.shape[1]))
         for g in range(xis.size):
@@ -115,7 +131,7 @@ class BridgeResponse:
 
     def static_displacement(self) -> NDArray[Float]:
         """Quasi-static ``w_b,i`` (every mode by ``p_j / ω_j²``), (n, 2) [m]."""
-        om = self.beam.circular_frequencies
+        om = self.omega
         f = self._forces
         q = -(f[:, 0] * self.phi[0] + f[:, 1] * self.phi[1]) / om[:, None] ** 2
         out = np.zeros((self.inv.x.shape[0], 2))
