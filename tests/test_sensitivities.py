@@ -1,6 +1,6 @@
 """Inputs the estimate is sensitive to (issue 14), after calibration: odometry lag and a wrong
 bridge entrance are found and corrected, a wrong bridge stiffness is identified with ξ (within the
-factors searched) or flagged, not called ok."""
+factors searched) or flagged, not called ok, centimetre odometry noise is smoothed away."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
-from vbi_core.identification import DampingEstimate, identify_calibrated
+from vbi_core.identification import CalibrationOptions, DampingEstimate, identify_calibrated
 from vbi_core.models.vehicle import HalfCar
 
 SC = Scenario(
@@ -67,19 +67,41 @@ def test_a_bridge_model_forty_percent_too_soft_is_flagged_as_a_model_mismatch() 
     assert "do not explain the data" in est.reason
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 14, open: ±1 cm odometry noise at 100 Hz biases the estimate (2.64 % for 3 %) "
-    "and it says ok",
-)
-def test_centimetre_odometry_noise_is_not_called_ok_when_it_biases_the_estimate() -> None:
-    rec = _record()
-    rng = np.random.default_rng(1)
-    step = round(rec.sampling_rate / 100.0)
-    t100 = rec.time[::step]
-    x100 = np.interp(t100, rec.time, rec.position) + rng.normal(0.0, 0.01, t100.size)
-    x100 = np.maximum.accumulate(x100 + np.arange(t100.size) * 1e-9)
-    n = step * (t100.size - 1)
-    noisy = AxleRecord(rec.acceleration[:n], np.interp(rec.time[:n], t100, x100), rec.sampling_rate, rec.t0)
+def _noisy_odometry(rec: AxleRecord, sigma: float, rate: float, seed: int) -> AxleRecord:
+    """The record with its positions from odometry at ``rate`` with N(0, ``sigma``) noise, made
+    monotone and interpolated linearly onto the Imu stamps (as the assembler did before issue 14)."""
+    rng = np.random.default_rng(seed)
+    step = round(rec.sampling_rate / rate)
+    t_odom = rec.time[::step]
+    x_odom = np.interp(t_odom, rec.time, rec.position) + rng.normal(0.0, sigma, t_odom.size)
+    x_odom = np.maximum.accumulate(x_odom + np.arange(t_odom.size) * 1e-9)
+    n = step * (t_odom.size - 1)
+    return AxleRecord(
+        rec.acceleration[:n], np.interp(rec.time[:n], t_odom, x_odom), rec.sampling_rate, rec.t0
+    )
+
+
+def test_centimetre_odometry_noise_is_smoothed_and_the_estimate_is_right() -> None:
+    # issue 14: interpolated as it came, ±1 cm at 100 Hz gave 2.64 % for 3 % and said ok
+    noisy = _noisy_odometry(_record(), 0.01, 100.0, seed=1)
+    raw = identify_calibrated(
+        noisy, HalfCar(), SC.bridge, calibration=CalibrationOptions(odometry_knot_spacing=0)
+    )
+    assert abs(raw.damping_refined - 0.03) > 0.1 * 0.03  # the failure the smoothing removes
     est = _identify(noisy)
-    assert est.status != "ok" or abs(est.damping_refined - 0.03) <= 0.1 * 0.03
+    assert est.status == "ok"
+    assert est.damping_refined == pytest.approx(0.03, rel=0.01)  # measured: +0.02 %
+
+
+@pytest.mark.parametrize(("rate", "bound"), [(100.0, 0.005), (10.0, 0.03)])
+@pytest.mark.parametrize("sigma", [0.01, 0.02])
+def test_odometry_noise_never_gives_a_wrong_ok(rate: float, bound: float, sigma: float) -> None:
+    """Seeds 1-5: every estimate within ``bound`` (relative) of 3 %, so no ``ok`` is wrong; at
+    100 Hz most are ``ok`` (measured over seeds 1-10: ≤ 0.3 % at 100 Hz, ≤ 2.0 % at 10 Hz; the
+    others ``model_mismatch``)."""
+    results = [_identify(_noisy_odometry(_record(), sigma, rate, seed)) for seed in range(1, 6)]
+    errors = [abs(e.damping_refined / 0.03 - 1.0) for e in results]
+    assert max(errors) <= bound, errors
+    assert {e.status for e in results} <= {"ok", "model_mismatch"}
+    if rate == 100.0:
+        assert sum(e.status == "ok" for e in results) >= 3, [e.status for e in results]

@@ -339,6 +339,13 @@ def stop_before_the_entrance(d: DriveMessages, cfg: PipelineConfig) -> list[Driv
     ]
 
 
+def centimetre_odometry_noise(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """N(0, 1 cm) on every odometry position (100 Hz, still increasing): smoothed by the assembler;
+    interpolated as it came it gave 2.50 % for 3 % (low_confidence)."""
+    rng = np.random.default_rng(3)
+    return [_odom(d, lambda st, x: x.__iadd__(rng.normal(0.0, 0.01, x.size)))]
+
+
 #: case → (the drives to record, text the first estimate's reason must contain); each crossing
 #: must be identified (``ok``, ξ = 3 %), and an intact drive follows
 ODD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], list[DriveMessages]], str]] = {
@@ -348,6 +355,7 @@ ODD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], list[Drive
     "rogue_publisher_before_the_bridge": (rogue_publisher_before_the_bridge, ""),
     "same_clock_twice": (same_clock_twice, ""),
     "stop_before_the_entrance": (stop_before_the_entrance, ""),
+    "centimetre_odometry_noise": (centimetre_odometry_noise, ""),
 }
 
 

@@ -264,6 +264,14 @@ _TABLE: tuple[Parameter, ...] = (
         maximum=1000.0,
     ),
     _p(
+        "odometry_knot_spacing",
+        "knot spacing of the penalised cubic B-spline x(t) fitted to the odometry before use (its "
+        "smoothing chosen by GCV; exact for constant speed and acceleration; 0 = off: linear interpolation)",
+        "s",
+        minimum=0.0,
+        maximum=10.0,
+    ),
+    _p(
         "lowpass",
         "low-pass of the accelerations before identification (0 = off)",
         "Hz",

@@ -201,7 +201,9 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     surface = None
     if args.search:
         rec, veh = (
-            calibrated_inputs(record, sc.vehicle, est.calibration) if calibrate else (record, sc.vehicle)
+            calibrated_inputs(record, sc.vehicle, est.calibration, knot_spacing=cfg.odometry_knot_spacing)
+            if calibrate
+            else (record, sc.vehicle)
         )
         surface = _surface(rec, veh, bridge, args, opts, ic)
     truth = crossing.scenario.bridge.damping_ratio

@@ -8,7 +8,8 @@ estimate of one crossing), :mod:`.surface` (damping × stiffness searches), :mod
 objective), :mod:`.uncertainty` (intervals), :mod:`.fusion` (several crossings, the joint
 likelihood); :mod:`.calibration` (the vehicle
 calibrated on the approach road), :mod:`.location` (the bridge's position, the drift-projected
-objective), :mod:`.calibrated` (the chain of both with the misfit check, issue 11).
+objective), :mod:`.calibrated` (the chain of both with the misfit check, issue 11);
+:mod:`.odometry` (a smooth trajectory from noisy odometry, issue 14).
 """
 
 from __future__ import annotations

@@ -1,6 +1,9 @@
 """Identification with the vehicle calibrated on the approach road, the bridge located on the
 bridge section and the fit checked (issue 11): the default chain of the pipeline and the CLI.
 
+0. The positions smoothed: a penalised cubic B-spline ``x(t)``, its smoothing by GCV
+   (:mod:`~.odometry`, issue 14; centimetre odometry noise otherwise biases the estimate and
+   still passes the misfit check).
 1. :func:`~.calibration.calibrate_vehicle` on the approach road: ``K1, K2, C1, C2, I_s`` and the
    odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads).
 2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
@@ -32,12 +35,14 @@ from ..models.bridge import Bridge
 from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle import HalfCar
 from ..models.vehicle_model import VehicleModel
+from ..parameters import check
 from .calibration import DEFAULT_FIT, ApproachFit, calibrate_vehicle
-from .calibration_result import VehicleCalibration
+from .calibration_result import VehicleCalibration, calibrated_inputs
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
 from .location import BRIDGE_CUTOFF, DriftProjectedRError, ShiftedCrossing
 from .objectives import Objective, make_objective
+from .odometry import ODOMETRY_KNOT_SPACING, smooth_record
 from .options import PAPER_GRID, IdentificationOptions
 from .record import AxleRecord
 from .response import BridgeResponse
@@ -96,6 +101,10 @@ class CalibrationOptions:
     scan_step : float
         Step of the initial scan of the bridge position [m] (the basin of the minimum is about
         ±1 m wide at 10-30 m/s).
+    odometry_knot_spacing : float
+        Knot spacing of the penalised cubic B-spline ``x(t)`` fitted to the record's positions
+        before everything (:mod:`~.odometry`; smoothing by GCV, exact for constant speed and
+        acceleration) [s]; 0: the positions as they are.
     """
 
     calibrate: bool = True
@@ -107,6 +116,7 @@ class CalibrationOptions:
     mismatch_threshold: float = MISMATCH_THRESHOLD
     grid_stride: int = 2
     scan_step: float = 1.5
+    odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
 
     def __post_init__(self) -> None:
         fixed = tuple(self.fixed)
@@ -123,6 +133,7 @@ class CalibrationOptions:
         positive("mismatch_threshold", self.mismatch_threshold)
         positive_int("grid_stride", self.grid_stride, maximum=10)
         positive("scan_step", self.scan_step)
+        check("odometry_knot_spacing", self.odometry_knot_spacing)
 
 
 def _calibration(fit: ApproachFit | None, copts: CalibrationOptions, reason: str) -> VehicleCalibration:
@@ -256,6 +267,7 @@ def _identify_calibrated(
 ) -> DampingEstimate:
     opts = options or IdentificationOptions()
     copts = calibration or CalibrationOptions()
+    record = smooth_record(record, knot_spacing=copts.odometry_knot_spacing)  # noisy odometry
     if opts.lowpass > 0.0:
         acc = lowpass_filter(record.acceleration, record.sampling_rate, opts.lowpass)
         record = AxleRecord(acc, record.position, record.sampling_rate, record.t0)
@@ -373,24 +385,3 @@ def _identify_calibrated(
         enter_time=float(np.interp(0.0, xb, t)),
         exit_time=float(np.interp(bridge.span + model.wheelbase, xb, t)),
     )
-
-
-def calibrated_inputs(
-    record: AxleRecord, vehicle: VehicleModel, calibration: VehicleCalibration
-) -> tuple[AxleRecord, VehicleModel]:
-    """The record in bridge coordinates and the vehicle as an estimate's calibration found them
-    (for further analyses of the same crossing, e.g. the (ξ, EJ) surface)."""
-    cal = calibration
-    x = cal.distance_factor * record.position + cal.position_offset
-    out = AxleRecord(record.acceleration, x, record.sampling_rate, record.t0)
-    if cal.status != "calibrated" or not isinstance(vehicle, HalfCar):
-        return out, vehicle
-    fitted = dataclasses.replace(
-        vehicle,
-        k1=vehicle.k1 * cal.k1_factor,
-        k2=vehicle.k2 * cal.k2_factor,
-        c1=vehicle.c1 * cal.c1_factor,
-        c2=vehicle.c2 * cal.c2_factor,
-        pitch_inertia=vehicle.pitch_inertia * cal.inertia_factor,
-    )
-    return out, fitted

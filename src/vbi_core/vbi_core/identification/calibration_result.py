@@ -3,11 +3,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-__all__ = ["CalibrationStatus", "VehicleCalibration"]
+from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VehicleModel
+from .odometry import ODOMETRY_KNOT_SPACING, smooth_record
+from .record import AxleRecord
+
+__all__ = ["CalibrationStatus", "VehicleCalibration", "calibrated_inputs"]
 
 CalibrationStatus = Literal["calibrated", "nominal", "off"]
 
@@ -89,3 +95,31 @@ class VehicleCalibration:
                 None if isinstance(v, float) and math.isnan(v) else (list(v) if isinstance(v, tuple) else v)
             )
         return out
+
+
+def calibrated_inputs(
+    record: AxleRecord,
+    vehicle: VehicleModel,
+    calibration: VehicleCalibration,
+    *,
+    knot_spacing: float = ODOMETRY_KNOT_SPACING,
+) -> tuple[AxleRecord, VehicleModel]:
+    """The record in bridge coordinates and the vehicle as an estimate's calibration found them
+    (for further analyses of the same crossing, e.g. the (ξ, EJ) surface); the positions
+    smoothed as :func:`~.calibrated.identify_calibrated` did (``knot_spacing`` [s], its
+    ``odometry_knot_spacing``; :func:`~.odometry.smooth_record`)."""
+    cal = calibration
+    record = smooth_record(record, knot_spacing=knot_spacing)
+    x = cal.distance_factor * record.position + cal.position_offset
+    out = AxleRecord(record.acceleration, x, record.sampling_rate, record.t0)
+    if cal.status != "calibrated" or not isinstance(vehicle, HalfCar):
+        return out, vehicle
+    fitted = dataclasses.replace(
+        vehicle,
+        k1=vehicle.k1 * cal.k1_factor,
+        k2=vehicle.k2 * cal.k2_factor,
+        c1=vehicle.c1 * cal.c1_factor,
+        c2=vehicle.c2 * cal.c2_factor,
+        pitch_inertia=vehicle.pitch_inertia * cal.inertia_factor,
+    )
+    return out, fitted

@@ -12,57 +12,22 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import non_negative, positive
 from ..errors import DataError
+from ..identification.odometry import ODOMETRY_KNOT_SPACING, smooth_positions
 from ..identification.record import AxleRecord
 from .checks import odometry_problems, sample_problems, specific_force
+from .crossing import AssembledCrossing
 from .messages import decode_imu_lenient, decode_odometry_lenient
 from .streams import RESTART_NS, Pass, Stream
 
 __all__ = ["AssembledCrossing", "CrossingAssembler"]
 
 TOO_CLOSE = "odometry of this pass starts too close to (or on) the bridge"
-
-
-@dataclass(frozen=True, eq=False)
-class AssembledCrossing:
-    """One pass over the bridge.
-
-    Attributes
-    ----------
-    index : int
-        Running number of the crossing (0, 1, …).
-    record : AxleRecord or None
-        The data, ``None`` when it could not be built.
-    problems : tuple of str
-        Why the crossing must not be identified (empty when complete).
-    start_ns, end_ns : int
-        First and last sample time [ns].
-    samples : int
-        Front-axle samples received in the window.
-    notes : tuple of str
-        What was corrected in the data (e.g. an inverted sensor), for the estimate's reason.
-    approach_note : str
-        Why the approach road was not kept (for the calibration's reason).
-    """
-
-    index: int
-    record: AxleRecord | None
-    problems: tuple[str, ...]
-    start_ns: int
-    end_ns: int
-    samples: int
-    notes: tuple[str, ...] = ()
-    approach_note: str = ""
-
-    @property
-    def complete(self) -> bool:
-        return self.record is not None and not self.problems
 
 
 class CrossingAssembler:
@@ -94,6 +59,10 @@ class CrossingAssembler:
     max_acceleration : float
         Largest plausible axle acceleration (gravity removed) [m/s²]; default 16 g, the range
         of common axle accelerometers. Larger values reject the crossing.
+    odometry_knot_spacing : float
+        The positions at the Imu stamps from the penalised cubic B-spline ``x(t)`` through the
+        window's odometry messages, knots this far apart [s]
+        (:func:`~vbi_core.identification.odometry.smooth_positions`); 0: linear interpolation.
     """
 
     def __init__(
@@ -110,6 +79,7 @@ class CrossingAssembler:
         min_post: float = 0.5,
         imu_timeout: float = 2.0,
         max_acceleration: float = 16.0 * 9.80665,
+        odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING,
     ) -> None:
         self.bridge_start = float(bridge_start)
         self.span = positive("span", span)
@@ -121,10 +91,10 @@ class CrossingAssembler:
         self.min_post = min(non_negative("min_post", min_post), self.post)
         self.imu_timeout = non_negative("imu_timeout", imu_timeout)
         self.max_acceleration = positive("max_acceleration", max_acceleration)
+        self.knot_spacing = non_negative("odometry_knot_spacing", odometry_knot_spacing)
         #: Imu samples discarded because no odometry placed them (bounded buffers).
         self.discarded = 0
-        self._front = Stream()
-        self._rear = Stream()
+        self._front, self._rear = Stream(), Stream()
         # passes: odometry of each pass (x restarts at every pass); the last is the open one
         self._passes: list[Pass] = [Pass()]
         self._odom_last: int | None = None
@@ -371,7 +341,9 @@ class CrossingAssembler:
         ot, ox = odom
         problems += odometry_problems(ot, ox)
         if not problems:
-            pos = np.interp(fs.astype(float), ot.astype(float), ox) - self.bridge_start
+            tf, to = (fs - ot[0]) * 1e-9, (ot - ot[0]) * 1e-9  # noisy odometry: a smooth x(t)
+            smooth = smooth_positions(to, ox, tf, knot_spacing=self.knot_spacing)
+            pos = (np.interp(tf, to, ox) if smooth is None else smooth) - self.bridge_start
             try:
                 record = AxleRecord(
                     acceleration=np.stack(values, axis=1),

@@ -12,6 +12,7 @@ from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification.calibrated import CalibrationOptions
+from ..identification.odometry import ODOMETRY_KNOT_SPACING
 from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.messages import TOPICS, topic_name
@@ -34,6 +35,7 @@ PIPELINE_KEYS = (
     "calibrate",
     "calibration_fixed",
     "calibration_approach",
+    "odometry_knot_spacing",
 )
 
 
@@ -73,6 +75,10 @@ class PipelineConfig:
         distance_factor, position``).
     calibration_approach : float
         Longest approach road the calibration compares [m].
+    odometry_knot_spacing : float
+        Knot spacing of the penalised cubic B-spline ``x(t)`` fitted to the odometry [s]
+        (issue 14: centimetre noise otherwise biases the estimate), by the assembler to the
+        odometry messages and by the identification to a record's positions; 0: off.
     """
 
     scenario: Scenario = field(default_factory=Scenario)
@@ -89,6 +95,7 @@ class PipelineConfig:
     calibrate: bool = True
     calibration_fixed: str = ""
     calibration_approach: float = 40.0
+    odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
 
     def __post_init__(self) -> None:
         check("namespace", self.namespace)
@@ -134,6 +141,7 @@ class PipelineConfig:
             fixed=fixed,
             approach_length=self.calibration_approach,
             min_approach_length=min(30.0, self.calibration_approach),
+            odometry_knot_spacing=self.odometry_knot_spacing,
         )
 
     def assembler(self) -> CrossingAssembler:
@@ -147,6 +155,7 @@ class PipelineConfig:
             pre_roll=self.pre_roll,
             approach=self.record_approach if self.calibrate else 0.0,
             post=self._post(),
+            odometry_knot_spacing=self.odometry_knot_spacing,
         )
 
     def _post(self) -> float:
