@@ -90,18 +90,20 @@ def test_centimetre_odometry_noise_is_smoothed_and_the_estimate_is_right() -> No
     assert abs(raw.damping_refined - 0.03) > 0.1 * 0.03  # the failure the smoothing removes
     est = _identify(noisy)
     assert est.status == "ok"
-    assert est.damping_refined == pytest.approx(0.03, rel=0.01)  # measured: +0.02 %
+    assert est.damping_refined == pytest.approx(0.03, rel=0.002)  # measured: +0.01 %
 
 
-@pytest.mark.parametrize(("rate", "bound"), [(100.0, 0.005), (10.0, 0.03)])
+@pytest.mark.parametrize(("rate", "bound"), [(100.0, 0.005), (10.0, 0.02)])
 @pytest.mark.parametrize("sigma", [0.01, 0.02])
 def test_odometry_noise_never_gives_a_wrong_ok(rate: float, bound: float, sigma: float) -> None:
-    """Seeds 1-5: every estimate within ``bound`` (relative) of 3 %, so no ``ok`` is wrong; at
-    100 Hz most are ``ok`` (measured over seeds 1-10: ≤ 0.3 % at 100 Hz, ≤ 2.0 % at 10 Hz; the
-    others ``model_mismatch``)."""
+    """Seeds 1-5, noise-free accelerations: every estimate within ``bound`` (relative) of 3 %,
+    each ``ok`` within 0.2 %, most ``ok`` at 100 Hz, the others ``model_mismatch`` (measured over
+    seeds 1-10: all within 0.12 % at 100 Hz and 1.2 % at 10 Hz, the ``ok`` ones within 0.03 %;
+    interpolated as it came: ``ok`` at up to 36 % off)."""
     results = [_identify(_noisy_odometry(_record(), sigma, rate, seed)) for seed in range(1, 6)]
     errors = [abs(e.damping_refined / 0.03 - 1.0) for e in results]
     assert max(errors) <= bound, errors
     assert {e.status for e in results} <= {"ok", "model_mismatch"}
+    assert all(err <= 0.002 for err, e in zip(errors, results, strict=True) if e.status == "ok"), errors
     if rate == 100.0:
         assert sum(e.status == "ok" for e in results) >= 3, [e.status for e in results]
