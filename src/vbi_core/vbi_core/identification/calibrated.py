@@ -38,6 +38,7 @@ from ..models.vehicle_model import VehicleModel
 from ..parameters import check
 from .calibration import DEFAULT_FIT, ApproachFit, calibrate_vehicle
 from .calibration_result import VehicleCalibration, calibrated_inputs
+from .calibration_uncertainty import calibration_variance
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
 from .location import BRIDGE_CUTOFF, DriftProjectedRError, ShiftedCrossing
@@ -332,6 +333,12 @@ def _identify_calibrated(
             projected if opts.objective == "r_error" else make_objective(opts.objective, inv, response)
         )
         est = _estimate(objective, inv, response, final_opts)
+        if use_fit and fit is not None and isinstance(model, HalfCar) and math.isfinite(est.std):
+            # the calibration's uncertainty in ξ's interval (:mod:`.calibration_uncertainty`)
+            var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, est.damping_refined)
+            if var > 0.0 and est.std > 0.0:
+                objective.inflation = 1.0 + var / est.std**2  # type: ignore[attr-defined]
+                est = _estimate(objective, inv, response, final_opts)
         xi = est.damping_refined
         rms = math.sqrt(projected(xi) / projected.front.size) if math.isfinite(xi) else math.nan
         w_b = response.displacement(xi)

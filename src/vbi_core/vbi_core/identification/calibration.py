@@ -18,15 +18,15 @@ state adds an affine function of each wheel's time (``1, t_1, t_2``), doubly int
 noise a random walk; ``Q`` spans ``1, t_1, t_2`` and ``cos(π k τ)`` below ``drift_cutoff`` (2 Hz).
 
 Identifiability (``docs/calibration.md``): scaling ``m_s, I_s, K_i, C_i`` together leaves ``w_v``
-unchanged (an exact null direction), so ``m_s`` and the CG come from the weighed axle loads; the six
-others are determined (condition ~100), the weakest direction is the common damping level.
+unchanged, so ``m_s`` and the CG come from the weighed axle loads; the six others are determined
+(condition ~100; weakest: the common damping level; covariance: :mod:`.calibration_uncertainty`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from ..errors import ConfigError, DataError
 from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle import HalfCar
+from .calibration_uncertainty import hac_covariance
 from .projection import cubic_at, drift_basis, first_order, integrate_body
 from .record import AxleRecord
 
@@ -83,17 +84,16 @@ class ApproachFit:
         RMS of the projected approach mismatch at the estimate / with the configured vehicle [m].
     noise_floor : float
         ``residual_rms · sqrt(n / (n − n_par − n_drift))`` [m]: the misfit check's reference.
-    singular_values : ndarray
-        Of the projected Jacobian ``∂r/∂ln(factor)`` per √sample [m], descending.
-    singular_vectors : ndarray
-        Rows: the right singular vectors, same order.
-    condition : float
-        ``s_max / s_min``.
+    singular_values, singular_vectors : ndarray
+        Of the projected Jacobian ``∂r/∂ln(factor)`` per √sample [m], descending; rows: the right
+        singular vectors, same order. ``condition``: ``s_max / s_min``.
     approach_used : float
         Road compared [m].
     status : {"ok", "ill_conditioned", "fallback"}
     reason : str
     nfev : int
+    covariance : ndarray
+        Of the fitted ``ln(factor)`` (order of ``fit``): :mod:`.calibration_uncertainty`.
     """
 
     factors: dict[str, float]
@@ -109,6 +109,7 @@ class ApproachFit:
     status: FitStatus
     reason: str
     nfev: int = 0
+    covariance: NDArray[Float] = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def ok(self) -> bool:
@@ -354,15 +355,10 @@ def calibrate_vehicle(
     _, sv, vt = np.linalg.svd(jac / np.sqrt(n), full_matrices=False)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     fac = prob.factors(res.x)
-    at_bound = [
-        nm for j, nm in enumerate(fit_t) if min(abs(res.x[j] - lower[j]), abs(res.x[j] - upper[j])) < 1e-6
-    ]
-    common = {
-        "residual_rms": rms,
-        "nominal_residual_rms": rms0,
-        "noise_floor": floor,
-        "approach_used": hi - lo,
-    }
+    near = np.minimum(np.abs(res.x - lower), np.abs(res.x - upper)) < 1e-6
+    at_bound = [nm for j, nm in enumerate(fit_t) if near[j]]
+    common = {"residual_rms": rms, "nominal_residual_rms": rms0, "noise_floor": floor}
+    common["approach_used"] = hi - lo
     if at_bound:
         out = _fallback(vehicle, fit_t, f"factor(s) {', '.join(at_bound)} at their bounds", hi - lo)
         return dataclasses.replace(out, **common)  # type: ignore[arg-type]
@@ -396,4 +392,5 @@ def calibrate_vehicle(
         status=status,
         reason=reason,
         nfev=int(res.nfev),
+        covariance=hac_covariance(jac, r),
     )

@@ -140,6 +140,10 @@ class WhittleLikelihood:
             _, pilot, _ = curve_minimum(self.xi_fine, self.nll(self.xi_fine))
             self._bootstrap(pilot)
         self.nll_fine = self.nll(self.xi_fine)
+        #: Factor ≥ 1 by which the interval's threshold (and the curve's dispersion, for fusion)
+        #: is widened for uncertainty outside the noise model (the calibration's,
+        #: :mod:`.calibration_uncertainty`).
+        self.inflation = 1.0
 
     # -- the spectrum of D² d ------------------------------------------------------------------
     def _tapered_fft(self, d: NDArray[Float]) -> NDArray[Complex]:
@@ -196,6 +200,14 @@ class WhittleLikelihood:
     def __call__(self, xi: float) -> float:
         return float(self.nll(np.array([xi]))[0])
 
+    def shifted_minimum(self, delta: NDArray[Float]) -> float:
+        """ξ minimising ℓ on the fine grid when the wheels' profile difference ``d`` of every ξ
+        is shifted by ``delta`` (n_front,) [m] (another vehicle model's ``w_v``; the bridge part
+        of ``d`` is unchanged)."""
+        x = self.spectrum(self.xi_fine) + self._tapered_fft(np.asarray(delta, dtype=float))
+        vals = np.sum(np.abs(x) ** 2 / (self.w2 * self.psd), axis=-1)
+        return curve_minimum(self.xi_fine, vals)[1]
+
     def sandwich_factor(self, xi: float) -> float:
         """κ = realised variance of the score over its independent-bin value, from the bootstrap
         draws (1 without them)."""
@@ -215,7 +227,7 @@ class WhittleLikelihood:
         k, xi_hat, f_min = curve_minimum(xs, vals)
         disp = f_min / self.n_band
         kappa = self.sandwich_factor(xi_hat)
-        thr = 0.5 * CHI2_90 * max(1.0, disp) * kappa
+        thr = 0.5 * CHI2_90 * max(1.0, disp) * kappa * self.inflation
         n = xs.size
         if 3 <= k <= n - 4 and vals[k - 3] - f_min > thr and vals[k + 3] - f_min > thr:
             # an interval within a few fine steps (a sharp minimum, e.g. noise-free data): zoom in
@@ -228,6 +240,8 @@ class WhittleLikelihood:
             lower, upper, closed = level_interval(xs, vals, k, f_min, thr)
         xs, vals = self.xi_fine, self.nll_fine
         f_min = min(f_min, float(vals.min()))
+        if self.inflation != 1.0:
+            disp = max(1.0, disp) * self.inflation
         curve = LikelihoodCurve(xi=xs, nll=vals - f_min, dispersion=disp, kappa=kappa, n_band=self.n_band)
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)

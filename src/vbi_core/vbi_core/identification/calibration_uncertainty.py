@@ -1,0 +1,115 @@
+"""The approach-road calibration's uncertainty, and what it does to ξ.
+
+At SNR 20 the calibrated suspension dampings scatter by about 2 % (C1, C2; issue-11 report), and a
+2 % error of C moves ξ by several per cent: measured on 60 honest SNR-20 crossings of the 25 and
+35 m bridges, the likelihood's 90 % interval alone covered the truth in 77 % and 47 % of them. So
+the interval must carry the calibration's uncertainty too.
+
+1. :func:`hac_covariance`: the covariance of the fitted ``ln(factor)`` from the fit's Jacobian
+   ``J`` and residual ``r`` (both drift-projected, at the optimum). The residual is far from
+   white (double-integrated noise), so the plain ``s² (JᵀJ)⁻¹`` is wrong; the sandwich
+   ``(JᵀJ)⁻¹ (Jᵀ Σ J) (JᵀJ)⁻¹`` takes ``Σ`` stationary with the residual's smoothed periodogram
+   (a heteroskedasticity-and-autocorrelation-consistent estimate, Newey & West 1987, here in the
+   frequency domain: ``Jᵀ Σ J ≈ (1/n) Σ_k Re(F_kᴴ F_k) S_k`` with ``F = DFT(J)``).
+2. :func:`calibration_variance`: the first-order variance of ξ̂, ``gᵀ C g``, with
+   ``g = ∂ξ̂/∂ln(factor)`` by one-sided differences of the whitened likelihood's minimum. Only the
+   suspension's K and C enter (the contact forces, and so the bridge response, do not depend on
+   them: a perturbed vehicle changes only ``w_v``, a shift of the spectrum ``X(ξ)``; cheap). The
+   pitch inertia and the distance factor are determined 5-60× better (report) and are left out.
+
+The likelihood's interval is then widened as if its curve were flatter by
+``F = 1 + σ_cal²/σ_lik²`` (:attr:`~.likelihood.WhittleLikelihood.inflation`), which the fusion of
+crossings inherits (a crossing's curve counts ``1/F`` as much).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..models.vehicle import HalfCar
+from .inversion import ProfileInversion
+
+__all__ = ["SUSPENSION", "calibration_variance", "hac_covariance"]
+
+Float = np.float64
+#: Fitted factors whose uncertainty enters ξ's interval.
+SUSPENSION = ("k1", "k2", "c1", "c2")
+
+
+def hac_covariance(jac: NDArray[Float], residual: NDArray[Float], *, half_width: int = 3) -> NDArray[Float]:
+    """Sandwich covariance of least-squares parameters under stationary correlated residuals.
+
+    Parameters
+    ----------
+    jac : ndarray, shape (n, p)
+        Jacobian of the residual at the optimum.
+    residual : ndarray, shape (n,)
+    half_width : int
+        The periodogram is averaged over ``2 half_width + 1`` neighbouring bins.
+
+    Returns
+    -------
+    ndarray, shape (p, p)
+        NaN when ``JᵀJ`` is singular.
+    """
+    n, p = jac.shape
+    a = jac.T @ jac
+    try:
+        a_inv = np.linalg.inv(a)
+    except np.linalg.LinAlgError:
+        return np.full((p, p), math.nan)
+    fj = np.fft.rfft(jac, axis=0)
+    per = np.abs(np.fft.rfft(residual)) ** 2 / n
+    k = 2 * half_width + 1
+    s = np.convolve(np.pad(per, half_width, mode="reflect"), np.ones(k) / k, mode="valid")
+    w = np.full(per.size, 2.0)
+    w[0] = 1.0
+    if n % 2 == 0:
+        w[-1] = 1.0
+    m = np.real(np.einsum("ka,kb,k->ab", np.conj(fj), fj, w * s)) / n
+    return np.asarray(a_inv @ m @ a_inv, dtype=Float)
+
+
+def calibration_variance(
+    objective: object,
+    inv: ProfileInversion,
+    vehicle: HalfCar,
+    fit: tuple[str, ...],
+    covariance: NDArray[Float],
+    damping: float,
+) -> float:
+    """First-order variance of ξ̂ from the calibrated K and C (module docstring) [-²].
+
+    Parameters
+    ----------
+    objective : WhittleLikelihood
+        The crossing's likelihood with the calibrated ``vehicle`` (others: NaN).
+    inv : ProfileInversion
+        Its steps 1-3.
+    vehicle : HalfCar
+        The calibrated vehicle.
+    fit, covariance
+        The fitted names (order of ``covariance``) and the covariance of their ``ln(factor)``.
+    damping : float
+        ξ̂ of ``objective``.
+    """
+    shifted = getattr(objective, "shifted_minimum", None)
+    idx = [i for i, nm in enumerate(fit) if nm in SUSPENSION]
+    if shifted is None or not idx or covariance.shape != (len(fit), len(fit)):
+        return math.nan
+    c = covariance[np.ix_(idx, idx)]
+    if not np.all(np.isfinite(c)):
+        return math.nan
+    base = inv.profile_difference(inv.w_v_corrected)
+    g = np.empty(len(idx))
+    for j, i in enumerate(idx):
+        name = fit[i]
+        h = max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4)
+        scaled = dataclasses.replace(vehicle, **{name: getattr(vehicle, name) * math.exp(h)})
+        other = ProfileInversion(inv.record, scaled, inv.span, None, inv.options)
+        g[j] = (shifted(other.profile_difference(other.w_v_corrected) - base) - damping) / h
+    return float(g @ c @ g)

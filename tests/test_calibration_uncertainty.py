@@ -1,0 +1,86 @@
+"""The calibration's uncertainty in ξ's interval (issue 12 on the default, calibrated chain)."""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import cache
+
+import numpy as np
+import pytest
+import scipy.signal
+import scipy.stats
+
+from vbi_core import AxleRecord, Bridge, IdentificationOptions, RoadSpec, Scenario, simulate_crossing
+from vbi_core.identification import identify_calibrated
+from vbi_core.identification.calibration_uncertainty import hac_covariance
+from vbi_core.models.vehicle import HalfCar
+
+
+def test_the_sandwich_covariance_matches_the_scatter_of_least_squares_under_correlated_noise() -> None:
+    """AR(1) residuals (φ = 0.95) and broadband sensitivities (as the calibration's, low-passed):
+    the plain s²(JᵀJ)⁻¹ is several times too small; the sandwich from one residual, averaged over
+    draws, matches the Monte-Carlo covariance of the coefficients. (Sensitivities concentrated in
+    a few frequency bins deplete the residual there: the estimate is then up to ~25 % low.)"""
+    rng = np.random.default_rng(7)
+    n, phi = 4096, 0.95
+    sos = scipy.signal.butter(4, 0.05, output="sos")
+    jac = scipy.signal.sosfiltfilt(sos, rng.standard_normal((n, 3)), axis=0)
+    coefs, hac, plain = [], [], []
+    for _ in range(300):
+        e = scipy.signal.lfilter([1.0], [1.0, -phi], rng.standard_normal(n))
+        beta, *_ = np.linalg.lstsq(jac, e, rcond=None)
+        r = e - jac @ beta
+        coefs.append(beta)
+        hac.append(hac_covariance(jac, r))
+        plain.append(np.var(r) * np.linalg.inv(jac.T @ jac))
+    empirical = np.cov(np.array(coefs).T)
+    np.testing.assert_allclose(np.diag(np.mean(hac, axis=0)), np.diag(empirical), rtol=0.25)
+    assert np.all(np.diag(np.mean(plain, axis=0)) < np.diag(empirical) / 4)
+
+
+@cache
+def _crossing(speed: float) -> tuple[AxleRecord, np.ndarray]:
+    sc = Scenario(
+        bridge=Bridge.preset("35m", damping_ratio=0.03),
+        road=RoadSpec(road_class="A", seed=1),
+        speed=speed,
+        approach=50.0,
+        run_out=4.0,
+    )
+    fine = sc.replace(
+        bridge=dataclasses.replace(sc.bridge, n_elements=2 * sc.bridge.n_elements), sampling_rate=2 * 8192.0
+    )
+    cr = simulate_crossing(fine)
+    rec, _ = AxleRecord.from_crossing(cr, approach=45.0, run_out=3.5, decimate=2)
+    return rec, np.std(cr.acceleration[cr.window][::2], axis=0) / 20.0
+
+
+def test_the_calibrated_interval_covers_the_truth_at_snr_20() -> None:
+    """35 m, SNR 20, honest data: without the calibration's uncertainty the likelihood's interval
+    covered 3 % in 14 of 30 such runs (measured); with it, about 90 %."""
+    covered = n = 0
+    for speed in (15.0, 25.0):
+        rec, sigma = _crossing(speed)
+        for seed in range(6):
+            acc = (
+                rec.acceleration
+                + np.random.default_rng(500 + seed).standard_normal(rec.acceleration.shape) * sigma
+            )
+            est = identify_calibrated(
+                dataclasses.replace(rec, acceleration=acc),
+                HalfCar(),
+                Bridge.preset("35m", damping_ratio=0.03),
+                options=IdentificationOptions(lowpass=100.0),
+            )
+            covered += est.interval[0] <= 0.03 <= est.interval[1]
+            n += 1
+    # a 99.9 % binomial band around 90 % of 12 runs: 7 or more; 47 % coverage gives ≤ 7 in 69 %
+    assert covered >= scipy.stats.binom.ppf(0.001, n, 0.9), covered
+
+
+def test_noise_free_crossings_keep_a_narrow_ok_interval() -> None:
+    rec, _ = _crossing(25.0)
+    est = identify_calibrated(rec, HalfCar(), Bridge.preset("35m", damping_ratio=0.03))
+    assert est.status == "ok"
+    assert est.damping_refined == pytest.approx(0.03, rel=1e-3)
+    assert est.interval[1] - est.interval[0] < 0.01 * 0.03
