@@ -269,6 +269,7 @@ _TABLE: tuple[Parameter, ...] = (
         "Hz",
         minimum=0.0,
         maximum=4000.0,
+        runtime=True,
     ),
     _p(
         "objective",
@@ -283,8 +284,23 @@ _TABLE: tuple[Parameter, ...] = (
         exclusive_minimum=True,
         runtime=True,
     ),
+    _p(
+        "mismatch_threshold",
+        "misfit_ratio (bridge mismatch over the approach-road floor) above which the estimate is "
+        "model_mismatch",
+        minimum=0.0,
+        maximum=1000.0,
+        exclusive_minimum=True,
+        runtime=True,
+    ),
     _p("crossings", "crossings the simulator drives", kind="int", minimum=1, maximum=100000),
-    _p("real_time_factor", "simulator pace: 1 real time, 0 as fast as possible", minimum=0.0, maximum=1000.0),
+    _p(
+        "real_time_factor",
+        "simulator pace: 1 real time, 0 as fast as possible",
+        minimum=0.0,
+        maximum=1000.0,
+        runtime=True,
+    ),
     _p("storage", "bag storage plugin", kind="str", choices=("mcap", "sqlite3")),
     _p("seed_step", "road/noise seed increment per crossing", kind="int", minimum=0, maximum=1000000),
 )

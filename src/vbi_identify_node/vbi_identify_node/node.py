@@ -17,8 +17,9 @@ and published latched:
 An incomplete crossing (gaps, axles out of line, no odometry) is published as
 ``STATUS_REJECTED`` with the reason; the node keeps running. Services (std_srvs/Trigger):
 ``~/reset`` drops the buffers and the fused estimate, ``~/flush`` closes the open crossing and
-identifies it now. A 1 Hz status goes to ``/diagnostics``. ``lowpass`` may be changed at run time;
-every other pipeline parameter is read-only.
+identifies it now. A 1 Hz status goes to ``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the
+quality thresholds ``ok_width``, ``mismatch_threshold``) may be changed at run time: the next
+crossing and the fused estimate use them; every other pipeline parameter is read-only.
 """
 
 from __future__ import annotations
@@ -55,6 +56,8 @@ from .messages import bridge_id, bridge_message, profile_paths, to_message
 
 #: Seconds without any message after which an open crossing is closed (as incomplete if it is).
 IDLE_CLOSE_S = 3.0
+#: Parameters applied at run time (``ros2 param set``): the next identification uses them.
+RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
 _MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
 
 
@@ -69,7 +72,7 @@ class IdentifyNode(Node):
             True,
             ParameterDescriptor(description="publish the estimated road profiles under both wheels"),
         )
-        self.cfg = cfg = declare_pipeline_parameters(self, runtime=("lowpass",), apply=self._apply)
+        self.cfg = cfg = declare_pipeline_parameters(self, runtime=RUNTIME, apply=self._apply)
         self.bridge = bridge_id(cfg)
         self.assembler = cfg.assembler()
         self._lock = threading.Lock()
@@ -112,9 +115,11 @@ class IdentifyNode(Node):
         )
 
     def _apply(self, cfg: PipelineConfig) -> None:
-        """A run-time change (``lowpass``): the next identification uses it."""
+        """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
+        for ``ok_width``) uses it."""
         self.cfg = cfg
-        self.get_logger().info(f"lowpass now {cfg.lowpass:g} Hz")
+        now = ", ".join(f"{name} = {getattr(cfg, name):g}" for name in RUNTIME)
+        self.get_logger().info(f"now {now}")
 
     def _on_front(self, data: bytes) -> None:
         with self._lock:
@@ -142,6 +147,8 @@ class IdentifyNode(Node):
             "samples_missing": self.missing_samples,
             "samples_without_odometry": self.assembler.discarded,
             "lowpass_hz": self.cfg.lowpass,
+            "ok_width": self.cfg.ok_width,
+            "mismatch_threshold": self.cfg.mismatch_threshold,
         }
         if self.last is None:
             return OK, "waiting for the first crossing", values

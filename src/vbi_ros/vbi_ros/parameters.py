@@ -9,11 +9,13 @@ apart from no value. The others are then set to their effective value (from the 
 built-in default; a preset's values are the preset's), so ``ros2 param get`` shows the
 configuration the node runs.
 
-Parameters a node applies at run time (``runtime=``: the identifier's ``lowpass``, the
-simulator's ``real_time_factor``) are validated against the whole configuration and take
-effect; every other one is ``read_only`` (set at start-up only), so ``ros2 param set`` is refused
-with rclpy's reason. ``namespace`` always shows the node's namespace (``__ns``, a launch file's
-``namespace=``; ``/vbi`` by default), the one its relative topic names resolve in.
+Parameters a node applies at run time (``runtime=``: the identifier's ``lowpass``, ``ok_width``
+and ``mismatch_threshold``, the simulator's ``real_time_factor``; each marked ``runtime`` in the
+core's table) are range-checked by their descriptors, validated against the whole configuration
+(refused with the reason) and take effect; every other one is ``read_only`` (set at start-up
+only), so ``ros2 param set`` is refused with rclpy's reason. ``namespace`` always shows the
+node's namespace (``__ns``, a launch file's ``namespace=``; ``/vbi`` by default), the one its
+relative topic names resolve in.
 """
 
 from __future__ import annotations
@@ -107,6 +109,9 @@ def declare_pipeline_parameters(
     value of the wrong type or out of range) for a configuration the node cannot run.
     """
     specs = {s.name: s for s in parameter_specs()}
+    startup_only = sorted(n for n in runtime if n not in specs or not specs[n].runtime)
+    if startup_only:
+        raise ValueError(f"not run-time parameters in vbi_core.parameters: {', '.join(startup_only)}")
     path = str(
         node.declare_parameter(CONFIG_FILE, "", descriptor(specs.pop(CONFIG_FILE), read_only=True)).value
     )

@@ -11,7 +11,7 @@ from typing import Any
 from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
-from ..identification.calibrated import CalibrationOptions
+from ..identification.calibrated import MISMATCH_THRESHOLD, CalibrationOptions
 from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.messages import TOPICS, topic_name
@@ -26,6 +26,7 @@ PIPELINE_KEYS = (
     "lowpass",
     "objective",
     "ok_width",
+    "mismatch_threshold",
     "crossings",
     "real_time_factor",
     "storage",
@@ -54,6 +55,8 @@ class PipelineConfig:
         Step-6 objective (:data:`~vbi_core.identification.objectives.OBJECTIVES`).
     ok_width : float
         Largest relative width of the 90 % interval of an ``ok`` estimate [-].
+    mismatch_threshold : float
+        ``misfit_ratio`` above which the calibrated estimate is ``model_mismatch`` [-].
     crossings : int
         Crossings the simulator drives.
     real_time_factor : float
@@ -81,6 +84,7 @@ class PipelineConfig:
     lowpass: float = 100.0
     objective: str = DEFAULT_OBJECTIVE
     ok_width: float = 0.25
+    mismatch_threshold: float = MISMATCH_THRESHOLD
     crossings: int = 1
     real_time_factor: float = 1.0
     storage: str = "mcap"
@@ -134,6 +138,7 @@ class PipelineConfig:
             fixed=fixed,
             approach_length=self.calibration_approach,
             min_approach_length=min(30.0, self.calibration_approach),
+            mismatch_threshold=self.mismatch_threshold,
         )
 
     def assembler(self) -> CrossingAssembler:

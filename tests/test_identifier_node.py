@@ -1,0 +1,86 @@
+"""The identifier node in-process, without a graph (issue 13): run-time quality thresholds, the
+cached fused estimate, ``~/flush`` of a crossing without its run-out."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+
+from vbi_core.io.assembler import AssembledCrossing
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import rejected
+
+rclpy = pytest.importorskip("rclpy")
+
+
+@pytest.fixture
+def ident(context: Any) -> Iterator[Any]:
+    from vbi_identify_node.node import IdentifyNode
+
+    node = IdentifyNode(context=context)
+    yield node
+    node.destroy_node()
+
+
+def _set(node: Any, name: str, value: Any) -> Any:
+    from rclpy.parameter import Parameter
+
+    (result,) = node.set_parameters([Parameter(name, value=value)])
+    return result
+
+
+def test_quality_thresholds_change_at_run_time_and_the_next_crossing_uses_them(
+    ident: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import vbi_identify_node.node as ident_module
+
+    seen: list[PipelineConfig] = []
+
+    def fake_identify(crossing: AssembledCrossing, cfg: PipelineConfig) -> Any:
+        seen.append(cfg)
+        return rejected("fake", crossing)
+
+    monkeypatch.setattr(ident_module, "identify_crossing", fake_identify)
+    for name, value in (("ok_width", 0.5), ("mismatch_threshold", 3.0), ("lowpass", 80.0)):
+        result = _set(ident, name, value)
+        assert result.successful, result.reason
+        assert ident.get_parameter(name).value == value
+    ident._submit([AssembledCrossing(0, None, ("cut short",), 0, 0, 0)], 0.0)
+    ident.wait_idle()
+    (cfg,) = seen
+    assert cfg.identification_options().ok_width == 0.5
+    assert cfg.calibration_options().mismatch_threshold == 3.0
+    assert cfg.identification_options().lowpass == 80.0
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "why"),
+    [
+        ("ok_width", 0.0, "ok_width must be in (0, 10]"),  # the table's exclusive minimum
+        ("ok_width", 20.0, "out of range"),  # the descriptor's range
+        ("mismatch_threshold", -1.0, "out of range"),
+        ("speed", 10.0, "read-only"),  # start-up only
+        ("calibrate", False, "read-only"),
+    ],
+)
+def test_a_refused_run_time_change_says_why_and_changes_nothing(
+    ident: Any, name: str, value: Any, why: str
+) -> None:
+    before = ident.cfg
+    result = _set(ident, name, value)
+    assert not result.successful
+    assert why in result.reason
+    assert ident.cfg is before
+
+
+def test_a_node_may_apply_at_run_time_only_what_the_table_marks_run_time(context: Any) -> None:
+    from vbi_ros.parameters import declare_pipeline_parameters
+
+    node = rclpy.create_node("runtime_check", context=context)
+    try:
+        with pytest.raises(ValueError, match="speed"):
+            declare_pipeline_parameters(node, runtime=("speed",))
+    finally:
+        node.destroy_node()
