@@ -84,3 +84,42 @@ def test_a_node_may_apply_at_run_time_only_what_the_table_marks_run_time(context
             declare_pipeline_parameters(node, runtime=("speed",))
     finally:
         node.destroy_node()
+
+
+def test_the_fused_estimate_is_fused_once_per_crossing_not_on_each_heartbeat_and_reset_clears_it(
+    ident: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import vbi_core.identification.fusion as fusion_module
+    import vbi_identify_node.messages as messages_module
+    import vbi_identify_node.node as ident_module
+
+    calls = []
+    real = fusion_module.fuse_estimates
+
+    def counting(*args: Any, **kwargs: Any) -> Any:
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    for module in (fusion_module, ident_module, messages_module):  # wherever a node might call it
+        monkeypatch.setattr(module, "fuse_estimates", counting, raising=False)
+    for i in range(2):
+        crossing = AssembledCrossing(i, None, ("cut short",), 0, 0, 0)
+        ident._publish(rejected("cut short", crossing), crossing, 0.0)
+    assert len(ident.fusion) == 2
+    assert ident.fusion.current().n_rejected == 2
+    fused = len(calls)
+    assert fused == 2
+    for _ in range(5):
+        *_, values = ident._status()  # the 1 Hz heartbeat
+        assert values["fused_n_used"] == 0
+    assert len(calls) == fused
+    assert _set(ident, "ok_width", 0.4).successful
+    assert ident.fusion.options.ok_width == 0.4  # the fused estimate's ok follows the threshold
+    ident._on_reset(None, _trigger_response())
+    assert len(ident.fusion) == 0
+
+
+def _trigger_response() -> Any:
+    from std_srvs.srv import Trigger
+
+    return Trigger.Response()

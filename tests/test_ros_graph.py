@@ -331,7 +331,7 @@ def test_identifier_services_flush_and_reset_and_a_1_hz_status_on_diagnostics(
         assert fut.result().success
         assert spin_until(ex, lambda: got["/vbi/bridge_estimate"][-1].n_rejected == 0, timeout=10)
         assert math.isnan(got["/vbi/bridge_estimate"][-1].damping)
-        assert ident.fused == []
+        assert len(ident.fusion) == 0
         fut = flush.call_async(Trigger.Request())
         assert spin_until(ex, fut.done, timeout=20)
         assert not fut.result().success

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 
 from vbi_core.identification import DampingEstimate as Estimate
-from vbi_core.identification.fusion import fuse_estimates
+from vbi_core.identification.combine import CombinedEstimate
 from vbi_core.identification.profiles import estimated_profiles
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.pipeline.config import PipelineConfig
@@ -114,10 +113,9 @@ def profile_paths(
     return out[0], out[1]
 
 
-def bridge_message(estimates: Sequence[Estimate], bridge: str, stamp: Time) -> BridgeEstimate:
-    """The running joint estimate of ``estimates``: their likelihoods fused, outliers left out
-    (:func:`vbi_core.identification.fusion.fuse_estimates`)."""
-    comb = fuse_estimates(list(estimates))
+def bridge_message(comb: CombinedEstimate, bridge: str, stamp: Time) -> BridgeEstimate:
+    """The running joint estimate of the crossings: their likelihoods fused, outliers left out
+    (:class:`vbi_core.identification.fusion.Fusion`)."""
     msg = BridgeEstimate()
     msg.header.stamp = stamp
     msg.header.frame_id = BRIDGE_FRAME

@@ -10,7 +10,8 @@ and published latched:
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
 - ``bridge_estimate`` (vbi_interfaces/BridgeEstimate): the running fused estimate of the bridge
-  over the crossings since start or ``~/reset`` (their likelihoods fused: ``fuse_estimates``);
+  over the crossings since start or ``~/reset`` (their likelihoods fused by one
+  :class:`~vbi_core.identification.fusion.Fusion`, once per crossing);
 - ``road_profile/front``, ``road_profile/rear`` (nav_msgs/Path, frame ``bridge``: x the road
   position [m], z the estimated road elevation [m]) at the identified damping (paper Figs. 7–8).
 
@@ -24,6 +25,7 @@ crossing and the fused estimate use them; every other pipeline parameter is read
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import threading
 import time
@@ -40,7 +42,7 @@ from std_srvs.srv import Trigger
 
 from vbi_core import VbiError
 from vbi_core.identification import DampingEstimate as Estimate
-from vbi_core.identification.fusion import fuse_estimates
+from vbi_core.identification.fusion import Fusion, FusionOptions
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.config import PipelineConfig
@@ -88,7 +90,9 @@ class IdentifyNode(Node):
         self._idle_closed = True
         self._generation = 0
         self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
-        self.fused: list[Estimate] = []
+        #: The fused bridge estimate: fused when a crossing is added, cleared by ``~/reset``.
+        self.fusion = Fusion(options=FusionOptions(ok_width=cfg.ok_width))
+        self._fusion_lock = threading.Lock()
         self.latencies: list[float] = []
         self.last: tuple[int, str, str] | None = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
@@ -118,6 +122,8 @@ class IdentifyNode(Node):
         """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
         for ``ok_width``) uses it."""
         self.cfg = cfg
+        with self._fusion_lock:
+            self.fusion.set_options(dataclasses.replace(self.fusion.options, ok_width=cfg.ok_width))
         now = ", ".join(f"{name} = {getattr(cfg, name):g}" for name in RUNTIME)
         self.get_logger().info(f"now {now}")
 
@@ -155,7 +161,8 @@ class IdentifyNode(Node):
         index, status, reason = self.last
         values.update({"last_crossing": index, "last_status": status, "last_reason": reason})
         values["last_latency_s"] = f"{self.latencies[-1]:.3f}" if self.latencies else ""
-        n = fuse_estimates(self.fused) if self.fused else None
+        with self._fusion_lock:
+            n = self.fusion.current() if len(self.fusion) else None
         if n is not None:
             values.update({"fused_damping": f"{n.damping:.6f}", "fused_n_used": n.n_used})
         level = {"ok": OK, "low_confidence": WARN}.get(status, ERROR)
@@ -237,9 +244,10 @@ class IdentifyNode(Node):
         self.missing_samples += sum(int(m) for m in _MISSING.findall(est.reason))
         index = crossing.index if crossing else -1
         self.last = (index, est.status, est.reason)
-        if generation == self._generation:
-            self.fused.append(est)
-            self._publish_fused(msg.header.stamp)
+        with self._fusion_lock:
+            if generation == self._generation:
+                self.fusion.add(est)
+                self._publish_fused(msg.header.stamp)
         self.heartbeat.publish()
         self.get_logger().info(
             f"crossing {index if crossing else '-'}: {est.status}, xi = "
@@ -247,19 +255,21 @@ class IdentifyNode(Node):
         )
 
     def _publish_fused(self, stamp: Time) -> None:
-        self.pub_bridge.publish(bridge_message(self.fused, self.bridge, stamp))
+        """Publish the fused estimate (the cached one; with the fusion lock held)."""
+        self.pub_bridge.publish(bridge_message(self.fusion.current(), self.bridge, stamp))
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """``~/reset``: drop the buffered streams, any open crossing and the fused estimate."""
         with self._lock:
             self._front, self._rear, self._odom = [], [], []
-        self._generation += 1
+        with self._fusion_lock:
+            self._generation += 1
+            dropped = len(self.fusion)
+            self.fusion.reset()
+            self._publish_fused(Time())
         self.assembler = self.cfg.assembler()
         self._idle_closed = True
-        dropped = len(self.fused)
-        self.fused = []
         self.last = None
-        self._publish_fused(Time())
         response.success = True
         response.message = f"buffers dropped, fused estimate of {dropped} crossing(s) cleared"
         self.get_logger().info(f"reset: {response.message}")

@@ -209,6 +209,11 @@ class Fusion:
         self._current = None
         return self.current()
 
+    def set_options(self, options: FusionOptions) -> None:
+        """Fuse with ``options`` from now on (e.g. a new ``ok_width``), the same crossings."""
+        if options != self.options:
+            self.options, self._current = options, None
+
     def reset(self) -> None:
         """Forget every crossing (e.g. after the bridge or the configuration changed)."""
         self._estimates.clear()
