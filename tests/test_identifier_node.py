@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Any
 
+import numpy as np
 import pytest
 
 from vbi_core.io.assembler import AssembledCrossing
@@ -123,3 +124,53 @@ def _trigger_response() -> Any:
     from std_srvs.srv import Trigger
 
     return Trigger.Response()
+
+
+def _feed(node: Any, drive: Any, start: int, stop: int) -> None:
+    """Samples ``start:stop`` of ``drive`` (and their odometry) into the node's subscriptions."""
+    for i in range(start, stop):
+        node._on_front(drive.front[i])
+        node._on_rear(drive.rear[i])
+    for j in np.flatnonzero((drive.odom_index >= start) & (drive.odom_index < stop)):
+        node._on_odom(drive.odom[j])
+
+
+def test_flush_identifies_a_crossing_without_its_run_out_and_says_what_is_missing_before(
+    context: Any, cfg: PipelineConfig, drive: Any
+) -> None:
+    """Streams stopping with the rear axle on the bridge: ``~/flush`` answers what is missing and
+    the crossing stays open; once the rear axle has left (0.4 m, before the run-out that would
+    close it), ``~/flush`` identifies it."""
+    from rclpy.parameter import Parameter
+    from std_srvs.srv import Trigger
+
+    from vbi_core.io.messages import decode_odometry_lenient
+    from vbi_identify_node.node import IdentifyNode
+
+    settings = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0, "publish_profiles": False}
+    overrides = [Parameter(k, value=v) for k, v in settings.items()]
+    node = IdentifyNode(context=context, parameter_overrides=overrides)
+    _, x, _, _ = decode_odometry_lenient(drive.odom)
+    rear = x - cfg.bridge_start - cfg.scenario.vehicle.wheelbase  # rear axle along the bridge [m]
+    on_bridge = int(drive.odom_index[np.argmax(rear >= 12.5)])
+    left = int(drive.odom_index[np.argmax(rear >= cfg.scenario.bridge.span + 0.4)])
+    try:
+        _feed(node, drive, 0, on_bridge + 1)
+        answer = node._on_flush(Trigger.Request(), Trigger.Response())
+        assert not answer.success
+        assert "rear axle at 12.5 m, bridge ends at 25 m" in answer.message
+        _feed(node, drive, on_bridge + 1, left + 1)
+        node._process()
+        assert not node.estimates  # open: no run-out yet
+        assert not node._jobs
+        answer = node._on_flush(Trigger.Request(), Trigger.Response())
+        assert answer.success, answer.message
+        assert answer.message == "identifying crossing(s) 0"
+        node.wait_idle()
+        ((crossing, est),) = node.estimates
+        assert est.status == "ok", est.reason
+        assert crossing.record is not None
+        assert crossing.record.position[-1] - cfg.scenario.vehicle.wheelbase >= cfg.scenario.bridge.span
+        assert abs(est.damping_refined - cfg.scenario.bridge.damping_ratio) < 1e-3
+    finally:
+        node.destroy_node()

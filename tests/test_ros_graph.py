@@ -269,8 +269,8 @@ def test_identifier_services_flush_and_reset_and_a_1_hz_status_on_diagnostics(
     context: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A crossing whose streams stop just after the rear axle left the bridge, before the run-out
-    that closes it, stays open; ``~/flush`` closes it now (the core's assembler rejects a pass
-    without its run-out, saying so), ``~/reset`` clears the fused estimate. The identifier reports
+    that closes it, stays open; ``~/flush`` closes and identifies it now (the rear axle has left:
+    the data suffice), ``~/reset`` clears the fused estimate. The identifier reports
     on /diagnostics once a second."""
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.experimental import EventsExecutor
@@ -323,13 +323,12 @@ def test_identifier_services_flush_and_reset_and_a_1_hz_status_on_diagnostics(
         assert fut.result().message == "identifying crossing(s) 0"
         assert spin_until(ex, lambda: bool(ident.estimates) and bool(got["/vbi/bridge_estimate"]), timeout=60)
         (_, est), *_ = ident.estimates
-        assert est.status == "rejected"
-        assert "the pass ended before the rear axle left the bridge" in est.reason
-        assert got["/vbi/bridge_estimate"][-1].n_rejected == 1
+        assert est.status != "rejected", est.reason  # the rear axle had left: enough to identify
+        assert got["/vbi/bridge_estimate"][-1].n_used == 1
         fut = reset.call_async(Trigger.Request())
         assert spin_until(ex, fut.done, timeout=20)
         assert fut.result().success
-        assert spin_until(ex, lambda: got["/vbi/bridge_estimate"][-1].n_rejected == 0, timeout=10)
+        assert spin_until(ex, lambda: got["/vbi/bridge_estimate"][-1].n_used == 0, timeout=10)
         assert math.isnan(got["/vbi/bridge_estimate"][-1].damping)
         assert len(ident.fusion) == 0
         fut = flush.call_async(Trigger.Request())
@@ -347,7 +346,7 @@ def test_identifier_services_flush_and_reset_and_a_1_hz_status_on_diagnostics(
     assert values["received_front"] == str(cut)
     crossing_status = [s for s in mine if any(kv.key == "last_crossing" for kv in s.values)]
     assert crossing_status
-    assert crossing_status[0].message.startswith("crossing 0: rejected")
+    assert crossing_status[0].message.startswith(f"crossing 0: {est.status}")
     assert crossing_status[0].hardware_id == "/vbi"
 
 

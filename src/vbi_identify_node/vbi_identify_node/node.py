@@ -18,9 +18,10 @@ and published latched:
 An incomplete crossing (gaps, axles out of line, no odometry) is published as
 ``STATUS_REJECTED`` with the reason; the node keeps running. Services (std_srvs/Trigger):
 ``~/reset`` drops the buffers and the fused estimate, ``~/flush`` closes the open crossing and
-identifies it now. A 1 Hz status goes to ``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the
-quality thresholds ``ok_width``, ``mismatch_threshold``) may be changed at run time: the next
-crossing and the fused estimate use them; every other pipeline parameter is read-only.
+identifies it now if the rear axle has left the bridge (else it answers what is missing). A
+1 Hz status goes to ``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the quality thresholds
+``ok_width``, ``mismatch_threshold``) may be changed at run time: the next crossing and the
+fused estimate use them; every other pipeline parameter is read-only.
 """
 
 from __future__ import annotations
@@ -276,17 +277,21 @@ class IdentifyNode(Node):
         return response
 
     def _on_flush(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        """``~/flush``: take what has arrived, close the open crossing and identify it now."""
+        """``~/flush``: take what has arrived, close the open crossing and identify it now when
+        its data suffice (the rear axle has left the bridge; its run-out may be missing);
+        otherwise answer what is missing and keep it open."""
         self._process()
-        crossings = self.assembler.finish()
-        self._idle_closed = True
+        crossings, missing = self.assembler.flush()
+        self._idle_closed = self._idle_closed or not missing
         self._submit(crossings, time.monotonic())
-        response.success = bool(crossings)
-        response.message = (
-            f"identifying crossing(s) {', '.join(str(c.index) for c in crossings)}"
-            if crossings
-            else "no open crossing"
-        )
+        identifying = f"identifying crossing(s) {', '.join(str(c.index) for c in crossings)}"
+        response.success = bool(crossings) and not missing
+        if missing:
+            response.message = f"the open crossing lacks data ({missing}), kept open" + (
+                f"; {identifying}" if crossings else ""
+            )
+        else:
+            response.message = identifying if crossings else "no open crossing"
         return response
 
     def flush(self) -> None:

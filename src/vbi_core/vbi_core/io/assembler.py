@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from .._validate import non_negative, positive
 from ..errors import DataError
 from ..identification.record import AxleRecord
-from .checks import odometry_problems, sample_problems, specific_force
+from .checks import acceleration_problems, odometry_problems, sample_problems, unfinished
 from .messages import decode_imu_lenient, decode_odometry_lenient
 from .streams import RESTART_NS, Pass, Stream
 
@@ -202,6 +202,23 @@ class CrossingAssembler:
         out, self.pending = self.pending, []
         return out
 
+    def flush(self) -> tuple[list[AssembledCrossing], str]:
+        """Close the open crossing now (the identifier's ``~/flush``) if its data suffice: the
+        rear axle has left the bridge, even before ``post``. Returns the crossings and, when the
+        open pass is on the bridge and does not suffice, what is missing (it then stays open)."""
+        out = self.poll()
+        p = self._passes[-1]
+        t, x = p.arrays()
+        exit_x = self.bridge_start + self.span + self.wheelbase
+        if not p.done and t.size and self.bridge_start <= float(x.max()) < exit_x:
+            rear = float(x.max()) - exit_x + self.span
+            return out, f"rear axle at {rear:.1f} m, bridge ends at {self.span:g} m"
+        min_post, self.min_post = self.min_post, 0.0
+        try:
+            return out + self.finish(), ""
+        finally:
+            self.min_post = min_post
+
     def _cut(self, final: bool = False) -> None:
         enter_x = self.bridge_start
         close_x = self.bridge_start + self.span + self.wheelbase + self.post
@@ -220,7 +237,7 @@ class CrossingAssembler:
             if not reached:
                 if p.closed or (final and p is self._passes[-1]):
                     if not p.done and t.size and x.max() >= enter_x:
-                        self._problem(t, self._unfinished(x))
+                        self._problem(t, unfinished(x))
                     self._passes.pop(0)
                     if not self._passes:
                         self._passes.append(Pass(epoch=p.epoch))
@@ -235,7 +252,7 @@ class CrossingAssembler:
             below = np.flatnonzero(x[:k] < enter_x)
             if not below.size:
                 self._problem(
-                    t, self._unfinished(x, "odometry of this pass starts too close to (or on) the bridge")
+                    t, unfinished(x, "odometry of this pass starts too close to (or on) the bridge")
                 )
                 p.done = True
                 continue
@@ -282,15 +299,6 @@ class CrossingAssembler:
             return bool(t[-1] < t_close + self.imu_timeout * 1e9)
         later = sum(float(np.ptp(q.arrays()[0])) for q in self._passes[1:] if q.arrays()[0].size)
         return later < self.imu_timeout * 1e9
-
-    def _unfinished(self, x: NDArray[np.float64], reason: str = "") -> str:
-        dx = np.diff(x)
-        if dx.size >= 2 and np.median(dx) < 0:
-            return (
-                f"odometry x decreases (from {x[0]:.4g} to {x[-1]:.4g} m): a drive in the opposite "
-                "direction? x must increase towards the bridge"
-            )
-        return reason or "the pass ended before the rear axle left the bridge"
 
     def _trim(self, p: Pass, t: NDArray[np.int64], x: NDArray[np.float64]) -> None:
         """Bounded memory on the open pass: far before the bridge, and once its crossing is
@@ -353,20 +361,10 @@ class CrossingAssembler:
             problems.append(f"axle streams do not line up ({fs.size} front, {rs.size} rear samples)")
         values = []
         for name, z in (("front", fz), ("rear", rz)):
-            v, note, problem = specific_force(name, z, self.gravity)
+            v, note, problem = acceleration_problems(name, z, self.gravity, self.max_acceleration)
             values.append(v)
-            notes += [note] if note else []
-            problems += [problem] if problem else []
-            bad = int(np.count_nonzero(~np.isfinite(v)))
-            if bad:
-                problems.append(f"{bad} non-finite {name}-axle acceleration value(s) (NaN or inf)")
-            finite = v[np.isfinite(v)]
-            absurd = int(np.count_nonzero(np.abs(finite) > self.max_acceleration))
-            if absurd:
-                problems.append(
-                    f"{absurd} {name}-axle acceleration(s) beyond ±{self.max_acceleration:.4g} m/s² "
-                    f"(max |a| = {float(np.max(np.abs(finite))):.4g} m/s²)"
-                )
+            notes += note
+            problems += problem
         record = None
         ot, ox = odom
         problems += odometry_problems(ot, ox)

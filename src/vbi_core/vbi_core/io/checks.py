@@ -10,7 +10,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["RATE_TOLERANCE", "odometry_problems", "sample_problems", "specific_force"]
+__all__ = [
+    "RATE_TOLERANCE",
+    "acceleration_problems",
+    "odometry_problems",
+    "sample_problems",
+    "specific_force",
+    "unfinished",
+]
 
 #: Relative difference between the rate the Imu stamps show and the configured one that
 #: rejects a crossing (a clock error of 0.1 % stretches the record by as much).
@@ -91,3 +98,35 @@ def odometry_problems(t: NDArray[np.int64], x: NDArray[np.float64]) -> list[str]
     if still:
         out.append(f"odometry x stands still at {still} step(s) (zero speed)")
     return out
+
+
+def acceleration_problems(
+    axle: str, z: NDArray[np.float64], gravity: float, max_acceleration: float
+) -> tuple[NDArray[np.float64], list[str], list[str]]:
+    """The axle's acceleration from its Imu z (:func:`specific_force`), what was corrected (notes)
+    and what rejects it: non-finite values, values beyond ``±max_acceleration`` [m/s²]."""
+    v, note, problem = specific_force(axle, z, gravity)
+    problems = [problem] if problem else []
+    bad = int(np.count_nonzero(~np.isfinite(v)))
+    if bad:
+        problems.append(f"{bad} non-finite {axle}-axle acceleration value(s) (NaN or inf)")
+    finite = v[np.isfinite(v)]
+    absurd = int(np.count_nonzero(np.abs(finite) > max_acceleration))
+    if absurd:
+        problems.append(
+            f"{absurd} {axle}-axle acceleration(s) beyond ±{max_acceleration:.4g} m/s² "
+            f"(max |a| = {float(np.max(np.abs(finite))):.4g} m/s²)"
+        )
+    return v, [note] if note else [], problems
+
+
+def unfinished(x: NDArray[np.float64], reason: str = "") -> str:
+    """Why a pass with front-axle positions ``x`` [m] gave no crossing (``reason`` unless the
+    odometry counts down)."""
+    dx = np.diff(x)
+    if dx.size >= 2 and np.median(dx) < 0:
+        return (
+            f"odometry x decreases (from {x[0]:.4g} to {x[-1]:.4g} m): a drive in the opposite "
+            "direction? x must increase towards the bridge"
+        )
+    return reason or "the pass ended before the rear axle left the bridge"
