@@ -361,10 +361,10 @@ class CrossingAssembler:
             problems.append(f"axle streams do not line up ({fs.size} front, {rs.size} rear samples)")
         values = []
         for name, z in (("front", fz), ("rear", rz)):
-            v, note, problem = acceleration_problems(name, z, self.gravity, self.max_acceleration)
+            v, corrected, wrong = acceleration_problems(name, z, self.gravity, self.max_acceleration)
             values.append(v)
-            notes += note
-            problems += problem
+            notes += corrected
+            problems += wrong
         record = None
         ot, ox = odom
         problems += odometry_problems(ot, ox)
