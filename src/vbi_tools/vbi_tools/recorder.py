@@ -9,6 +9,11 @@ under ``use_sim_time`` (what the pipeline's launch file and demo set), the same 
 stamps. The metadata holds each topic's offered QoS profile (so a replay restores the latched
 estimate); MCAP chunks can be compressed (``compression``: none, zstd, lz4).
 
+Nothing heavy runs in a subscription callback: it takes the raw bytes (``raw=True``: no
+deserialisation), their log time and, for the axle streams, the header stamp, and queues them;
+one writer thread appends them to the bag (serialising the records, compressing the chunks).
+Closing the bag first writes everything queued.
+
 SIGINT/SIGTERM: the recorder notes how far each axle stream had come, spins on until both
 reached that point (what its readers already held; at most ``drain_timeout`` seconds), writes
 nothing newer from the streams, and closes the bag.
@@ -17,6 +22,7 @@ nothing newer from the streams, and closes the bag.
 from __future__ import annotations
 
 import importlib
+import queue
 import threading
 import time
 from pathlib import Path
@@ -102,6 +108,12 @@ class RecorderNode(Node):
         )
         self._lock = threading.Lock()
         self.closed = False
+        #: (topic, log time [ns], raw message) from the callbacks to the writer thread; None ends it
+        self._queue: queue.SimpleQueue[tuple[str, int, bytes] | None] = queue.SimpleQueue()
+        self._bag_open, self._abandon = True, threading.Event()
+        self._write_thread = threading.Thread(
+            target=self._write_queued, name="vbi_recorder_writer", daemon=True
+        )
         self._clock = self.get_clock()
         topics = {self.resolve_topic_name(k): v for k, v in TOPICS.items()}
         topics.update(GLOBAL_TOPICS)
@@ -115,6 +127,7 @@ class RecorderNode(Node):
             profile = profile_for(topic)
             self.bag.add_topic(topic, msgtype, offered_qos=[offered_qos(profile)])
             self.create_subscription(message_class(msgtype), topic, self._writer(topic), profile, raw=True)
+        self._write_thread.start()
         self.heartbeat = Heartbeat(self, self._status)
         self.get_logger().info(
             f"recording {len(self.bag.counts)} topics to {self.path} ({cfg.storage}, {self.bag.compression})"
@@ -133,11 +146,24 @@ class RecorderNode(Node):
                         self.after_stop += 1
                         return
                     self._last_stamp[topic] = stamp
-                self.bag.write(topic, self._clock.now().nanoseconds, data)
+                self._queue.put((topic, self._clock.now().nanoseconds, data))
                 if self._cut is not None and self._drained():
                     self._caught_up.set_result(True)
 
         return write
+
+    def _write_queued(self) -> None:
+        """The writer thread: append the queued messages to the bag until ``None``."""
+        failed = 0
+        while (item := self._queue.get()) is not None and not self._abandon.is_set():
+            try:
+                self.bag.write(*item)
+            except Exception as err:  # a full disk must not stop the node: count, report once
+                failed += 1
+                if failed == 1:
+                    self.get_logger().error(f"writing to {self.path} failed: {err!r}")
+        if failed:
+            self.get_logger().error(f"{failed} message(s) could not be written to {self.path}")
 
     def _drained(self) -> bool:
         return not self._caught_up.done() and all(
@@ -146,7 +172,11 @@ class RecorderNode(Node):
 
     def _status(self) -> Status:
         counts = dict(self.bag.counts)
-        values: dict[str, object] = {"bag": str(self.path), "messages": sum(counts.values())}
+        values: dict[str, object] = {
+            "bag": str(self.path),
+            "messages": sum(counts.values()),
+            "queued": self._queue.qsize(),
+        }
         values.update({t: n for t, n in counts.items()})
         return OK, "closed" if self.closed else f"recording to {self.path}", values
 
@@ -163,11 +193,22 @@ class RecorderNode(Node):
         self.close()
 
     def close(self) -> None:
+        """Stop taking messages, write what is queued, close the bag. A second call while the
+        queue is still being written (a second Ctrl-C interrupted the first) drops the rest."""
         with self._lock:
-            if not self.closed:
-                self.bag.close()
+            if self.closed:
+                self._abandon.set()
+            else:
                 self.closed = True
-                self.get_logger().info(f"bag closed: {self.path} ({sum(self.bag.counts.values())} messages)")
+                self._queue.put(None)
+        if self._write_thread.ident is not None:
+            self._write_thread.join()
+        with self._lock:
+            if self._bag_open:
+                self._bag_open = False
+                self.bag.close()
+                n = sum(self.bag.counts.values())
+                self.get_logger().info(f"bag closed: {self.path} ({n} messages)")
 
     def destroy_node(self) -> None:
         self.close()
