@@ -90,7 +90,27 @@ def test_the_launch_files_default_config_is_the_installed_default_parameter_file
     assert share.args == ("vbi_bringup",)  # FindPackageShare("vbi_bringup")
     assert (BRINGUP / Path(*rest)).is_file()
     # installed as share/vbi_bringup/<rest> by setup.py
-    assert (
-        '(os.path.join("share", PACKAGE, "config"), glob("config/*.yaml"))'
-        in (BRINGUP / "setup.py").read_text()
-    )
+    assert _INSTALLS_CONFIG in (BRINGUP / "setup.py").read_text()
+
+
+_INSTALLS_CONFIG = '(os.path.join("share", PACKAGE, "config"), glob("config/*.yaml") + glob("config/*.xml"))'
+
+
+def test_every_node_process_reads_the_shipped_fast_dds_profiles(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``fastdds_profiles`` (default: the installed share/vbi_bringup/config/fastdds_profiles.xml)
+    is given to every node process as FASTRTPS_DEFAULT_PROFILES_FILE (Fast DDS 2.x, Jazzy); the
+    code's QoS still applies (RMW_FASTRTPS_USE_QOS_FROM_XML is not set)."""
+    desc = _load_with_stubs(monkeypatch)
+    (actions,) = desc.args
+    (arg,) = [a for a in actions if a.args == ("fastdds_profiles",)]
+    (parts,) = arg.kwargs["default_value"].args
+    share, *rest = parts
+    assert share.args == ("vbi_bringup",)
+    assert Path(*rest) == Path("config", "fastdds_profiles.xml")
+    assert (BRINGUP / Path(*rest)).is_file()
+    nodes = [a for a in actions if "executable" in a.kwargs]
+    assert len(nodes) == 3
+    for node in nodes:
+        env = node.kwargs["additional_env"]
+        assert env["FASTRTPS_DEFAULT_PROFILES_FILE"].args == ("fastdds_profiles",)
+        assert "RMW_FASTRTPS_USE_QOS_FROM_XML" not in env

@@ -14,6 +14,7 @@
   <exec_depend>vbi_interfaces</exec_depend>
   <exec_depend>vbi_core</exec_depend>
   <exec_depend>vbi_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 

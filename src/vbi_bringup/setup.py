@@ -17,7 +17,8 @@ setup(
         (os.path.join("share", PACKAGE), ["package.xml"]),
         (os.path.join("share", PACKAGE, "launch"), glob("launch/*.launch.py")),
         # a copy of vbi_core's built-in default (tests/test_ros_packages.py keeps them equal)
-        (os.path.join("share", PACKAGE, "config"), glob("config/*.yaml")),
+        # and the Fast DDS profiles the launch file and vbi_demo load
+        (os.path.join("share", PACKAGE, "config"), glob("config/*.yaml") + glob("config/*.xml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

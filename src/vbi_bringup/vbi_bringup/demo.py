@@ -1,7 +1,8 @@
 """vbi_demo: the live pipeline in one process — simulator, identifier and recorder nodes.
 
 Runs the built-in default scenario (15 m bridge, 20 m/s, ξ = 3 %, class A) unless told
-otherwise, prints each estimate and the bag's path.
+otherwise, prints each estimate and the bag's path. Fast DDS reads the bringup's profiles
+(:mod:`vbi_bringup.fastdds`) unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` names another file.
 
     vbi_demo [--config FILE] [--crossings N] [--rtf X] [--bag DIR] [--set KEY=VALUE ...]
 """
@@ -43,6 +44,9 @@ def run(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
     args = ap.parse_args(argv)
 
+    from .fastdds import use_profiles
+
+    use_profiles()  # before the first participant: Fast DDS reads it then
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
