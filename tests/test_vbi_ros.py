@@ -121,3 +121,46 @@ def test_latched_topics_are_recorded_and_replayed_with_the_latched_profile() -> 
     assert profile_for("/vbi/truth/damping") is LATCHED_QOS
     assert profile_for("/vbi/axle_front/imu") is SENSOR_QOS
     assert LATCHED_QOS.durability == DurabilityPolicy.TRANSIENT_LOCAL
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnhandledThreadExceptionWarning")  # Failing's boom
+def test_the_simulator_and_the_player_stop_their_publishing_thread_through_one_base(context: Any) -> None:
+    import threading
+    import time
+
+    from vbi_ros.publishing import PublishingNode
+    from vbi_sim_node.node import SimNode
+    from vbi_tools.player import PlayerNode
+
+    for cls in (SimNode, PlayerNode):
+        assert issubclass(cls, PublishingNode)
+        assert not {"stop", "shutdown_gracefully", "destroy_node"} & set(vars(cls)), cls
+
+    class Ticker(PublishingNode):
+        ticks = 0
+
+        def publish_loop(self) -> None:
+            while not self.stopping():
+                self.ticks += 1
+                time.sleep(0.001)
+
+    node = Ticker("ticker", context=context)
+    node.start_publishing("ticker")
+    end = time.monotonic() + 5
+    while not node.ticks and time.monotonic() < end:
+        time.sleep(0.01)
+    assert node.ticks
+    assert not node.done.is_set()
+    node.shutdown_gracefully(None)  # what run_node calls at SIGINT/SIGTERM
+    assert node.done.is_set()
+    assert "ticker" not in {t.name for t in threading.enumerate()}
+    node.destroy_node()
+
+    class Failing(PublishingNode):
+        def publish_loop(self) -> None:
+            raise RuntimeError("boom")
+
+    failing = Failing("failing", context=context)
+    failing.start_publishing("failing")
+    assert failing.done.wait(5)  # set however the thread ends
+    failing.destroy_node()

@@ -6,7 +6,8 @@
 - :mod:`vbi_ros.parameters`: the pipeline parameters (declared from the core's table) and the
   configuration they give (command line, then ``config_file``, then the built-in default);
 - :mod:`vbi_ros.type_watch`: names publishers of the wrong message type;
-- :mod:`vbi_ros.time`: nanoseconds / seconds ↔ ``builtin_interfaces/Time``.
+- :mod:`vbi_ros.time`: nanoseconds / seconds ↔ ``builtin_interfaces/Time``;
+- :mod:`vbi_ros.publishing`: the base of the nodes publishing from a thread of their own.
 
 It imports ``vbi_core`` and ROS 2 packages only, never a node package.
 """

@@ -18,7 +18,6 @@ before the context goes (no publish on an invalid context).
 
 from __future__ import annotations
 
-import threading
 import time
 from typing import Any
 
@@ -28,7 +27,6 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
@@ -37,15 +35,16 @@ from vbi_core import VbiError, simulate_crossing
 from vbi_core.io.drive import drive_messages
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_ros.diagnostics import OK, Heartbeat, Status
-from vbi_ros.entry import run_node, spin_once_until, stop_requested
+from vbi_ros.entry import run_node, spin_once_until
 from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
+from vbi_ros.publishing import PublishingNode
 from vbi_ros.qos import CLOCK_QOS, LATCHED_QOS, ODOM_QOS, SENSOR_QOS
 from vbi_ros.time import time_from_ns
 
 CHUNK = 256  # samples published between yields when as fast as possible
 
 
-class SimNode(Node):
+class SimNode(PublishingNode):
     """The simulated instrumented vehicle."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -81,16 +80,13 @@ class SimNode(Node):
         self.pub_mid = self.create_publisher(Vector3Stamped, "truth/midspan_displacement", ODOM_QOS)
         self.pub_truth = self.create_publisher(Float64, "truth/damping", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS)
-        self.done = threading.Event()
         self.published = 0
         self.crossing = 0
         self.state = "waiting for subscribers"
         self.data_time_ns = 0
-        self._stop = threading.Event()
         # the clock source stamps its status with the data's clock it publishes
         self.heartbeat = Heartbeat(self, self._status, stamp=lambda: time_from_ns(self.data_time_ns))
-        self._thread = threading.Thread(target=self._run, name="vbi_sim", daemon=True)
-        self._thread.start()
+        self.start_publishing("vbi_sim")
 
     @property
     def exit_when_done(self) -> bool:
@@ -115,27 +111,24 @@ class SimNode(Node):
             },
         )
 
-    def _stopping(self) -> bool:
-        return self._stop.is_set() or stop_requested()
-
     def wait_subscribers(self, timeout: float) -> bool:
         """Wait until both Imu topics have ``subscribers`` subscribers (or ``timeout`` [s])."""
         want = int(self.get_parameter("subscribers").value)
         end = time.monotonic() + timeout
-        while time.monotonic() < end and not self._stopping():
+        while time.monotonic() < end and not self.stopping():
             pubs = (self.pub_front, self.pub_rear)
             if all(p.get_subscription_count() >= want for p in pubs):
                 return True
             time.sleep(0.02)
         return False
 
-    def _run(self) -> None:
+    def publish_loop(self) -> None:
         cfg = self.cfg
         try:
             self.wait_subscribers(float(self.get_parameter("startup_wait").value))
             t0_ns = 0
             for k in range(cfg.crossings):
-                if self._stopping():
+                if self.stopping():
                     break
                 self.crossing, self.state = k + 1, "simulating"
                 sc = cfg.scenario_for(k)
@@ -152,7 +145,7 @@ class SimNode(Node):
                     time.sleep(0.1)
                 self._publish(msgs)
                 t0_ns = int(msgs.stamps_ns[-1]) + 1_000_000_000
-            if self._stopping():
+            if self.stopping():
                 self.state = "stopped"
                 return
             # let reliable readers take the tail (5 s in all: a reader that died never acks)
@@ -167,11 +160,9 @@ class SimNode(Node):
             self.state = "failed"
             self.get_logger().error(f"simulation failed: {err}")
         except RCLError:
-            if not self._stopping() and self.context.ok():
+            if not self.stopping() and self.context.ok():
                 raise
             self.state = "stopped"  # shut down under it: nothing left to publish to
-        finally:
-            self.done.set()
 
     def _publish(self, msgs: Any) -> None:
         rtf = self.cfg.real_time_factor
@@ -182,7 +173,7 @@ class SimNode(Node):
         wall0 = time.monotonic()
         sim0 = int(stamps[0])
         i = 0
-        while i < n and not self._stopping():
+        while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
             if rtf > 0:
@@ -203,18 +194,6 @@ class SimNode(Node):
             i = stop
             # let the other threads of this process (an executor taking the messages) run
             time.sleep(0.005 if rtf > 0 else 0.0005)
-
-    def stop(self) -> None:
-        """Stop the publishing thread (before the context is shut down)."""
-        self._stop.set()
-        self._thread.join(timeout=5.0)
-
-    def shutdown_gracefully(self, executor: Any) -> None:
-        self.stop()
-
-    def destroy_node(self) -> None:
-        self.stop()
-        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> None:

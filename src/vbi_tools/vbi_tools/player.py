@@ -17,21 +17,20 @@ remap them with ``--ros-args -r /vbi/odom:=/car2/odom``.
 
 from __future__ import annotations
 
-import threading
 import time
 from pathlib import Path
 from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosgraph_msgs.msg import Clock
 
 from vbi_core.errors import ConfigError, DataError
 from vbi_core.io.messages import typestore
-from vbi_ros.entry import run_node, spin_once_until, stop_requested
+from vbi_ros.entry import run_node, spin_once_until
+from vbi_ros.publishing import PublishingNode
 from vbi_ros.qos import CLOCK_QOS, profile_for
 from vbi_ros.time import time_from_ns
 
@@ -60,7 +59,7 @@ def recorded_profile(conn: Any) -> QoSProfile:
         return profile_for(conn.topic)
 
 
-class PlayerNode(Node):
+class PlayerNode(PublishingNode):
     """Replay a bag."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -122,12 +121,9 @@ class PlayerNode(Node):
             for c in self.connections
         }
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.clock_hz > 0 else None
-        self.done = threading.Event()
         self.published = 0
         self.loops = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
+        self.start_publishing("vbi_player")
         self.get_logger().info(
             f"playing {self.path} ({len(self.pubs)} topics, rate {self.rate:g}"
             + (", loop" if self.loop else "")
@@ -135,31 +131,27 @@ class PlayerNode(Node):
             + ")"
         )
 
-    def _stopping(self) -> bool:
-        return self._stop.is_set() or stop_requested()
-
-    def _run(self) -> None:
+    def publish_loop(self) -> None:
         try:
             end = time.monotonic() + float(self.get_parameter("startup_wait").value)
             imu = [p for t, p in self.pubs.items() if t.endswith("/imu")]
             while (
                 time.monotonic() < end
-                and not self._stopping()
+                and not self.stopping()
                 and not all(p.get_subscription_count() for p in imu)
             ):
                 time.sleep(0.02)
-            while not self._stopping():
+            while not self.stopping():
                 self._play_once(imu)
                 self.loops += 1
                 if not self.loop:
                     break
             for p in self.pubs.values():
-                if self._stopping():
+                if self.stopping():
                     break
                 p.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
         finally:
             self.reader.close()
-            self.done.set()
 
     def _play_once(self, imu: list[Any]) -> None:
         start = self.reader.start_time + self.start_offset_ns
@@ -170,7 +162,7 @@ class PlayerNode(Node):
         for n, (conn, stamp, raw) in enumerate(
             self.reader.messages(connections=self.connections, start=start)
         ):
-            if self._stopping():
+            if self.stopping():
                 return
             t_first = stamp if t_first is None else t_first
             if self.rate > 0:
@@ -185,17 +177,6 @@ class PlayerNode(Node):
             if self.rate == 0 and n % 2048 == 2047:
                 for p in imu:
                     p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
-
-    def stop(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5.0)
-
-    def shutdown_gracefully(self, executor: Any) -> None:
-        self.stop()
-
-    def destroy_node(self) -> None:
-        self.stop()
-        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> None:
