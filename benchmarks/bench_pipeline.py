@@ -1,12 +1,14 @@
 """Benchmark: the live pipeline as separate processes (simulator, identifier, recorder).
 
-    .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--load]
+    .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--load] [--fastdds-profiles]
 
 For each real-time factor: samples published vs received by the identifier and in the bag (lost),
 wall time vs simulated time, latency from a crossing being complete to its estimate (the
 identifier's diagnostics), and the peak RSS of each node. Scenario: 25 m bridge, 25 m/s, 20 m
 approach (1.56 s of data per crossing), ξ = 3 %, class A. ``--load`` runs a busy loop in another
 process meanwhile (one core kept busy, as another job on the machine would).
+``--fastdds-profiles`` starts the nodes with the bringup's Fast DDS profiles (what the launch
+file and ``vbi_demo`` do: histories up to the QoS depths instead of Fast DDS's 5000 samples).
 """
 
 from __future__ import annotations
@@ -135,9 +137,14 @@ def main() -> None:
     ap.add_argument("--crossings", type=int, default=10)
     ap.add_argument("--rtf", type=float, nargs="+", default=[1.0, 3.0, 0.0])
     ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
+    ap.add_argument("--fastdds-profiles", action="store_true", help="the bringup's Fast DDS profiles")
     args = ap.parse_args()
     if args.load:
         os.environ["VBI_BENCH_LOAD"] = "1"
+    if args.fastdds_profiles:
+        from vbi_bringup.fastdds import use_profiles
+
+        print(f"Fast DDS profiles: {use_profiles()}")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, rtf in enumerate(args.rtf):
