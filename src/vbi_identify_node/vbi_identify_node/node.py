@@ -10,19 +10,23 @@ and published latched:
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
 - ``bridge_estimate`` (vbi_interfaces/BridgeEstimate): the running fused estimate of the bridge
-  over the crossings since start or ``~/reset`` (their likelihoods fused: ``fuse_estimates``);
+  over the crossings since start or ``~/reset`` (their likelihoods fused by one
+  :class:`~vbi_core.identification.fusion.Fusion`, once per crossing);
 - ``road_profile/front``, ``road_profile/rear`` (nav_msgs/Path, frame ``bridge``: x the road
   position [m], z the estimated road elevation [m]) at the identified damping (paper Figs. 7–8).
 
 An incomplete crossing (gaps, axles out of line, no odometry) is published as
 ``STATUS_REJECTED`` with the reason; the node keeps running. Services (std_srvs/Trigger):
 ``~/reset`` drops the buffers and the fused estimate, ``~/flush`` closes the open crossing and
-identifies it now. A 1 Hz status goes to ``/diagnostics``. ``lowpass`` may be changed at run time;
-every other pipeline parameter is read-only.
+identifies it now if the rear axle has left the bridge (else it answers what is missing). A
+1 Hz status goes to ``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the quality thresholds
+``ok_width``, ``mismatch_threshold``) may be changed at run time: the next crossing and the
+fused estimate use them; every other pipeline parameter is read-only.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import threading
 import time
@@ -39,7 +43,7 @@ from std_srvs.srv import Trigger
 
 from vbi_core import VbiError
 from vbi_core.identification import DampingEstimate as Estimate
-from vbi_core.identification.fusion import fuse_estimates
+from vbi_core.identification.fusion import Fusion, FusionOptions
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.config import PipelineConfig
@@ -55,6 +59,8 @@ from .messages import bridge_id, bridge_message, profile_paths, to_message
 
 #: Seconds without any message after which an open crossing is closed (as incomplete if it is).
 IDLE_CLOSE_S = 3.0
+#: Parameters applied at run time (``ros2 param set``): the next identification uses them.
+RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
 _MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
 
 
@@ -69,7 +75,7 @@ class IdentifyNode(Node):
             True,
             ParameterDescriptor(description="publish the estimated road profiles under both wheels"),
         )
-        self.cfg = cfg = declare_pipeline_parameters(self, runtime=("lowpass",), apply=self._apply)
+        self.cfg = cfg = declare_pipeline_parameters(self, runtime=RUNTIME, apply=self._apply)
         self.bridge = bridge_id(cfg)
         self.assembler = cfg.assembler()
         self._lock = threading.Lock()
@@ -85,7 +91,9 @@ class IdentifyNode(Node):
         self._idle_closed = True
         self._generation = 0
         self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
-        self.fused: list[Estimate] = []
+        #: The fused bridge estimate: fused when a crossing is added, cleared by ``~/reset``.
+        self.fusion = Fusion(options=FusionOptions(ok_width=cfg.ok_width))
+        self._fusion_lock = threading.Lock()
         self.latencies: list[float] = []
         self.last: tuple[int, str, str] | None = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
@@ -112,9 +120,13 @@ class IdentifyNode(Node):
         )
 
     def _apply(self, cfg: PipelineConfig) -> None:
-        """A run-time change (``lowpass``): the next identification uses it."""
+        """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
+        for ``ok_width``) uses it."""
         self.cfg = cfg
-        self.get_logger().info(f"lowpass now {cfg.lowpass:g} Hz")
+        with self._fusion_lock:
+            self.fusion.set_options(dataclasses.replace(self.fusion.options, ok_width=cfg.ok_width))
+        now = ", ".join(f"{name} = {getattr(cfg, name):g}" for name in RUNTIME)
+        self.get_logger().info(f"now {now}")
 
     def _on_front(self, data: bytes) -> None:
         with self._lock:
@@ -142,13 +154,16 @@ class IdentifyNode(Node):
             "samples_missing": self.missing_samples,
             "samples_without_odometry": self.assembler.discarded,
             "lowpass_hz": self.cfg.lowpass,
+            "ok_width": self.cfg.ok_width,
+            "mismatch_threshold": self.cfg.mismatch_threshold,
         }
         if self.last is None:
             return OK, "waiting for the first crossing", values
         index, status, reason = self.last
         values.update({"last_crossing": index, "last_status": status, "last_reason": reason})
         values["last_latency_s"] = f"{self.latencies[-1]:.3f}" if self.latencies else ""
-        n = fuse_estimates(self.fused) if self.fused else None
+        with self._fusion_lock:
+            n = self.fusion.current() if len(self.fusion) else None
         if n is not None:
             values.update({"fused_damping": f"{n.damping:.6f}", "fused_n_used": n.n_used})
         level = {"ok": OK, "low_confidence": WARN}.get(status, ERROR)
@@ -230,9 +245,10 @@ class IdentifyNode(Node):
         self.missing_samples += sum(int(m) for m in _MISSING.findall(est.reason))
         index = crossing.index if crossing else -1
         self.last = (index, est.status, est.reason)
-        if generation == self._generation:
-            self.fused.append(est)
-            self._publish_fused(msg.header.stamp)
+        with self._fusion_lock:
+            if generation == self._generation:
+                self.fusion.add(est)
+                self._publish_fused(msg.header.stamp)
         self.heartbeat.publish()
         self.get_logger().info(
             f"crossing {index if crossing else '-'}: {est.status}, xi = "
@@ -240,36 +256,42 @@ class IdentifyNode(Node):
         )
 
     def _publish_fused(self, stamp: Time) -> None:
-        self.pub_bridge.publish(bridge_message(self.fused, self.bridge, stamp))
+        """Publish the fused estimate (the cached one; with the fusion lock held)."""
+        self.pub_bridge.publish(bridge_message(self.fusion.current(), self.bridge, stamp))
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """``~/reset``: drop the buffered streams, any open crossing and the fused estimate."""
         with self._lock:
             self._front, self._rear, self._odom = [], [], []
-        self._generation += 1
+        with self._fusion_lock:
+            self._generation += 1
+            dropped = len(self.fusion)
+            self.fusion.reset()
+            self._publish_fused(Time())
         self.assembler = self.cfg.assembler()
         self._idle_closed = True
-        dropped = len(self.fused)
-        self.fused = []
         self.last = None
-        self._publish_fused(Time())
         response.success = True
         response.message = f"buffers dropped, fused estimate of {dropped} crossing(s) cleared"
         self.get_logger().info(f"reset: {response.message}")
         return response
 
     def _on_flush(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        """``~/flush``: take what has arrived, close the open crossing and identify it now."""
+        """``~/flush``: take what has arrived, close the open crossing and identify it now when
+        its data suffice (the rear axle has left the bridge; its run-out may be missing);
+        otherwise answer what is missing and keep it open."""
         self._process()
-        crossings = self.assembler.finish()
-        self._idle_closed = True
+        crossings, missing = self.assembler.flush()
+        self._idle_closed = self._idle_closed or not missing
         self._submit(crossings, time.monotonic())
-        response.success = bool(crossings)
-        response.message = (
-            f"identifying crossing(s) {', '.join(str(c.index) for c in crossings)}"
-            if crossings
-            else "no open crossing"
-        )
+        identifying = f"identifying crossing(s) {', '.join(str(c.index) for c in crossings)}"
+        response.success = bool(crossings) and not missing
+        if missing:
+            response.message = f"the open crossing lacks data ({missing}), kept open" + (
+                f"; {identifying}" if crossings else ""
+            )
+        else:
+            response.message = identifying if crossings else "no open crossing"
         return response
 
     def flush(self) -> None:
