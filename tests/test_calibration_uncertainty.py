@@ -16,15 +16,22 @@ from vbi_core.identification.calibration_uncertainty import hac_covariance
 from vbi_core.models.vehicle import HalfCar
 
 
-def test_the_sandwich_covariance_matches_the_scatter_of_least_squares_under_correlated_noise() -> None:
-    """AR(1) residuals (φ = 0.95) and broadband sensitivities (as the calibration's, low-passed):
-    the plain s²(JᵀJ)⁻¹ is several times too small; the sandwich from one residual, averaged over
-    draws, matches the Monte-Carlo covariance of the coefficients. (Sensitivities concentrated in
-    a few frequency bins deplete the residual there: the estimate is then up to ~25 % low.)"""
+@pytest.mark.parametrize("band", ["broad", "narrow"])
+def test_the_sandwich_covariance_matches_the_scatter_of_least_squares_under_correlated_noise(
+    band: str,
+) -> None:
+    """AR(1) residuals (φ = 0.95) and sensitivities broadband (as the calibration's, low-passed)
+    or in a few frequency bins (where the fit depletes the residual, corrected by the leverage):
+    the plain s²(JᵀJ)⁻¹ is several times too small; the sandwich from one residual, averaged
+    over draws, matches the Monte-Carlo covariance of the coefficients."""
     rng = np.random.default_rng(7)
     n, phi = 4096, 0.95
-    sos = scipy.signal.butter(4, 0.05, output="sos")
-    jac = scipy.signal.sosfiltfilt(sos, rng.standard_normal((n, 3)), axis=0)
+    if band == "broad":
+        sos = scipy.signal.butter(4, 0.05, output="sos")
+        jac = scipy.signal.sosfiltfilt(sos, rng.standard_normal((n, 3)), axis=0)
+    else:
+        t = np.linspace(0.0, 1.0, n)
+        jac = np.stack([np.sin(2 * np.pi * 3 * t), np.cos(2 * np.pi * 5 * t), t - 0.5], axis=1)
     coefs, hac, plain = [], [], []
     for _ in range(300):
         e = scipy.signal.lfilter([1.0], [1.0, -phi], rng.standard_normal(n))
@@ -34,7 +41,8 @@ def test_the_sandwich_covariance_matches_the_scatter_of_least_squares_under_corr
         hac.append(hac_covariance(jac, r))
         plain.append(np.var(r) * np.linalg.inv(jac.T @ jac))
     empirical = np.cov(np.array(coefs).T)
-    np.testing.assert_allclose(np.diag(np.mean(hac, axis=0)), np.diag(empirical), rtol=0.25)
+    # 300 draws: the empirical variances are ±8 % (1 sd)
+    np.testing.assert_allclose(np.diag(np.mean(hac, axis=0)), np.diag(empirical), rtol=0.2)
     assert np.all(np.diag(np.mean(plain, axis=0)) < np.diag(empirical) / 4)
 
 

@@ -10,7 +10,9 @@ the interval must carry the calibration's uncertainty too.
    white (double-integrated noise), so the plain ``s² (JᵀJ)⁻¹`` is wrong; the sandwich
    ``(JᵀJ)⁻¹ (Jᵀ Σ J) (JᵀJ)⁻¹`` takes ``Σ`` stationary with the residual's smoothed periodogram
    (a heteroskedasticity-and-autocorrelation-consistent estimate, Newey & West 1987, here in the
-   frequency domain: ``Jᵀ Σ J ≈ (1/n) Σ_k Re(F_kᴴ F_k) S_k`` with ``F = DFT(J)``).
+   frequency domain: ``Jᵀ Σ J ≈ (1/n) Σ_k Re(F_kᴴ F_k) S_k`` with ``F = DFT(J)``), each bin's
+   periodogram divided by ``1 − h_k``, ``h_k`` the fit's leverage in that bin (the residual lacks
+   the share of the noise the fit took, as in the HC2 correction of MacKinnon & White 1985).
 2. :func:`calibration_variance`: the first-order variance of ξ̂, ``gᵀ C g``, with
    ``g = ∂ξ̂/∂ln(factor)`` by one-sided differences of the whitened likelihood's minimum. Only the
    suspension's K and C enter (the contact forces, and so the bridge response, do not depend on
@@ -63,7 +65,10 @@ def hac_covariance(jac: NDArray[Float], residual: NDArray[Float], *, half_width:
     except np.linalg.LinAlgError:
         return np.full((p, p), math.nan)
     fj = np.fft.rfft(jac, axis=0)
-    per = np.abs(np.fft.rfft(residual)) ** 2 / n
+    # the fit removes from bin k a share h_k of the noise (its leverage there, Σ_k w_k h_k = p):
+    # undone before smoothing, else sensitivities concentrated in a few bins see too little noise
+    lev = np.real(np.einsum("ka,ab,kb->k", np.conj(fj), a_inv, fj)) / n
+    per = np.abs(np.fft.rfft(residual)) ** 2 / n / np.clip(1.0 - lev, 0.1, 1.0)
     k = 2 * half_width + 1
     s = np.convolve(np.pad(per, half_width, mode="reflect"), np.ones(k) / k, mode="valid")
     w = np.full(per.size, 2.0)
