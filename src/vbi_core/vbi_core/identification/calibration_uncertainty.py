@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from ..models.vehicle import HalfCar
 from .inversion import ProfileInversion
+from .likelihood import _bridge_window
 
 __all__ = ["SUSPENSION", "calibration_variance", "hac_covariance"]
 
@@ -109,12 +110,19 @@ def calibration_variance(
     c = covariance[np.ix_(idx, idx)]
     if not np.all(np.isfinite(c)):
         return math.nan
-    base = inv.profile_difference(inv.w_v_corrected)
+    # K and C act on the tyre deflections only (the body motion is the measured one), whose ODE
+    # settles in 10 time constants: the bridge window of the record serves (as the bootstrap's)
+    record, _ = _bridge_window(inv)
+    window = ProfileInversion(record, vehicle, inv.span, None, inv.options)
+    base = window.profile_difference(window.w_v_corrected)
+    if base.size != inv.comparison()[0].size:
+        record, window = inv.record, inv
+        base = inv.profile_difference(inv.w_v_corrected)
     g = np.empty(len(idx))
     for j, i in enumerate(idx):
         name = fit[i]
         h = max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4)
         scaled = dataclasses.replace(vehicle, **{name: getattr(vehicle, name) * math.exp(h)})
-        other = ProfileInversion(inv.record, scaled, inv.span, None, inv.options)
+        other = ProfileInversion(record, scaled, inv.span, None, inv.options)
         g[j] = (shifted(other.profile_difference(other.w_v_corrected) - base) - damping) / h
     return float(g @ c @ g)
