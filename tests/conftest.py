@@ -23,12 +23,20 @@ def short_scenario() -> Scenario:
 
 @pytest.fixture
 def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
-    """Isolated ROS graph: localhost discovery, a domain id of its own, logs in tmp."""
+    """Isolated ROS graph: localhost discovery, a domain id of its own, logs in tmp; Fast DDS
+    with the bringup's profiles (history limits at the QoS depths, as the launch file and the
+    demo run the nodes: without them a reader holds 5000 samples, which in-process nodes sharing
+    one executor overflow)."""
+    from vbi_bringup.fastdds import use_profiles
+
     env = {
         "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
         "ROS_DOMAIN_ID": str(100 + (os.getpid() + time.monotonic_ns() // 1000) % 100),
         "ROS_LOG_DIR": str(tmp_path / "roslog"),
     }
+    profiles: dict[str, str] = {}
+    use_profiles(profiles)
+    env.update(profiles)
     for k, v in env.items():
         monkeypatch.setenv(k, v)
     return env
