@@ -21,6 +21,7 @@ from vbi_core import simulate_crossing
 from vbi_core.io.drive import drive_messages
 from vbi_core.io.messages import decode_imu, typestore
 from vbi_core.pipeline.config import PipelineConfig
+from vbi_ros.qos import SENSOR_QOS
 
 SETTINGS: dict[str, Any] = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0}
 DT_NS = 1e9 / 8192
@@ -252,9 +253,9 @@ def test_discovery_stays_on_localhost_unless_configured(monkeypatch: pytest.Monk
 
 def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(context: Any) -> None:
     """The simulator publishes a 5.4 s crossing as fast as it can while the identifier's executor
-    is stalled. Its Imu queues hold 5000 samples (Fast DDS's default max_samples caps the depth of
-    16384), the rest never arrives; once the streams stop, the open crossing is closed. It must come
-    out rejected, saying what is missing."""
+    is stalled. Its Imu queues hold the QoS depth of 16384 samples (2 s; the bringup's Fast DDS
+    profiles lift the default cap of 5000), the rest never arrives; once the streams stop, the open
+    crossing is closed. It must come out rejected, saying what is missing."""
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
@@ -293,9 +294,9 @@ def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(c
     crossing, est = ident.estimates[0]
     assert not crossing.complete
     assert est.status == "rejected"
-    # the queue kept the first 5000 samples, all before the crossing's window (from 1.25 s)
-    assert received[0] == 5000
-    assert "no front-axle samples in the crossing" in est.reason
+    # the queue kept the first 16384 samples (2 s), the crossing's window runs to 5.4 s
+    assert received[0] == SENSOR_QOS.depth
+    assert "front axle" in est.reason, est.reason
 
 
 def test_a_publisher_of_the_wrong_type_on_a_pipeline_topic_is_named(context: Any, tmp_path: Path) -> None:
