@@ -217,8 +217,9 @@ class HalfCar:
             ``g`` [m/s²] for the static loads.
         """
         t = self.contact_matrix
-        q_acc = np.linalg.solve(t, acceleration.T).T
-        tyre = np.asarray(-np.linalg.solve(t.T, self.mass_matrix @ q_acc.T).T, dtype=np.float64)
+        t_inv = np.linalg.inv(t)  # 2 × 2: two small products instead of solves with n right-hand sides
+        q_acc = acceleration @ t_inv.T
+        tyre = np.asarray(-(q_acc @ (t_inv.T @ self.mass_matrix).T), dtype=np.float64)
         contact = np.array(self.static_axle_loads(gravity)) - tyre
         state0 = initial_state
         q_vel = state0[2:] + np.concatenate(
