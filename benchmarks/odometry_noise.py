@@ -13,10 +13,9 @@ from __future__ import annotations
 import argparse
 from collections import Counter
 
-import numpy as np
-
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import CalibrationOptions, DampingEstimate, identify_calibrated
+from vbi_core.identification.odometry import noisy_odometry
 from vbi_core.models.vehicle import HalfCar
 
 SC = Scenario(
@@ -26,19 +25,6 @@ SC = Scenario(
     approach=50.0,
     run_out=4.0,
 )
-
-
-def noisy_odometry(rec: AxleRecord, sigma: float, rate: float, seed: int) -> AxleRecord:
-    """As ``tests/test_sensitivities.py::_noisy_odometry``."""
-    rng = np.random.default_rng(seed)
-    step = round(rec.sampling_rate / rate)
-    t_odom = rec.time[::step]
-    x_odom = np.interp(t_odom, rec.time, rec.position) + rng.normal(0.0, sigma, t_odom.size)
-    x_odom = np.maximum.accumulate(x_odom + np.arange(t_odom.size) * 1e-9)
-    n = step * (t_odom.size - 1)
-    return AxleRecord(
-        rec.acceleration[:n], np.interp(rec.time[:n], t_odom, x_odom), rec.sampling_rate, rec.t0
-    )
 
 
 def cells(results: list[DampingEstimate], seeds: int) -> tuple[str, str]:
@@ -65,7 +51,7 @@ def main() -> None:
                 copts = CalibrationOptions(odometry_knot_spacing=knots)
                 results = [
                     identify_calibrated(
-                        noisy_odometry(rec, sigma, rate, s) if sigma else rec,
+                        noisy_odometry(rec, sigma=sigma, rate=rate, seed=s) if sigma else rec,
                         HalfCar(),
                         SC.bridge,
                         calibration=copts,

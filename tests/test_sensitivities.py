@@ -12,6 +12,7 @@ import pytest
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import CalibrationOptions, DampingEstimate, identify_calibrated
+from vbi_core.identification.odometry import noisy_odometry
 from vbi_core.models.vehicle import HalfCar
 
 SC = Scenario(
@@ -67,23 +68,9 @@ def test_a_bridge_model_forty_percent_too_soft_is_flagged_as_a_model_mismatch() 
     assert "do not explain the data" in est.reason
 
 
-def _noisy_odometry(rec: AxleRecord, sigma: float, rate: float, seed: int) -> AxleRecord:
-    """The record with its positions from odometry at ``rate`` with N(0, ``sigma``) noise, made
-    monotone and interpolated linearly onto the Imu stamps (as the assembler did before issue 14)."""
-    rng = np.random.default_rng(seed)
-    step = round(rec.sampling_rate / rate)
-    t_odom = rec.time[::step]
-    x_odom = np.interp(t_odom, rec.time, rec.position) + rng.normal(0.0, sigma, t_odom.size)
-    x_odom = np.maximum.accumulate(x_odom + np.arange(t_odom.size) * 1e-9)
-    n = step * (t_odom.size - 1)
-    return AxleRecord(
-        rec.acceleration[:n], np.interp(rec.time[:n], t_odom, x_odom), rec.sampling_rate, rec.t0
-    )
-
-
 def test_centimetre_odometry_noise_is_smoothed_and_the_estimate_is_right() -> None:
     # issue 14: interpolated as it came, ±1 cm at 100 Hz gave 2.64 % for 3 % and said ok
-    noisy = _noisy_odometry(_record(), 0.01, 100.0, seed=1)
+    noisy = noisy_odometry(_record(), sigma=0.01, rate=100.0, seed=1)
     raw = identify_calibrated(
         noisy, HalfCar(), SC.bridge, calibration=CalibrationOptions(odometry_knot_spacing=0)
     )
@@ -100,7 +87,9 @@ def test_odometry_noise_never_gives_a_wrong_ok(rate: float, bound: float, sigma:
     each ``ok`` within 0.2 %, most ``ok`` at 100 Hz, the others ``model_mismatch`` (measured over
     seeds 1-10: all within 0.12 % at 100 Hz and 1.2 % at 10 Hz, the ``ok`` ones within 0.03 %;
     interpolated as it came: ``ok`` at up to 36 % off)."""
-    results = [_identify(_noisy_odometry(_record(), sigma, rate, seed)) for seed in range(1, 6)]
+    results = [
+        _identify(noisy_odometry(_record(), sigma=sigma, rate=rate, seed=seed)) for seed in range(1, 6)
+    ]
     errors = [abs(e.damping_refined / 0.03 - 1.0) for e in results]
     assert max(errors) <= bound, errors
     assert {e.status for e in results} <= {"ok", "model_mismatch"}

@@ -193,11 +193,11 @@ def test_the_bootstrap_is_seeded(crossing: Crossing) -> None:
     assert a.interval == b.interval
 
 
-def test_the_bootstrap_on_the_bridge_window_has_the_whole_record_s_noise_spectrum(
+def test_the_bootstrap_on_thebridge_window_has_the_whole_record_s_noise_spectrum(
     crossing: Crossing, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """At constant speed the noise records may start just before the bridge (module
-    ``likelihood._bridge_window``): the same spectrum within Monte-Carlo error as noise records
+    ``likelihood.bridge_window``): the same spectrum within Monte-Carlo error as noise records
     spanning the whole approach, from independent draws."""
     from vbi_core.identification import likelihood
     from vbi_core.identification.inversion import ProfileInversion
@@ -211,11 +211,11 @@ def test_the_bootstrap_on_the_bridge_window_has_the_whole_record_s_noise_spectru
         lk = dataclasses.replace(base.likelihood, n_bootstrap=128, seed=seed)
         opts = dataclasses.replace(base, likelihood=lk)
         inv = ProfileInversion(rec, sc.vehicle, sc.bridge.span, x0, opts)
-        window, offset = likelihood._bridge_window(inv)
+        window, offset = likelihood.bridge_window(inv)
         assert window.n_samples < rec.n_samples
         assert offset > 0
         if whole:
-            monkeypatch.setattr(likelihood, "_bridge_window", lambda inv: (inv.record, 0))
+            monkeypatch.setattr(likelihood, "bridge_window", lambda inv: (inv.record, 0))
         psd[whole] = likelihood.WhittleLikelihood(inv, BridgeResponse(inv, sc.bridge, opts)).psd
     ratio = psd[False] / psd[True]
     # per bin: two means of 128 |X|² (χ²₂ draws), each ±9 %; over the band's bins ±2-3 %

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from ..models.vehicle import HalfCar
 from .inversion import ProfileInversion
-from .likelihood import _bridge_window
+from .likelihood import bridge_window
 
 __all__ = ["SUSPENSION", "calibration_variance", "hac_covariance"]
 
@@ -112,7 +112,7 @@ def calibration_variance(
         return math.nan
     # K and C act on the tyre deflections only (the body motion is the measured one), whose ODE
     # settles in 10 time constants: the bridge window of the record serves (as the bootstrap's)
-    record, _ = _bridge_window(inv)
+    record, _ = bridge_window(inv)
     window = ProfileInversion(record, vehicle, inv.span, None, inv.options)
     base = window.profile_difference(window.w_v_corrected)
     if base.size != inv.comparison()[0].size:

@@ -41,7 +41,7 @@ from .record import AxleRecord
 from .response import BridgeResponse
 from .uncertainty import CHI2_90, LikelihoodCurve, curve_minimum, level_interval, standard_error
 
-__all__ = ["CrossingUncertainty", "WhittleLikelihood"]
+__all__ = ["CrossingUncertainty", "WhittleLikelihood", "bridge_window"]
 
 Float = np.float64
 Complex = np.complex128
@@ -161,7 +161,7 @@ class WhittleLikelihood:
         pure-noise record started at rest, with the static axle loads taken out of the forces."""
         lk, inv = self.options, self.inv
         rng = np.random.default_rng(lk.seed)
-        rec, offset = _bridge_window(inv)
+        rec, offset = bridge_window(inv)
         response = self.response if offset == 0 and rec is inv.record else None
         loads = np.asarray(inv.vehicle.static_axle_loads(inv.options.gravity), dtype=float)
         rest = np.zeros(inv.initial_state.size)
@@ -252,7 +252,7 @@ class WhittleLikelihood:
 _NOISE_LEAD = 0.1
 
 
-def _bridge_window(inv: ProfileInversion) -> tuple[AxleRecord, int]:
+def bridge_window(inv: ProfileInversion) -> tuple[AxleRecord, int]:
     """The part of ``inv``'s record a pure-noise record needs (for the bootstrap), and the index
     of its first sample in the record.
 

@@ -102,8 +102,7 @@ class RError:
         self._a = p1[:, f_idx]
         self._b = (1.0 - w) * p2[:, r_idx]
         self._c = w * p2[:, r_idx + 1]
-        sh = response.w_static_high
-        self._static = sh[f_idx, 0] - ((1.0 - w) * sh[r_idx, 1] + w * sh[r_idx + 1, 1])
+        self._static = self._static_term(response)
         # consecutive samples (constant speed) are gathered as slices, without copies
         self._f = _as_slice(f_idx)
         self._r = _as_slice(r_idx)
@@ -117,11 +116,15 @@ class RError:
         other.__dict__.update(self.__dict__)
         other.inv, other.response = inv, response
         other.dv = inv.profile_difference(inv.w_v_corrected)
-        r0 = response.start
-        f_idx, r_idx, w = self.front - r0, self.rear - r0, self.weight
-        sh = response.w_static_high
-        other._static = sh[f_idx, 0] - ((1.0 - w) * sh[r_idx, 1] + w * sh[r_idx + 1, 1])
+        other._static = self._static_term(response)
         return other
+
+    def _static_term(self, response: BridgeResponse) -> NDArray[Float]:
+        """The higher modes' static ``w_b,1 − w_b,2`` at the compared positions, (n_front,) [m]."""
+        r0, w = response.start, self.weight
+        f_idx, r_idx = self.front - r0, self.rear - r0
+        sh = response.w_static_high
+        return np.asarray(sh[f_idx, 0] - ((1.0 - w) * sh[r_idx, 1] + w * sh[r_idx + 1, 1]), dtype=Float)
 
     def with_profile(self, w_v_corrected: NDArray[Float]) -> RError:
         """The same objective for another estimate of ``w_v`` (the suspension search)."""

@@ -32,7 +32,14 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import finite_array, non_negative
 from .record import AxleRecord
 
-__all__ = ["GCV_GAMMA", "ODOMETRY_KNOT_SPACING", "odometry_nodes", "smooth_positions", "smooth_record"]
+__all__ = [
+    "GCV_GAMMA",
+    "ODOMETRY_KNOT_SPACING",
+    "noisy_odometry",
+    "odometry_nodes",
+    "smooth_positions",
+    "smooth_record",
+]
 
 Float = np.float64
 
@@ -188,3 +195,17 @@ def smooth_record(record: AxleRecord, *, knot_spacing: float = ODOMETRY_KNOT_SPA
     if x is None:
         return record
     return AxleRecord(record.acceleration, x, record.sampling_rate, record.t0)
+
+
+def noisy_odometry(record: AxleRecord, *, sigma: float, rate: float, seed: int) -> AxleRecord:
+    """``record`` as a field odometry would give it (what the smoothing is tested against): its
+    positions sampled at ``rate`` [Hz] with N(0, ``sigma`` [m]) noise (seeded), made monotone and
+    interpolated linearly onto the Imu stamps; cut at the last odometry sample."""
+    rng = np.random.default_rng(seed)
+    step = round(record.sampling_rate / rate)
+    t_odom = record.time[::step]
+    x_odom = np.interp(t_odom, record.time, record.position) + rng.normal(0.0, sigma, t_odom.size)
+    x_odom = np.maximum.accumulate(x_odom + np.arange(t_odom.size) * 1e-9)
+    n = step * (t_odom.size - 1)
+    x = np.interp(record.time[:n], t_odom, x_odom)
+    return AxleRecord(record.acceleration[:n], x, record.sampling_rate, record.t0)

@@ -38,6 +38,7 @@ class BridgeResponse:
         on = (inv.x >= 0.0) & (inv.x <= bridge.span)
         self.start = max(int(np.flatnonzero(on.any(axis=1))[0]) - 1, 0)
         x = inv.x[self.start :]
+        self._on = on[self.start :]  # a wheel on the beam, (n', 2)
         # mode-major layout (n_modes, n): contiguous rows for lfilter and the modal sums
         self.phi = [np.ascontiguousarray(beam.modal_interpolation(x[:, i])[0].T) for i in range(2)]
         #: circular frequencies of the modes [rad/s]
@@ -61,9 +62,7 @@ class BridgeResponse:
     def _set_forces(self, contact_force: NDArray[Float]) -> None:
         """Modal forces of the dynamic modes and the higher modes' static displacement under the
         wheels for contact forces (n, 2) [N] (zero while a wheel is off the beam)."""
-        x = self.inv.x[self.start :]
-        on = (x >= 0.0) & (x <= self.beam.bridge.span)
-        self._forces = forces = np.asarray(contact_force, dtype=float)[self.start :] * on
+        self._forces = forces = np.asarray(contact_force, dtype=float)[self.start :] * self._on
         p1, p2 = self.phi_dynamic
         self.modal_force = -(forces[:, 0] * p1 + forces[:, 1] * p2)  # (n_dyn, n')
         self.w_static_high = -np.einsum("nik,nk->ni", self._flex, forces)
@@ -94,7 +93,7 @@ class BridgeResponse:
     def window(self, inv: ProfileInversion, offset: int) -> BridgeResponse:
         """The same beam for ``inv``, the inversion of a part of this response's record that starts
         ``offset`` samples later, no later than the sample before the first wheel enters (e.g. a
-        bootstrap noise record, :func:`~vbi_core.identification.likelihood._bridge_window`); the
+        bootstrap noise record, :func:`~vbi_core.identification.likelihood.bridge_window`); the
         mode shapes under the wheels are reused. Use :meth:`with_forces` for its forces."""
         if not 0 <= offset <= self.start or offset + inv.x.shape[0] <= self.start:
             raise ValueError(f"window at {offset} does not contain the entrance (sample {self.start})")
@@ -106,7 +105,9 @@ class BridgeResponse:
         other.phi = [p[:, :m] for p in self.phi]
         other.phi_dynamic = [p[:, :m] for p in self.phi_dynamic]
         other._flex = self._flex[:m]
-        return other.with_forces(inv.contact_force)
+        other._on = self._on[:m]
+        other._set_forces(inv.contact_force)
+        return other
 
     def modal_histories(self, xis: NDArray[Float]) -> NDArray[Float]:
         """Displacements of the dynamic modes for each damping ratio, (len(xis), n_dyn, n)."""
