@@ -49,6 +49,40 @@ def test_point_load_deflection_matches_influence_line_everywhere() -> None:
     np.testing.assert_allclose((n_x @ u)[loaded], closed[loaded], rtol=0, atol=1e-4 * peak)
 
 
+def test_moving_load_flexibility_is_the_influence_line_and_the_sum_of_the_skipped_modes() -> None:
+    """``FEBeam.moving_loads``: with every mode the flexibility is the closed-form influence
+    coefficient of a simply supported beam (points outside the loaded elements); without the first
+    modes it is the rest of the modal sum Σ φ_j(a) φ_j(b) / ω_j², and the mode shapes are ``N Φ``."""
+    bridge = Bridge.preset("15m", n_elements=10)
+    fe = FEBeam(bridge)
+    ei, span = bridge.flexural_rigidity, bridge.span
+    le = span / bridge.n_elements
+    x_load = np.linspace(-1.0, span + 1.0, 57)  # partly off the beam
+    x_load = x_load[np.abs(x_load / le - np.round(x_load / le)) > 0.05]  # off the nodes
+    x = np.stack([x_load, np.clip(span - x_load, -1.0, None) * 0.7], axis=1)
+    _, flex0 = fe.moving_loads(x, 0)
+    # closed form δ(p, q) for a unit load at p, deflection at q (both on the beam)
+    p, q = x[:, 0], x[:, 1]
+    on = (p >= 0) & (p <= span) & (q >= 0) & (q <= span)
+    a, z = np.maximum(p, q), np.minimum(p, q)
+    closed = z * (span - a) * (2 * span * a - a**2 - z**2) / (6 * ei * span)
+    same_element = np.floor(p / le) == np.floor(q / le)
+    ok = on & ~same_element
+    assert ok.sum() > 20
+    np.testing.assert_allclose(flex0[ok, 0, 1], closed[ok], rtol=1e-8, atol=0)
+    np.testing.assert_allclose(flex0[:, 0, 1], flex0[:, 1, 0], rtol=0, atol=0)
+    assert np.all(flex0[~on, 0, 1] == 0.0)
+    phi_all = [fe.interpolation_matrix(x[:, i])[0] @ fe.mode_shapes for i in range(2)]
+    w2 = fe.circular_frequencies**2
+    for skip in (0, 3, 6):
+        phi, flex = fe.moving_loads(x, skip)
+        for i in range(2):
+            np.testing.assert_allclose(phi[i], phi_all[i][:, :skip].T, rtol=0, atol=1e-14)
+            for k in range(2):
+                modal = np.sum(phi_all[i][:, skip:] * phi_all[k][:, skip:] / w2[skip:], axis=1)
+                np.testing.assert_allclose(flex[:, i, k], modal, rtol=0, atol=1e-12 * np.abs(closed).max())
+
+
 def test_rayleigh_damping_gives_xi_in_modes_1_and_2() -> None:
     fe = FEBeam(Bridge.preset("35m", damping_ratio=0.025))
     phi = fe.mode_shapes

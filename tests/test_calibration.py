@@ -182,3 +182,18 @@ def test_a_stiffness_scaled_response_equals_the_response_of_the_scaled_bridge() 
             np.testing.assert_allclose(
                 base.with_stiffness(f).displacement(xi), want, rtol=0, atol=1e-8 * np.abs(want).max()
             )
+
+
+def test_the_calibrated_chain_reports_the_accelerometer_noise_of_the_raw_record() -> None:
+    """It low-passes the record once, first; the noise σ̂ comes from above the signal before that
+    (the simulated σ, to the estimator's ~1 %), and an interval at SNR 20 is not degenerate."""
+    sc = Scenario(bridge=Bridge.preset("25m"), speed=25.0, approach=50.0, run_out=4.0, snr=20.0, noise_seed=4)
+    cr = simulate_crossing(sc)
+    rec, _ = AxleRecord.from_crossing(cr, approach=45.0, run_out=3.5)
+    est = identify_calibrated(rec, sc.vehicle, sc.bridge, options=IdentificationOptions(lowpass=100.0))
+    np.testing.assert_allclose(est.noise, cr.noise_sigma, rtol=0.05)
+    lo, hi = est.interval
+    assert lo < est.damping_refined < hi
+    assert (hi - lo) / est.damping_refined > 0.02
+    with pytest.raises(ConfigError, match="noise_sigma"):
+        dataclasses.replace(IdentificationOptions().likelihood, noise_sigma=(0.1, -1.0))

@@ -147,7 +147,10 @@ def test_identifier_killed_mid_crossing_and_restarted_rejects_the_partial_crossi
         first.wait(timeout=10)
         second = spawn("vbi_identify_node.node", slow, ros_env, tmp_path / "ident2.log")
         assert sim.wait(timeout=120) == 0, (tmp_path / "sim.log").read_text()
-        time.sleep(2.0)
+        # both crossings' estimates out (on 2 busy cores the calibrated 35 m one may take > 2 s)
+        both = r"crossing \d+: \w+, xi = [\s\S]*crossing \d+: \w+, xi = "
+        assert wait_for_line(tmp_path / "ident2.log", both, 60), (tmp_path / "ident2.log").read_text()
+        time.sleep(0.5)  # for the recorder to write the last estimate
         rec.send_signal(signal.SIGINT)
         second.send_signal(signal.SIGINT)
         assert rec.wait(timeout=30) == 0

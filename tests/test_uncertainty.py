@@ -224,6 +224,42 @@ def test_the_bootstrap_on_thebridge_window_has_the_whole_record_s_noise_spectrum
     assert np.all((ratio > 0.6) & (ratio < 1.6))
 
 
+@pytest.mark.parametrize("lowpass", [0.0, 100.0])
+def test_stacked_noise_records_give_each_record_s_profile_mismatch(
+    crossing: Crossing, lowpass: float
+) -> None:
+    """The bootstrap propagates its draws together (leading axis): steps 1-5 of each draw as of
+    that draw alone, its own record through :class:`ProfileInversion` and ``RError.for_record``."""
+    from vbi_core.identification.inversion import ProfileInversion
+    from vbi_core.identification.objectives import RError
+    from vbi_core.identification.response import BridgeResponse
+
+    rec, x0 = _noisy(crossing, 20.0, 7)
+    sc = crossing.scenario
+    opts = IdentificationOptions(lowpass=lowpass)
+    inv = ProfileInversion(rec, sc.vehicle, sc.bridge.span, x0, opts)
+    response = BridgeResponse(inv, sc.bridge, opts)
+    objective = RError(inv, response)
+    rest = np.zeros(4)
+    noise = np.random.default_rng(3).standard_normal((3, *rec.acceleration.shape)) * 0.05
+    geometry = ProfileInversion(
+        dataclasses.replace(rec, acceleration=np.zeros_like(noise[0])), sc.vehicle, sc.bridge.span, rest, opts
+    )
+    motion = geometry.motion(noise)
+    dv = geometry.profile_difference(geometry.linear_correction(motion.wheel_displacement))
+    stacked = objective.for_records(dv, response.with_forces(-motion.tyre_force))
+    xis = np.array([0.01, 0.03])
+    together = stacked.differences(xis)
+    assert together.shape == (3, 2, objective.front.size)
+    loads = np.array(sc.vehicle.static_axle_loads(opts.gravity))
+    for j in range(3):
+        one = ProfileInversion(
+            dataclasses.replace(rec, acceleration=noise[j]), sc.vehicle, sc.bridge.span, rest, opts
+        )
+        alone = objective.for_record(one, response.with_forces(one.contact_force - loads)).differences(xis)
+        np.testing.assert_allclose(together[j], alone, rtol=0, atol=1e-9 * np.abs(alone).max())
+
+
 def test_vbi_identify_json_has_the_interval_and_the_combined_estimate(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -70,3 +70,19 @@ def test_the_paper_s_position_correction_fails_when_the_speed_varies(
 def test_an_acceleration_that_would_stop_the_vehicle_is_rejected() -> None:
     with pytest.raises(ConfigError, match=r"acceleration -6 m/s\^2 changes the speed too much"):
         _drive(-6.0, approach=10.0)
+
+
+def test_linear_correction_of_stacked_records_is_each_record_s_when_braking() -> None:
+    """The approach-road least squares of the linear correction, for several records at once."""
+    sc = _drive(-2.0, span="15m")
+    rec, x0 = AxleRecord.from_crossing(simulate_crossing(sc), approach=20.0)
+    inv = ProfileInversion(rec, sc.vehicle, sc.bridge.span, x0)
+    assert not inv.steady
+    rng = np.random.default_rng(2)
+    w_v = inv.w_v + rng.standard_normal((3, *inv.w_v.shape)) * 1e-4
+    together = inv.linear_correction(w_v)
+    for j in range(3):
+        np.testing.assert_allclose(together[j], inv.linear_correction(w_v[j]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        inv.profile_difference(together)[1], inv.profile_difference(together[1]), rtol=0, atol=1e-12
+    )

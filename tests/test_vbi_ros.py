@@ -164,3 +164,38 @@ def test_the_simulator_and_the_player_stop_their_publishing_thread_through_one_b
     failing.start_publishing("failing")
     assert failing.done.wait(5)  # set however the thread ends
     failing.destroy_node()
+
+
+def test_the_spin_takes_no_messages_while_an_identification_has_priority(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``spin_in_slices(yielding=…)``: while ``priority_left()`` is positive the executor is not
+    spun (the samples wait in the subscriptions' queues); then it is, towards the wake future."""
+    import time
+
+    from rclpy.task import Future
+
+    from vbi_ros import entry
+
+    monkeypatch.setattr(rclpy, "ok", lambda: True)
+    t0 = time.monotonic()
+    spins: list[tuple[float, Any]] = []
+
+    class Executor:
+        def spin_until_future_complete(self, future: Any, timeout_sec: float) -> None:
+            spins.append((time.monotonic() - t0, future))
+            time.sleep(timeout_sec)
+
+    class Node:
+        wake = Future()
+
+        def wake_future(self) -> Future:
+            return self.wake
+
+        def priority_left(self) -> float:
+            return max(0.0, 0.15 - (time.monotonic() - t0))
+
+    entry.spin_in_slices(Executor(), 0.01, lambda: time.monotonic() - t0 > 0.3, yielding=Node())
+    assert spins, "the executor was never spun"
+    assert spins[0][0] >= 0.15
+    assert all(f is Node.wake for _, f in spins)

@@ -83,3 +83,16 @@ def test_inconsistent_axle_loads_are_refused_with_the_reason(params: dict[str, f
 
     with pytest.raises(ConfigError, match=message):
         Scenario.from_dict(params)
+
+
+def test_wheel_motion_of_stacked_records_is_each_record_s() -> None:
+    """Leading axes of ``HalfCar.wheel_motion`` are independent records (the bootstrap's draws)."""
+    car = HalfCar()
+    rng = np.random.default_rng(5)
+    acc = rng.standard_normal((3, 500, 2))
+    x0 = np.array([1e-3, -2e-4, 0.01, 0.002])
+    both = car.wheel_motion(acc, 1 / 8192, x0, 9.806)
+    for j in range(3):
+        one = car.wheel_motion(acc[j], 1 / 8192, x0, 9.806)
+        for name in ("tyre_force", "contact_force", "body_state", "wheel_displacement"):
+            np.testing.assert_allclose(getattr(both, name)[j], getattr(one, name), rtol=1e-13, atol=1e-13)

@@ -38,6 +38,7 @@ from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.task import Future as RclpyFuture
 from sensor_msgs.msg import Imu
 from std_srvs.srv import Trigger
 
@@ -61,6 +62,11 @@ from .messages import bridge_id, bridge_message, profile_paths, to_message
 IDLE_CLOSE_S = 3.0
 #: Parameters applied at run time (``ros2 param set``): the next identification uses them.
 RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
+#: How long an identification has the process to itself [s]: the executor takes no messages
+#: meanwhile (they wait in the subscriptions' queues: SENSOR_QOS keeps 2 s at 8192 Hz, Fast DDS
+#: without the bringup's profiles 5000 samples, 0.6 s), so that reception does not halve the
+#: identification's share of the GIL; then both share it again.
+PRIORITY_S = 0.4
 _MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
 
 
@@ -98,6 +104,8 @@ class IdentifyNode(Node):
         self.last: tuple[int, str, str] | None = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
         self._jobs: list[Future[None]] = []
+        self._wake = RclpyFuture()
+        self._started: float | None = None  # when the running identification started
         self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
         self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
@@ -212,9 +220,25 @@ class IdentifyNode(Node):
         for crossing in crossings:
             self._jobs.append(self._pool.submit(self._identify, crossing, t_ready, gen))
         self._jobs = [j for j in self._jobs if not j.done()]
+        if crossings:
+            self._started = time.monotonic()  # priority from now, before the worker has the GIL
+            if not self._wake.done():
+                self._wake.set_result(None)  # the spin returns and gives the identification priority
+
+    def wake_future(self) -> RclpyFuture:
+        """What the spin waits for: completed when a crossing is submitted (:func:`spin_in_slices`)."""
+        if self._wake.done():
+            self._wake = RclpyFuture()
+        return self._wake
+
+    def priority_left(self) -> float:
+        """Seconds the running identification still has priority (:data:`PRIORITY_S`)."""
+        started = self._started
+        return 0.0 if started is None else max(0.0, started + PRIORITY_S - time.monotonic())
 
     def _identify(self, crossing: AssembledCrossing, t_ready: float, generation: int = 0) -> None:
         cfg = self.cfg
+        self._started = time.monotonic()
         try:
             est = identify_crossing(crossing, cfg)
         except VbiError as err:  # identify_crossing maps these already; belt and braces
@@ -222,6 +246,8 @@ class IdentifyNode(Node):
         except Exception as err:  # a bug must not stop the node
             self.get_logger().error(f"identification crashed: {err!r}")
             est = rejected(f"internal error: {err!r}", crossing)
+        finally:
+            self._started = None
         self._publish(est, crossing, t_ready, generation)
         if est.status != "rejected" and self.get_parameter("publish_profiles").value:
             try:
@@ -313,7 +339,12 @@ class IdentifyNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point (:func:`vbi_ros.entry.run_node`)."""
-    run_node("vbi_identify_node", IdentifyNode, lambda executor, _: spin_in_slices(executor), args)
+    run_node(
+        "vbi_identify_node",
+        IdentifyNode,
+        lambda executor, node: spin_in_slices(executor, yielding=node),
+        args,
+    )
 
 
 if __name__ == "__main__":

@@ -19,9 +19,10 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 from types import FrameType
-from typing import Any, TypeVar
+from typing import Any, Protocol, TypeVar
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -35,6 +36,7 @@ from vbi_core import VbiError
 
 __all__ = [
     "STARTUP_ERRORS",
+    "Yielding",
     "install_stop_handlers",
     "localhost_by_default",
     "request_stop",
@@ -118,17 +120,44 @@ def run_node(
         rclpy.try_shutdown()
 
 
-def spin_in_slices(executor: Any, slice_s: float = 0.2, done: Callable[[], bool] | None = None) -> None:
+class Yielding(Protocol):
+    """A node whose worker thread may ask the executor to stand back (:func:`spin_in_slices`)."""
+
+    def wake_future(self) -> Future:
+        """A future the node completes when its worker starts work that should have priority."""
+        ...
+
+    def priority_left(self) -> float:
+        """Seconds the executor should still stay off the GIL (0: spin)."""
+        ...
+
+
+def spin_in_slices(
+    executor: Any,
+    slice_s: float = 0.2,
+    done: Callable[[], bool] | None = None,
+    *,
+    yielding: Yielding | None = None,
+) -> None:
     """Spin until shutdown, a stop request or ``done()``, without a thread of this process
     needing the GIL meanwhile.
 
     EventsExecutor.spin() would not return on a signal; spinning towards a future that never
     completes, ``slice_s`` at a time, keeps its C++ event loop (twice the throughput of
-    spin_once) and checks for a stop in between.
+    spin_once) and checks for a stop in between. With ``yielding``, the spin returns when the
+    node's wake future completes, and sleeps (taking no messages; they wait in the
+    subscriptions' queues) while ``yielding.priority_left()`` is positive.
     """
     never = Future()
     while rclpy.ok() and not _STOP.is_set() and not (done is not None and done()):
-        executor.spin_until_future_complete(never, timeout_sec=slice_s)
+        if yielding is None:
+            executor.spin_until_future_complete(never, timeout_sec=slice_s)
+            continue
+        left = yielding.priority_left()
+        if left > 0.0:
+            time.sleep(min(left, 0.01))
+            continue
+        executor.spin_until_future_complete(yielding.wake_future(), timeout_sec=slice_s)
 
 
 def spin_once_until(executor: Any, done: Callable[[], bool] | None = None, slice_s: float = 0.1) -> None:

@@ -1,6 +1,7 @@
 # The running fused damping estimate of one bridge over the crossings identified so far
-# (vbi_core.combine_estimates: median of the accepted crossings, robust spread), published latched
-# after each crossing; ~/reset on the identifier clears it.
+# (vbi_core.identification.fuse_estimates: the crossings' likelihood curves fused, outliers left
+# out; the median of the ok crossings where none has a curve), published latched after each
+# crossing; ~/reset on the identifier clears it.
 # header.stamp: the last crossing's end on the data's clock; header.frame_id: "bridge".
 
 std_msgs/Header header

@@ -42,6 +42,7 @@ from .calibration_uncertainty import calibration_variance
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
 from .location import BRIDGE_CUTOFF, DriftProjectedRError, ShiftedCrossing
+from .noise import estimate_noise_sigma
 from .objectives import Objective, make_objective
 from .odometry import ODOMETRY_KNOT_SPACING, smooth_record
 from .options import PAPER_GRID, IdentificationOptions
@@ -270,9 +271,13 @@ def _identify_calibrated(
     copts = calibration or CalibrationOptions()
     record = smooth_record(record, knot_spacing=copts.odometry_knot_spacing)  # noisy odometry
     if opts.lowpass > 0.0:
+        lk = opts.likelihood
+        if lk.noise_sigma is None:  # the likelihood's σ̂ from above the signal, before the low-pass
+            sigma = estimate_noise_sigma(record.acceleration, record.sampling_rate, band=lk.noise_band)
+            lk = dataclasses.replace(lk, noise_sigma=(float(sigma[0]), float(sigma[1])))
         acc = lowpass_filter(record.acceleration, record.sampling_rate, opts.lowpass)
         record = AxleRecord(acc, record.position, record.sampling_rate, record.t0)
-        opts = dataclasses.replace(opts, lowpass=0.0)
+        opts = dataclasses.replace(opts, lowpass=0.0, likelihood=lk)
     fit: ApproachFit | None = None
     reason = ""
     if isinstance(vehicle, HalfCar):

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import finite_array, positive
 from ..errors import DataError
 from ..models.measurement import lowpass as lowpass_filter
-from ..models.vehicle_model import VehicleModel
+from ..models.vehicle_model import VehicleModel, WheelMotion
 from .options import IdentificationOptions
 from .record import AxleRecord
 
@@ -53,7 +53,7 @@ class ProfileInversion:
         initial_state: ArrayLike | None = None,
         options: IdentificationOptions | None = None,
     ) -> None:
-        self.options = opts = options or IdentificationOptions()
+        self.options = options or IdentificationOptions()
         self.record = record
         self.vehicle = vehicle
         self.span = positive("bridge span", span)
@@ -72,15 +72,26 @@ class ProfileInversion:
         x_rear = x_front - vehicle.wheelbase
         self.x = np.stack([x_front, x_rear], axis=1)
         self._check_coverage()
-        acc = record.acceleration
-        if opts.lowpass > 0.0:
-            acc = lowpass_filter(acc, fs, opts.lowpass)
-        motion = vehicle.wheel_motion(acc, self.dt, state0, opts.gravity)  # steps 1-3
+        motion = self.motion(record.acceleration)  # steps 1-3
         self.tyre_force = motion.tyre_force
         self.contact_force = motion.contact_force
         self.body_state = motion.body_state
         self.w_v = motion.wheel_displacement
         self._w_v_corrected: NDArray[Float] | None = None
+
+    def motion(
+        self, acceleration: NDArray[Float], initial_state: NDArray[Float] | None = None
+    ) -> WheelMotion:
+        """Steps 1-3 (the options' low-pass, then :meth:`VehicleModel.wheel_motion`) for
+        accelerations at this record's samples, (..., n, 2) [m/s²]: leading axes are other
+        records at the same positions (the bootstrap's noise draws). From ``initial_state``
+        (default this inversion's)."""
+        opts = self.options
+        acc = acceleration
+        if opts.lowpass > 0.0:
+            acc = lowpass_filter(acc, self.record.sampling_rate, opts.lowpass, axis=-2)
+        state0 = self.initial_state if initial_state is None else initial_state
+        return self.vehicle.wheel_motion(acc, self.dt, state0, opts.gravity)
 
     def _check_coverage(self) -> None:
         veh, span = self.vehicle, self.span
@@ -117,28 +128,33 @@ class ProfileInversion:
         over the bridge by more than 1e-6 of itself), the two supports fix ``A + B t_1 + C t_2``
         up to one parameter, which the approach road before the bridge fixes by least squares
         (there the two wheels' difference is zero too).
+
+        ``w_v`` is (..., n, 2) [m]: leading axes are records at the same positions.
         """
         xf, xr = self.x[:, 0], self.x[:, 1]
         span = self.span
-        d0 = np.interp(0.0, xf, w_v[:, 0]) - np.interp(0.0, xr, w_v[:, 1])
-        d1 = np.interp(span, xf, w_v[:, 0]) - np.interp(span, xr, w_v[:, 1])
+        ends = np.array([0.0, span])
+        front, rear = w_v[..., 0], w_v[..., 1]
+        delta = _interp(ends, xf, front) - _interp(ends, xr, rear)  # (..., 2)
+        d0, d1 = delta[..., :1], delta[..., 1:]
         out = w_v.copy()
         t = self.record.time
         t1_ends, t2_ends = self._support_times()
         approach = self._approach_samples()
         if self.steady or approach.size < 16:
-            out[:, 1] += d0 + (d1 - d0) * xr / span
+            out[..., 1] += d0 + (d1 - d0) * xr / span
             return out
         # constrained least squares: min |d_app − G c|² subject to H c = (Δ0, ΔL), c = (A, B, C)
         x_app = xf[approach]
-        d_app = w_v[approach, 0] - np.interp(x_app, xr, w_v[:, 1])
+        d_app = front[..., approach] - _interp(x_app, xr, rear)
         g = np.stack([np.ones(x_app.size), t[approach], np.interp(x_app, xr, t)], axis=1)
         h = np.stack([np.ones(2), t1_ends, t2_ends], axis=1)
         kkt = np.block([[2.0 * g.T @ g, h.T], [h, np.zeros((2, 2))]])
-        rhs = np.concatenate([2.0 * g.T @ d_app, [d0, d1]])
-        c = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:3]
+        rhs = np.concatenate([2.0 * d_app @ g, delta], axis=-1)  # (..., 5)
+        sol = np.linalg.lstsq(kkt, rhs.reshape(-1, 5).T, rcond=None)[0][:3]  # (3, records)
+        c = sol.T.reshape(*rhs.shape[:-1], 3)[..., None, :]
         # added to the rear wheel's samples: its own time, and when the front wheel was there
-        out[:, 1] += c[0] + c[1] * np.interp(xr, xf, t) + c[2] * t
+        out[..., 1] += c[..., 0] + c[..., 1] * np.interp(xr, xf, t) + c[..., 2] * t
         return out
 
     def _support_times(self) -> tuple[NDArray[Float], NDArray[Float]]:
@@ -179,7 +195,15 @@ class ProfileInversion:
         return front, j, w
 
     def profile_difference(self, w_v: NDArray[Float]) -> NDArray[Float]:
-        """``w_v,1 − w_v,2`` at the same road positions over the bridge (cubic in ``w_v,2``)."""
+        """``w_v,1 − w_v,2`` at the same road positions over the bridge (cubic in ``w_v,2``);
+        ``w_v`` (..., n, 2) [m] → (..., n_front)."""
         front, _, _ = self.comparison()
-        spline = scipy.interpolate.CubicSpline(self.x[:, 1], w_v[:, 1])
-        return w_v[front, 0] - spline(self.x[front, 0])
+        spline = scipy.interpolate.CubicSpline(self.x[:, 1], w_v[..., 1], axis=-1)
+        return np.asarray(w_v[..., front, 0] - spline(self.x[front, 0]), dtype=Float)
+
+
+def _interp(x: NDArray[Float], xp: NDArray[Float], fp: NDArray[Float]) -> NDArray[Float]:
+    """``np.interp(x, xp, fp)`` for ``fp`` (..., n) along its last axis (``x`` within ``xp``)."""
+    j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, xp.size - 2)
+    slope = (fp[..., j + 1] - fp[..., j]) / (xp[j + 1] - xp[j])
+    return np.asarray(slope * (x - xp[j]) + fp[..., j], dtype=Float)

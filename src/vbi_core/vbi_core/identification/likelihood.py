@@ -13,7 +13,7 @@ noise spectrum ``Ŝ``: a parametric bootstrap (``n_bootstrap`` white-noise recor
 measured σ̂ pushed through steps 1-5 at a pilot ξ; seeded), floored by the closed form of
 :func:`~.noise.residual_psd`. The same noise draws give the sandwich factor ``κ`` of the
 interval (bins are correlated by the taper). ``d(ξ)`` is computed on ``options.likelihood.grid``
-(60 log-spaced ξ) and its spectrum interpolated by a cubic spline in ``ln ξ``; ℓ is minimised
+(40 log-spaced ξ) and its spectrum interpolated by a cubic spline in ``ln ξ``; ℓ is minimised
 on ``n_fine`` points with a parabolic refinement.
 
 On noise-free data σ̂ is tiny but the minimum does not depend on the scale of ``Ŝ``; the
@@ -108,7 +108,10 @@ class WhittleLikelihood:
         self.options = lk = opts.likelihood
         rec = inv.record
         fs = rec.sampling_rate
-        self.sigma = estimate_noise_sigma(rec.acceleration, fs, band=lk.noise_band)
+        if lk.noise_sigma is not None:
+            self.sigma = np.array(lk.noise_sigma, dtype=float)
+        else:
+            self.sigma = estimate_noise_sigma(rec.acceleration, fs, band=lk.noise_band)
         top = float(self.sigma.max())
         # σ̂ = 0 (a noise-free synthetic record): only the spectrum's shape matters for ℓ's minimum
         sig = np.maximum(self.sigma, 1e-3 * top) if top > 0 else np.ones(2)
@@ -162,26 +165,28 @@ class WhittleLikelihood:
         lk, inv = self.options, self.inv
         rng = np.random.default_rng(lk.seed)
         rec, offset = bridge_window(inv)
-        response = self.response if offset == 0 and rec is inv.record else None
-        loads = np.asarray(inv.vehicle.static_axle_loads(inv.options.gravity), dtype=float)
         rest = np.zeros(inv.initial_state.size)
+        # the window's geometry (positions, comparison, linear correction), then every draw at once
+        geometry = ProfileInversion(
+            AxleRecord(np.zeros_like(rec.acceleration), rec.position, rec.sampling_rate, rec.t0),
+            inv.vehicle,
+            inv.span,
+            rest,
+            inv.options,
+        )
+        response = (
+            self.response if offset == 0 and rec is inv.record else self.response.window(geometry, offset)
+        )
+        objective = RError(geometry, response)
         mc = np.empty((lk.n_bootstrap, self.n_band), dtype=Complex)
-        objective: RError | None = None
-        for j in range(lk.n_bootstrap):
-            noise = rng.standard_normal(rec.acceleration.shape) * self._sig
-            ninv = ProfileInversion(
-                AxleRecord(noise, rec.position, rec.sampling_rate, rec.t0),
-                inv.vehicle,
-                inv.span,
-                rest,
-                inv.options,
-            )
-            if response is None:  # the same positions in every draw
-                response = self.response.window(ninv, offset)
-            nresp = response.with_forces(ninv.contact_force - loads)
-            objective = RError(ninv, nresp) if objective is None else objective.for_record(ninv, nresp)
-            d = objective.differences(np.array([xi_pilot]))
-            mc[j] = self._tapered_fft(d)[0]
+        for s0 in range(0, lk.n_bootstrap, _DRAWS_PER_BATCH):
+            n = min(_DRAWS_PER_BATCH, lk.n_bootstrap - s0)
+            noise = rng.standard_normal((n, *rec.acceleration.shape)) * self._sig
+            motion = geometry.motion(noise)
+            dv = geometry.profile_difference(geometry.linear_correction(motion.wheel_displacement))
+            # the static loads are not noise: the noise's contact forces are −F_t
+            draws = objective.for_records(dv, response.with_forces(-motion.tyre_force))
+            mc[s0 : s0 + n] = self._tapered_fft(draws.differences(np.array([xi_pilot])))[:, 0]
         self._mc = mc
         per = np.mean(np.abs(mc) ** 2, axis=0) / self.w2
         floor = self.psd_theory if self.psd_theory is not None else 1e-6 * float(per.max())
@@ -246,6 +251,9 @@ class WhittleLikelihood:
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)
 
+
+#: Bootstrap draws propagated together (memory: ~1 MB per draw and 10⁴ samples).
+_DRAWS_PER_BATCH = 8
 
 #: How long before the front wheel enters, and after the rear wheel leaves, the bootstrap's noise
 #: records run, beyond the vehicle's settling time [s] (the low-pass' transients are ~10 ms).

@@ -132,14 +132,9 @@ class ShiftedCrossing:
             min(max_offset, max(room_before - 0.05, 0.0)),
         )
         nd = response.n_dyn
-        om = response.beam.circular_frequencies
-        ph = [p[nd:, :m] for p in response.phi]
-        inv_w2 = 1.0 / om[nd:, None] ** 2
-        self.g = np.array(
-            [[np.einsum("mn,mn->n", ph[i], ph[j] * inv_w2) for j in range(2)] for i in range(2)]
-        )
-        self.phi_dyn = [p[:nd, :m] for p in response.phi]
-        self.om = om[:nd]
+        self.g = response.flex_high[:m]  # (m, 2, 2)
+        self.phi_dyn = [p[:, :m] for p in response.phi_dynamic]
+        self.om = response.omega[:nd]
         self.unit_xi = response._unit_xi[:nd]
         self.front, self.rear, self.weight = base.front, base.rear, base.weight
         self.s_rear = np.interp(inv.x[base.front, 0], inv.x[:, 1], self.k)
@@ -162,9 +157,8 @@ class ShiftedCrossing:
         lo, hi = self.lo, self.hi
         forces = sig[lo:hi, 2:] * self.on
         mf = -(forces[:, 0] * self.phi_dyn[0] + forces[:, 1] * self.phi_dyn[1])
-        wsh = np.stack(
-            [-(forces[:, 0] * self.g[i, 0] + forces[:, 1] * self.g[i, 1]) for i in range(2)], axis=1
-        )
+        g = self.g
+        wsh = np.stack([-(forces[:, 0] * g[:, i, 0] + forces[:, 1] * g[:, i, 1]) for i in range(2)], axis=1)
         wc = inv.linear_correction(w_v)
         dv = wc[self.front, 0] - cubic_at(wc[:, 1], self.s_rear)[0]
         f, r, w = self.f_idx, self.r_idx, self.weight

@@ -119,12 +119,26 @@ class RError:
         other._static = self._static_term(response)
         return other
 
+    def for_records(self, dv: NDArray[Float], response: BridgeResponse) -> RError:
+        """The same objective for several records at the **same positions**, given by their
+        profile differences ``dv`` (records, n_front) [m] (:meth:`ProfileInversion.profile_difference`)
+        and ``response`` under their forces (:meth:`BridgeResponse.with_forces`, leading axis
+        the records): :meth:`differences` is then (records, len(xis), n_front)."""
+        other = object.__new__(RError)
+        other.__dict__.update(self.__dict__)
+        other.response = response
+        other.dv = np.asarray(dv, dtype=Float)[..., None, :]
+        other._static = self._static_term(response)[..., None, :]
+        return other
+
     def _static_term(self, response: BridgeResponse) -> NDArray[Float]:
-        """The higher modes' static ``w_b,1 − w_b,2`` at the compared positions, (n_front,) [m]."""
+        """The higher modes' static ``w_b,1 − w_b,2`` at the compared positions, (..., n_front) [m]."""
         r0, w = response.start, self.weight
         f_idx, r_idx = self.front - r0, self.rear - r0
         sh = response.w_static_high
-        return np.asarray(sh[f_idx, 0] - ((1.0 - w) * sh[r_idx, 1] + w * sh[r_idx + 1, 1]), dtype=Float)
+        return np.asarray(
+            sh[..., f_idx, 0] - ((1.0 - w) * sh[..., r_idx, 1] + w * sh[..., r_idx + 1, 1]), dtype=Float
+        )
 
     def with_profile(self, w_v_corrected: NDArray[Float]) -> RError:
         """The same objective for another estimate of ``w_v`` (the suspension search)."""
@@ -149,9 +163,9 @@ class RError:
         wheel's estimate at the same road position, for each damping ratio: (len(xis), n_front) [m]."""
         q = self.response.modal_histories(np.atleast_1d(np.asarray(xis, dtype=float)))
         bridge = (
-            np.einsum("mf,gmf->gf", self._a, q[:, :, self._f])
-            - np.einsum("mf,gmf->gf", self._b, q[:, :, self._r])
-            - np.einsum("mf,gmf->gf", self._c, q[:, :, self._r1])
+            np.einsum("mf,...gmf->...gf", self._a, q[..., self._f])
+            - np.einsum("mf,...gmf->...gf", self._b, q[..., self._r])
+            - np.einsum("mf,...gmf->...gf", self._c, q[..., self._r1])
             + self._static
         )
         return np.asarray(self.dv - bridge, dtype=Float)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,9 +33,11 @@ PAPER_GRID: tuple[float, ...] = tuple(np.round(np.arange(5, 61) * 1e-3, 6))
 ASSUMED_STATE: tuple[float, ...] = HalfCar().assumed_state
 #: The objective of :class:`IdentificationOptions` unless one is named.
 DEFAULT_OBJECTIVE = "whittle"
-#: The likelihood's grid: 0.2 % … 10 %, 60 log-spaced values (wider than the paper's, so that
-#: the intervals of noisy crossings close inside it).
-LIKELIHOOD_GRID: tuple[float, ...] = tuple(float(v) for v in np.round(np.geomspace(0.002, 0.10, 60), 7))
+#: The likelihood's grid: 0.2 % … 10 %, 40 log-spaced values (wider than the paper's, so that
+#: the intervals of noisy crossings close inside it). 40 instead of 60 moved the estimates of 8
+#: test crossings (15-35 m, SNR ∞/50/20/10) by ≤ 0.002 of their standard error, their intervals'
+#: widths by ≤ 0.1 % (``benchmarks/bench_identify.py``: a third less time).
+LIKELIHOOD_GRID: tuple[float, ...] = tuple(float(v) for v in np.round(np.geomspace(0.002, 0.10, 40), 7))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,6 +63,10 @@ class LikelihoodOptions:
         Seed of the bootstrap noise (the results are reproducible).
     n_fine : int
         Points of the log-spaced grid on which ℓ is minimised and the interval found.
+    noise_sigma : (float, float), optional
+        The front and rear accelerometers' noise σ [m/s²], when measured before the record was
+        low-passed (:func:`~.calibrated.identify_calibrated` filters once, first) or known from
+        the sensors; default (None) measured on the record's ``noise_band``.
     """
 
     band: tuple[float, float] = (0.0, 30.0)
@@ -69,6 +76,7 @@ class LikelihoodOptions:
     n_bootstrap: int = 16
     seed: int = 12345
     n_fine: int = 2000
+    noise_sigma: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         lo, hi = (float(v) for v in self.band)
@@ -81,6 +89,11 @@ class LikelihoodOptions:
         in_open_interval("taper", self.taper, -1e-12, 1.0)
         positive_int("n_bootstrap", self.n_bootstrap, minimum=0, maximum=1024)
         positive_int("n_fine", self.n_fine, minimum=10, maximum=100000)
+        if self.noise_sigma is not None:
+            sig = tuple(float(v) for v in self.noise_sigma)
+            if len(sig) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in sig):
+                raise ConfigError(f"noise_sigma must be two finite σ >= 0 [m/s²] (got {self.noise_sigma!r})")
+            object.__setattr__(self, "noise_sigma", sig)
 
 
 @dataclass(frozen=True)

@@ -39,38 +39,36 @@ class BridgeResponse:
         self.start = max(int(np.flatnonzero(on.any(axis=1))[0]) - 1, 0)
         x = inv.x[self.start :]
         self._on = on[self.start :]  # a wheel on the beam, (n', 2)
-        # mode-major layout (n_modes, n): contiguous rows for lfilter and the modal sums
-        self.phi = [np.ascontiguousarray(beam.modal_interpolation(x[:, i])[0].T) for i in range(2)]
         #: circular frequencies of the modes [rad/s]
         self.omega = np.asarray(beam.circular_frequencies, dtype=float)
         n_all = self.omega.size
         self.n_dyn = nd = n_all if options.n_modes == 0 else min(options.n_modes, n_all)
-        om2 = self.omega[nd:, None] ** 2
-        # higher modes by their static response p_j / ω_j² (mode-acceleration method), through the
-        # flexibility between the wheels' positions G_ik = Σ_{j>nd} φ_j(x_i) φ_j(x_k) / ω_j², (n', 2, 2)
-        self._flex = np.stack(
-            [
-                np.stack([np.einsum("mn,mn->n", pi[nd:], pk[nd:] / om2) for pk in self.phi], axis=1)
-                for pi in self.phi
-            ],
-            axis=1,
-        )
-        self.phi_dynamic = [np.ascontiguousarray(p[:nd]) for p in self.phi]
+        # the dynamic modes under the wheels, mode-major (n_dyn, n'): contiguous rows for lfilter;
+        #: the higher modes by their static response p_j / ω_j² (mode-acceleration method), through
+        #: the flexibility between the wheels' positions G_ik = Σ_{j>n_dyn} φ_j(x_i) φ_j(x_k) / ω_j²,
+        #: (n', 2, 2) [m/N] (:meth:`FEBeam.moving_loads`)
+        self.phi_dynamic, self.flex_high = beam.moving_loads(x, nd)
         self._unit_xi = beam.modal_damping_ratios / bridge.damping_ratio  # ξ_j = ξ · c_j (Rayleigh)
         self._set_forces(inv.contact_force)
 
     def _set_forces(self, contact_force: NDArray[Float]) -> None:
         """Modal forces of the dynamic modes and the higher modes' static displacement under the
-        wheels for contact forces (n, 2) [N] (zero while a wheel is off the beam)."""
-        self._forces = forces = np.asarray(contact_force, dtype=float)[self.start :] * self._on
+        wheels for contact forces (..., n, 2) [N] (zero while a wheel is off the beam)."""
+        self._forces = forces = np.asarray(contact_force, dtype=float)[..., self.start :, :] * self._on
         p1, p2 = self.phi_dynamic
-        self.modal_force = -(forces[:, 0] * p1 + forces[:, 1] * p2)  # (n_dyn, n')
-        self.w_static_high = -np.einsum("nik,nk->ni", self._flex, forces)
+        self.modal_force = -(forces[..., None, :, 0] * p1 + forces[..., None, :, 1] * p2)  # (..., n_dyn, n')
+        g, f0, f1 = (
+            self.flex_high,
+            forces[..., 0],
+            forces[..., 1],
+        )  # 2 × 2 per sample: not einsum (10× slower batched)
+        self.w_static_high = -np.stack([g[:, i, 0] * f0 + g[:, i, 1] * f1 for i in range(2)], axis=-1)
 
     def with_forces(self, contact_force: NDArray[Float]) -> BridgeResponse:
-        """The same beam and wheel positions under other contact forces (n, 2) [N], e.g. a noise
-        record's (the bootstrap of :mod:`~vbi_core.identification.likelihood`); the mode shapes
-        under the wheels are reused, not recomputed."""
+        """The same beam and wheel positions under other contact forces (..., n, 2) [N], e.g. a
+        noise record's (the bootstrap of :mod:`~vbi_core.identification.likelihood`); the mode
+        shapes under the wheels are reused, not recomputed. With leading axes (several records)
+        only :meth:`modal_histories` and the static response ``w_static_high`` are defined."""
         other = object.__new__(BridgeResponse)
         other.__dict__.update(self.__dict__)
         other._set_forces(contact_force)
@@ -86,7 +84,7 @@ class BridgeResponse:
         other = object.__new__(BridgeResponse)
         other.__dict__.update(self.__dict__)
         other.omega = self.omega * np.sqrt(factor)
-        other._flex = self._flex / factor
+        other.flex_high = self.flex_high / factor
         other.w_static_high = self.w_static_high / factor
         return other
 
@@ -102,23 +100,24 @@ class BridgeResponse:
         other.inv = inv
         other.start = self.start - offset
         m = inv.x.shape[0] - other.start
-        other.phi = [p[:, :m] for p in self.phi]
         other.phi_dynamic = [p[:, :m] for p in self.phi_dynamic]
-        other._flex = self._flex[:m]
+        other.flex_high = self.flex_high[:m]
         other._on = self._on[:m]
         other._set_forces(inv.contact_force)
         return other
 
     def modal_histories(self, xis: NDArray[Float]) -> NDArray[Float]:
-        """Displacements of the dynamic modes for each damping ratio, (len(xis), n_dyn, n)."""
+        """Displacements of the dynamic modes for each damping ratio, (..., len(xis), n_dyn, n')
+        (the leading axes of the forces, :meth:`with_forces`)."""
         nd = self.n_dyn
         om = np.tile(self.omega[:nd], xis.size)
         num, den = self.wilson.sdof_filters(om, np.outer(xis, self._unit_xi[:nd]).ravel())
-        q = np.empty((xis.size, nd, self.modal_force.shape[1]))
+        force = self.modal_force
+        q = np.empty((*force.shape[:-2], xis.size, nd, force.shape[-1]))
         for g in range(xis.size):
             for j in range(nd):
                 k = g * nd + j
-                q[g, j] = scipy.signal.lfilter(num[k, 0], den[k], self.modal_force[j])
+                q[..., g, j, :] = scipy.signal.lfilter(num[k, 0], den[k], force[..., j, :], axis=-1)
         return q
 
     def displacement(self, xi: float) -> NDArray[Float]:
@@ -132,9 +131,10 @@ class BridgeResponse:
 
     def static_displacement(self) -> NDArray[Float]:
         """Quasi-static ``w_b,i`` (every mode by ``p_j / ω_j²``), (n, 2) [m]."""
-        om = self.omega
-        f = self._forces
-        q = -(f[:, 0] * self.phi[0] + f[:, 1] * self.phi[1]) / om[:, None] ** 2
+        nd = self.n_dyn
+        q = self.modal_force / self.omega[:nd, None] ** 2  # the dynamic modes' static part
         out = np.zeros((self.inv.x.shape[0], 2))
-        out[self.start :] = np.stack([np.einsum("mn,mn->n", p, q) for p in self.phi], axis=1)
+        out[self.start :] = self.w_static_high
+        for i, p in enumerate(self.phi_dynamic):
+            out[self.start :, i] += np.einsum("mn,mn->n", p, q)
         return out

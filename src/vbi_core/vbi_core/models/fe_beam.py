@@ -169,5 +169,70 @@ class FEBeam:
 
     def modal_interpolation(self, x: ArrayLike) -> tuple[NDArray[Float], NDArray[Float]]:
         """Mode shapes and their slopes at ``x``: ``(N Φ, N' Φ)``, shapes (n, n_modes)."""
-        n, dn = self.interpolation_matrix(x)
-        return n @ self.mode_shapes, dn @ self.mode_shapes
+        dofs, n, dn = self.shape_functions(x)
+        rows = self._mode_rows(dofs)
+        return np.einsum("na,nam->nm", n, rows), np.einsum("na,nam->nm", dn, rows)
+
+    def mode_shapes_at(self, x: ArrayLike, n_modes: int | None = None) -> NDArray[Float]:
+        """The first ``n_modes`` (default all) mode shapes at ``x``, ``N Φ`` (n, n_modes)
+        (:meth:`modal_interpolation` without the slopes)."""
+        dofs, n, _ = self.shape_functions(x)
+        return np.asarray(np.einsum("na,nam->nm", n, self._mode_rows(dofs, n_modes)), dtype=Float)
+
+    def _mode_rows(self, dofs: NDArray[np.intp], n_modes: int | None = None) -> NDArray[Float]:
+        """The rows of Φ at each point's 4 element DOFs, (n, 4, n_modes), zero where constrained:
+        ``N`` has 4 non-zeros per row, so ``N Φ`` is a gather, not a dense product."""
+        modes = self.mode_shapes[:, :n_modes]
+        phi = np.vstack([modes, np.zeros((1, modes.shape[1]))])  # index −1: constrained
+        return np.asarray(phi[dofs], dtype=Float)
+
+    def moving_loads(self, x: NDArray[Float], n_modes: int) -> tuple[list[NDArray[Float]], NDArray[Float]]:
+        """What loads moving along the beam need: the first ``n_modes`` mode shapes under each
+        load and the static flexibility of the others between the loads.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, k)
+            Positions of ``k`` loads at ``n`` instants [m] (outside ``[0, L]``: off the beam).
+        n_modes : int
+            Modes kept dynamic.
+
+        Returns
+        -------
+        phi : list of k ndarrays, shape (n_modes, n)
+            ``φ_j(x_i)``, mode-major (contiguous rows).
+        flex : ndarray, shape (n, k, k)
+            ``G_il = Σ_{j ≥ n_modes} φ_j(x_i) φ_j(x_l) / ω_j²`` [m/N]: with mass-normalised modes
+            ``K⁻¹ = Φ Ω⁻² Φᵀ``, so this is ``N(x_i) H N(x_l)ᵀ`` with ``H = K⁻¹ − Σ_{j < n_modes}
+            φ_j φ_jᵀ / ω_j²`` (the mode-acceleration method's higher modes; Craig & Kurdila,
+            *Fundamentals of Structural Dynamics*, 2006, §14.3), through the 4 non-zeros of
+            each ``N``, without the higher mode shapes.
+        """
+        k = x.shape[1]
+        sf = [self.shape_functions(x[:, i]) for i in range(k)]
+        phi = [
+            np.ascontiguousarray(np.einsum("na,nam->mn", n, self._mode_rows(d, n_modes))) for d, n, _ in sf
+        ]
+        h = self._flexibility_matrix(n_modes)
+        flex = np.empty((x.shape[0], k, k))
+        for i in range(k):
+            rows = np.einsum("na,nam->nm", sf[i][1], h[sf[i][0]])  # N(x_i) H, (n, n_dof + 1)
+            for j in range(i, k):
+                dj, nj, _ = sf[j]
+                flex[:, i, j] = flex[:, j, i] = np.einsum(
+                    "nb,nb->n", np.take_along_axis(rows, dj, axis=1), nj
+                )
+        return phi, flex
+
+    def _flexibility_matrix(self, skip_modes: int) -> NDArray[Float]:
+        """``Σ_{j ≥ skip_modes} φ_j φ_jᵀ / ω_j²`` on the free DOFs, with a zero last row and column
+        (index −1: constrained DOFs); cached."""
+        cache = self.__dict__.setdefault("_flex_cache", {})
+        h = cache.get(skip_modes)
+        if h is None:
+            phi = self.mode_shapes[:, skip_modes:]
+            nd = self.mode_shapes.shape[0]
+            h = np.zeros((nd + 1, nd + 1))
+            h[:nd, :nd] = (phi / self.circular_frequencies[skip_modes:] ** 2) @ phi.T
+            cache[skip_modes] = h
+        return np.asarray(h, dtype=Float)

@@ -53,18 +53,22 @@ def add_noise(
     return x + rng.standard_normal(x.shape) * (sigma if x.ndim > 1 else sigma[0]), sigma
 
 
-def lowpass(signal: ArrayLike, fs: float, cutoff: float = 100.0, *, order: int = 4) -> NDArray[Float]:
-    """Zero-phase Butterworth low-pass along axis 0.
+def lowpass(
+    signal: ArrayLike, fs: float, cutoff: float = 100.0, *, order: int = 4, axis: int = 0
+) -> NDArray[Float]:
+    """Zero-phase Butterworth low-pass along ``axis`` (default 0: samples first).
 
     Parameters
     ----------
-    signal : array_like, shape (n,) or (n, n_channels)
+    signal : array_like, shape (n,) or (n, n_channels), or any with the samples along ``axis``
     fs : float
         Sampling rate [Hz].
     cutoff : float
         -3 dB frequency of each pass [Hz]; must be below ``fs/2``.
     order : int
         Butterworth order of each pass.
+    axis : int
+        The samples' axis.
     """
     x = finite_array("signal", signal)
     positive("fs", fs)
@@ -73,7 +77,8 @@ def lowpass(signal: ArrayLike, fs: float, cutoff: float = 100.0, *, order: int =
     if cutoff >= fs / 2.0:
         raise ConfigError(f"cutoff must be < fs/2 = {fs / 2:g} Hz (got {cutoff!r})")
     sos = scipy.signal.butter(order, cutoff, btype="low", fs=fs, output="sos")
-    padlen = min(x.shape[0] - 1, 3 * (2 * len(sos) + 1) * 10)
-    if x.shape[0] < 16:
-        raise DataError(f"signal too short to filter ({x.shape[0]} samples)")
-    return scipy.signal.sosfiltfilt(sos, x, axis=0, padlen=padlen)
+    n = x.shape[axis]
+    padlen = min(n - 1, 3 * (2 * len(sos) + 1) * 10)
+    if n < 16:
+        raise DataError(f"signal too short to filter ({n} samples)")
+    return scipy.signal.sosfiltfilt(sos, x, axis=axis, padlen=padlen)

@@ -207,47 +207,80 @@ class HalfCar:
 
         Parameters
         ----------
-        acceleration : ndarray, shape (n, 2)
-            Axle accelerations [m/s²], front then rear, gravity removed.
+        acceleration : ndarray, shape (..., n, 2)
+            Axle accelerations [m/s²], front then rear, gravity removed; leading axes are
+            independent records of the same length (e.g. the bootstrap's noise draws).
         dt : float
             Sampling interval [s].
         initial_state : ndarray, shape (4,)
             ``(y_s, θ_s, ẏ_s, θ̇_s)`` at the first sample.
         gravity : float
             ``g`` [m/s²] for the static loads.
+
+        Returns
+        -------
+        WheelMotion
+            Its arrays with the leading axes of ``acceleration``.
         """
         t = self.contact_matrix
-        t_inv = np.linalg.inv(t)  # 2 × 2: two small products instead of solves with n right-hand sides
-        q_acc = acceleration @ t_inv.T
-        tyre = np.asarray(-(q_acc @ (t_inv.T @ self.mass_matrix).T), dtype=np.float64)
-        contact = np.array(self.static_axle_loads(gravity)) - tyre
-        state0 = initial_state
-        q_vel = state0[2:] + np.concatenate(
-            [[np.zeros(2)], np.cumsum(0.5 * dt * (q_acc[1:] + q_acc[:-1]), axis=0)]
+        t_inv = np.asarray(np.linalg.inv(t), dtype=Float)
+        # T^T F_t = −M q̈ with q̈ = T⁻¹ a: F_t = −T⁻ᵀ M T⁻¹ a; channel by channel, since 2 × 2
+        # products over long (..., n, 2) arrays are slow
+        acc = [acceleration[..., 0], acceleration[..., 1]]
+        tyre = [-f for f in _mix(t_inv.T @ self.mass_matrix @ t_inv, acc)]
+        loads = self.static_axle_loads(gravity)
+        # the motion above each axle z = T q, integrated from the axle accelerations themselves
+        z0, z_rate0 = t @ initial_state[:2], t @ initial_state[2:]
+        z, z_rate = zip(
+            *(_integrate(acc[i], dt, float(z0[i]), float(z_rate0[i])) for i in range(2)), strict=True
         )
-        incr = dt * q_vel[:-1] + dt**2 / 6.0 * (q_acc[1:] + 2.0 * q_acc[:-1])
-        q = state0[:2] + np.concatenate([[np.zeros(2)], np.cumsum(incr, axis=0)])
-        w_v = self._total_displacement(q @ t.T, q_vel @ t.T, tyre, dt)
-        return WheelMotion(tyre, contact, np.hstack([q, q_vel]), w_v)
+        w_v = [
+            _wheel_displacement(k, c, z[i], z_rate[i], tyre[i], dt)
+            for i, (k, c) in enumerate(((self.k1, self.c1), (self.k2, self.c2)))
+        ]
+        body = [*_mix(t_inv, list(z)), *_mix(t_inv, list(z_rate))]
+        return WheelMotion(
+            np.stack(tyre, axis=-1),
+            np.stack([loads[0] - tyre[0], loads[1] - tyre[1]], axis=-1),
+            np.stack(body, axis=-1),
+            np.stack(w_v, axis=-1),
+        )
 
-    def _total_displacement(
-        self, z: NDArray[Float], z_rate: NDArray[Float], tyre: NDArray[Float], dt: float
-    ) -> NDArray[Float]:
-        """Eq. (3) as ``C ẇ + K w = K z + C ż − F_t``, exact for inputs linear between samples."""
-        out = np.empty_like(z)
-        for i, (k, c) in enumerate(((self.k1, self.c1), (self.k2, self.c2))):
-            u = (k * z[:, i] + c * z_rate[:, i] - tyre[:, i]) / c
-            a = k / c
-            e = np.exp(-a * dt)
-            i0 = (1.0 - e) / a
-            i1 = (dt / a - (1.0 - e) / a**2) / dt
-            w0 = z[0, i] - tyre[0, i] / k  # spring relation; the damper term decays
-            # w[n+1] = e w[n] + (i0 − i1) u[n] + i1 u[n+1]
-            out[0, i] = w0
-            out[1:, i] = scipy.signal.lfilter(
-                [i1, i0 - i1], [1.0, -e], u[1:], zi=[e * w0 + (i0 - i1) * u[0]]
-            )[0]
-        return out
+
+def _mix(m: NDArray[Float], channels: list[NDArray[Float]]) -> list[NDArray[Float]]:
+    """``m @ (c_0, c_1)`` for two channels (..., n) each: the channels of ``(..., n, 2) @ mᵀ``."""
+    return [m[j, 0] * channels[0] + m[j, 1] * channels[1] for j in range(2)]
+
+
+def _integrate(acc: NDArray[Float], dt: float, x0: float, v0: float) -> tuple[NDArray[Float], NDArray[Float]]:
+    """Displacement and velocity (..., n) from accelerations (..., n) linear between samples
+    (the Newmark/Wilson β = 1/6 rule), from ``x0``, ``v0`` at the first sample."""
+    shape = (*acc.shape[:-1], 1)
+    vel = np.concatenate(
+        [np.full(shape, v0), v0 + np.cumsum(0.5 * dt * (acc[..., 1:] + acc[..., :-1]), axis=-1)], axis=-1
+    )
+    incr = dt * vel[..., :-1] + dt**2 / 6.0 * (acc[..., 1:] + 2.0 * acc[..., :-1])
+    disp = np.concatenate([np.full(shape, x0), x0 + np.cumsum(incr, axis=-1)], axis=-1)
+    return disp, vel
+
+
+def _wheel_displacement(
+    k: float, c: float, z: NDArray[Float], z_rate: NDArray[Float], tyre: NDArray[Float], dt: float
+) -> NDArray[Float]:
+    """Eq. (3) for one wheel as ``C ẇ + K w = K z + C ż − F_t``, exact for inputs linear between
+    samples; arrays (..., n) [m, m/s, N]."""
+    u = (k * z + c * z_rate - tyre) / c
+    a = k / c
+    e = np.exp(-a * dt)
+    i0 = (1.0 - e) / a
+    i1 = (dt / a - (1.0 - e) / a**2) / dt
+    w0 = z[..., 0] - tyre[..., 0] / k  # spring relation; the damper term decays
+    # w[n+1] = e w[n] + (i0 − i1) u[n] + i1 u[n+1]
+    out = np.empty_like(z)
+    out[..., 0] = w0
+    zi = (e * w0 + (i0 - i1) * u[..., 0])[..., None]
+    out[..., 1:] = scipy.signal.lfilter([i1, i0 - i1], [1.0, -e], u[..., 1:], axis=-1, zi=zi)[0]
+    return out
 
 
 register_vehicle_model(
