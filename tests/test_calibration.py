@@ -197,3 +197,39 @@ def test_the_calibrated_chain_reports_the_accelerometer_noise_of_the_raw_record(
     assert (hi - lo) / est.damping_refined > 0.02
     with pytest.raises(ConfigError, match="noise_sigma"):
         dataclasses.replace(IdentificationOptions().likelihood, noise_sigma=(0.1, -1.0))
+
+
+@pytest.mark.parametrize("k1_factor", [1.0, 1.03])
+def test_the_calibrated_vehicle_is_used_only_when_the_approach_road_rejects_the_configured_one(
+    k1_factor: float,
+) -> None:
+    """At SNR 20 the true vehicle's fitted factors scatter (C ±2 %) and would move ξ by several per
+    cent: the Wald test keeps the configured vehicle then; a 3 % stiffer front axle is rejected by
+    it (W in the hundreds) and calibrated."""
+    true = dataclasses.replace(HalfCar(), k1=HalfCar().k1 * k1_factor)
+    sc = Scenario(
+        bridge=Bridge.preset("25m"),
+        vehicle=true,
+        speed=25.0,
+        approach=50.0,
+        run_out=4.0,
+        snr=20.0,
+        noise_seed=3,
+    )
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+    opts = IdentificationOptions(lowpass=100.0)
+    est = identify_calibrated(rec, HalfCar(), sc.bridge, options=opts)
+    cal = est.calibration
+    if k1_factor == 1.0:
+        assert cal.status == "nominal"
+        assert "agrees with the configured vehicle" in cal.reason
+        assert cal.k1_factor == cal.c1_factor == cal.distance_factor == 1.0
+        always = identify_calibrated(
+            rec, HalfCar(), sc.bridge, options=opts, calibration=CalibrationOptions(significance=0.0)
+        )
+        assert always.calibration.status == "calibrated"
+        assert always.calibration.c1_factor != 1.0
+    else:
+        assert cal.status == "calibrated"
+        assert cal.k1_factor == pytest.approx(k1_factor, abs=0.01)
+    assert est.interval[0] <= 0.03 <= est.interval[1]

@@ -71,10 +71,12 @@ def test_a_bridge_model_forty_percent_too_soft_is_flagged_as_a_model_mismatch() 
 def test_centimetre_odometry_noise_is_smoothed_and_the_estimate_is_right() -> None:
     # issue 14: interpolated as it came, ±1 cm at 100 Hz gave 2.64 % for 3 % and said ok
     noisy = noisy_odometry(_record(), sigma=0.01, rate=100.0, seed=1)
+    # the failure the smoothing removes (with the fitted vehicle always used: the Wald test of the
+    # calibration alone keeps the configured vehicle here and gives 2.88 %)
     raw = identify_calibrated(
-        noisy, HalfCar(), SC.bridge, calibration=CalibrationOptions(odometry_knot_spacing=0)
+        noisy, HalfCar(), SC.bridge, calibration=CalibrationOptions(odometry_knot_spacing=0, significance=0.0)
     )
-    assert abs(raw.damping_refined - 0.03) > 0.1 * 0.03  # the failure the smoothing removes
+    assert abs(raw.damping_refined - 0.03) > 0.1 * 0.03
     est = _identify(noisy)
     assert est.status == "ok"
     assert est.damping_refined == pytest.approx(0.03, rel=0.002)  # measured: +0.01 %

@@ -264,6 +264,13 @@ _TABLE: tuple[Parameter, ...] = (
         maximum=1000.0,
     ),
     _p(
+        "calibration_significance",
+        "the calibrated vehicle is used only when the approach road rejects the configured one at "
+        "this level (Wald test of the fitted factors, chi-square); 0 = always the calibrated one",
+        minimum=0.0,
+        maximum=0.5,
+    ),
+    _p(
         "odometry_knot_spacing",
         "knot spacing of the penalised cubic B-spline x(t) fitted to the odometry before use (its "
         "smoothing chosen by GCV; exact for constant speed and acceleration; 0 = off: linear interpolation)",

@@ -23,28 +23,31 @@ import contextlib
 import dataclasses
 import math
 from contextlib import AbstractContextManager
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
+import scipy.stats
 from numpy.typing import NDArray
 
-from .._validate import non_negative, positive, positive_int
-from ..errors import ConfigError
 from ..models.bridge import Bridge
 from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle import HalfCar
 from ..models.vehicle_model import VehicleModel
-from ..parameters import check
 from .calibration import DEFAULT_FIT, ApproachFit, calibrate_vehicle
+from .calibration_options import (
+    CALIBRATABLE,
+    CALIBRATION_SIGNIFICANCE,
+    MISMATCH_THRESHOLD,
+    CalibrationOptions,
+)
 from .calibration_result import VehicleCalibration, calibrated_inputs
-from .calibration_uncertainty import calibration_variance
+from .calibration_uncertainty import calibration_variance, wald_statistic
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
-from .location import BRIDGE_CUTOFF, DriftProjectedRError, ShiftedCrossing
+from .location import DriftProjectedRError, ShiftedCrossing
 from .noise import estimate_noise_sigma
 from .objectives import Objective, make_objective
-from .odometry import ODOMETRY_KNOT_SPACING, smooth_record
+from .odometry import smooth_record
 from .options import PAPER_GRID, IdentificationOptions
 from .record import AxleRecord
 from .response import BridgeResponse
@@ -52,6 +55,7 @@ from .stiffness import Stage, refit_bridge_stiffness
 
 __all__ = [
     "CALIBRATABLE",
+    "CALIBRATION_SIGNIFICANCE",
     "MISMATCH_THRESHOLD",
     "MODEL_TOLERANCE",
     "CalibrationOptions",
@@ -60,86 +64,28 @@ __all__ = [
 ]
 
 Float = np.float64
-#: Names that ``CalibrationOptions.fixed`` accepts: the fitted factors and ``"position"``.
-CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "position", "bridge_stiffness")
-#: ``misfit_ratio`` above which the estimate is ``model_mismatch`` (study: good runs ≤ 0.044
-#: noise-free and ≤ 1.32 at SNR 20; EJ ±3 % and entrance errors ≥ 5.1 noise-free).
-MISMATCH_THRESHOLD = 1.5
 #: Relative accuracy credited to the bridge model in the misfit floor.
 MODEL_TOLERANCE = 1e-3
 _NAMES = {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "inertia", "distance_factor": "distance"}
 
 
-@dataclass(frozen=True)
-class CalibrationOptions:
-    """Options of :func:`identify_calibrated`.
-
-    Parameters
-    ----------
-    calibrate : bool
-        Calibrate the vehicle on the approach road (False: the configured vehicle, status ``off``;
-        the bridge is still located unless ``"position"`` is fixed).
-    approach_length : float
-        Longest approach road compared [m] (study: 40 m; 10 m is exact noise-free, the SNR-20
-        scatter shrinks with length).
-    min_approach_length : float
-        Less available road → the configured vehicle, status ``nominal`` [m].
-    fixed : tuple of str
-        Held at their configured values, from :data:`CALIBRATABLE` (``"position"``: no search of
-        the bridge position; ``"bridge_stiffness"``: no joint (ξ, EJ) estimate when the
-        configured bridge does not explain the data, :mod:`.stiffness`).
-    max_offset : float
-        Largest position error of the wheels against the bridge searched [m] (an entrance error of
-        ±2 m plus ±50 ms at 30 m/s); also the road kept free before the entrance.
-    drift_cutoff : float
-        Drift-projection cut-off of the approach and the bridge mismatch [Hz].
-    mismatch_threshold : float
-        ``misfit_ratio`` above which the status is ``model_mismatch``.
-    grid_stride : int
-        With the paper's grid (the default) and the refinement on, the final ξ search evaluates
-        every ``grid_stride``-th value (0.5, 0.6, 0.8 … 6 % for 2; the bounded refinement then
-        searches between the neighbours of the minimum): half the cost. A grid given by the user,
-        or no refinement, uses the grid as it is.
-    scan_step : float
-        Step of the initial scan of the bridge position [m] (the basin of the minimum is about
-        ±1 m wide at 10-30 m/s).
-    odometry_knot_spacing : float
-        Knot spacing of the penalised cubic B-spline ``x(t)`` fitted to the record's positions
-        before everything (:mod:`~.odometry`; smoothing by GCV, exact for constant speed and
-        acceleration) [s]; 0: the positions as they are.
-    """
-
-    calibrate: bool = True
-    approach_length: float = 40.0
-    min_approach_length: float = 30.0
-    fixed: tuple[str, ...] = ()
-    max_offset: float = 3.0
-    drift_cutoff: float = BRIDGE_CUTOFF
-    mismatch_threshold: float = MISMATCH_THRESHOLD
-    grid_stride: int = 2
-    scan_step: float = 1.5
-    odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
-
-    def __post_init__(self) -> None:
-        fixed = tuple(self.fixed)
-        bad = [n for n in fixed if n not in CALIBRATABLE]
-        if bad:
-            raise ConfigError(
-                f"fixed must name parameters of {', '.join(CALIBRATABLE)} (got {', '.join(bad)})"
-            )
-        object.__setattr__(self, "fixed", fixed)
-        positive("approach_length", self.approach_length)
-        positive("min_approach_length", self.min_approach_length)
-        non_negative("max_offset", self.max_offset)
-        non_negative("drift_cutoff", self.drift_cutoff)
-        positive("mismatch_threshold", self.mismatch_threshold)
-        positive_int("grid_stride", self.grid_stride, maximum=10)
-        positive("scan_step", self.scan_step)
-        check("odometry_knot_spacing", self.odometry_knot_spacing)
-
-
-def _calibration(fit: ApproachFit | None, copts: CalibrationOptions, reason: str) -> VehicleCalibration:
+def _calibration(
+    fit: ApproachFit | None, copts: CalibrationOptions, reason: str, used: bool = True
+) -> VehicleCalibration:
+    """What the estimate reports of the calibration (``used``: the fitted vehicle was used; if not,
+    the factors are the configured vehicle's, 1)."""
     fixed = copts.fixed
+    if fit is not None and fit.ok and copts.calibrate and not used:
+        return VehicleCalibration(
+            approach_residual=fit.noise_floor,
+            nominal_residual=fit.nominal_residual_rms,
+            approach_length=fit.approach_used,
+            condition=fit.condition,
+            weakest=fit.weakest_combination(),
+            status="nominal",
+            reason=reason,
+            fixed=fixed,
+        )
     if fit is None or not copts.calibrate:
         status = "off" if not copts.calibrate else "nominal"
         return VehicleCalibration(
@@ -295,7 +241,20 @@ def _identify_calibrated(
             reason = "the configured vehicle is used"
     else:
         reason = f"approach calibration is implemented for the half_car model, not {type(vehicle).__name__}"
-    use_fit = fit is not None and fit.ok and copts.calibrate
+    fitted = fit is not None and fit.ok and copts.calibrate
+    use_fit = fitted
+    if fitted and fit is not None and copts.significance > 0.0 and fit.fit:
+        # the calibrated vehicle only when the data reject the configured one (its scatter under
+        # noise would otherwise move ξ more than a true vehicle's configuration error does)
+        wald = wald_statistic(np.log([fit.factors[n] for n in fit.fit]), fit.covariance)
+        dof = len(fit.fit)
+        critical = float(scipy.stats.chi2.isf(copts.significance, dof))
+        if math.isfinite(wald) and wald < critical:
+            use_fit = False
+            reason = (
+                "the approach road agrees with the configured vehicle (Wald statistic of the fitted "
+                f"factors {wald:.3g} < {critical:.3g}, χ²({dof}) at level {copts.significance:g}): it is used"
+            )
     model: VehicleModel = fit.vehicle if use_fit and fit is not None else vehicle
     f_x = fit.distance_factor if use_fit and fit is not None else 1.0
     scaled = AxleRecord(record.acceleration, f_x * record.position, record.sampling_rate, record.t0)
@@ -327,7 +286,7 @@ def _identify_calibrated(
         k = copts.grid_stride
         coarse = tuple(sorted({opts.grid[0], *opts.grid[k - 1 :: k], opts.grid[-1]}))
     final_opts = dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
-    cal = _calibration(fit, copts, reason)
+    cal = _calibration(fit, copts, reason, used=use_fit)
 
     def identify(st: Stage) -> tuple[DampingEstimate, float, float, float]:
         """ξ by the configured objective (the paper's r_error in its drift-projected form; any
@@ -338,7 +297,7 @@ def _identify_calibrated(
             projected if opts.objective == "r_error" else make_objective(opts.objective, inv, response)
         )
         est = _estimate(objective, inv, response, final_opts)
-        if use_fit and fit is not None and isinstance(model, HalfCar) and math.isfinite(est.std):
+        if fitted and fit is not None and isinstance(model, HalfCar) and math.isfinite(est.std):
             # the calibration's uncertainty in ξ's interval (:mod:`.calibration_uncertainty`)
             var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, est.damping_refined)
             if var > 0.0 and est.std > 0.0:

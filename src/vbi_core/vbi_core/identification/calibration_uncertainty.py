@@ -36,7 +36,7 @@ from ..models.vehicle import HalfCar
 from .inversion import ProfileInversion
 from .likelihood import bridge_window
 
-__all__ = ["SUSPENSION", "calibration_variance", "hac_covariance"]
+__all__ = ["SUSPENSION", "calibration_variance", "hac_covariance", "wald_statistic"]
 
 Float = np.float64
 #: Fitted factors whose uncertainty enters ξ's interval.
@@ -126,3 +126,16 @@ def calibration_variance(
         other = ProfileInversion(record, scaled, inv.span, None, inv.options)
         g[j] = (shifted(other.profile_difference(other.w_v_corrected) - base) - damping) / h
     return float(g @ c @ g)
+
+
+def wald_statistic(log_factors: NDArray[Float], covariance: NDArray[Float]) -> float:
+    """``W = p̂ᵀ Σ⁻¹ p̂`` of fitted log-factors ``p̂`` (k,) with their covariance ``Σ`` (k, k)
+    (:func:`hac_covariance`): χ²_k when the configured vehicle is the true one (Wald 1943,
+    asymptotically). NaN when ``Σ`` is missing or singular."""
+    p = np.asarray(log_factors, dtype=float)
+    if p.size == 0 or covariance.shape != (p.size, p.size):
+        return float("nan")
+    try:
+        return float(p @ np.linalg.solve(covariance, p))
+    except np.linalg.LinAlgError:
+        return float("nan")

@@ -11,7 +11,7 @@ from typing import Any
 from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
-from ..identification.calibrated import MISMATCH_THRESHOLD, CalibrationOptions
+from ..identification.calibrated import CALIBRATION_SIGNIFICANCE, MISMATCH_THRESHOLD, CalibrationOptions
 from ..identification.odometry import ODOMETRY_KNOT_SPACING
 from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
@@ -36,6 +36,7 @@ PIPELINE_KEYS = (
     "calibrate",
     "calibration_fixed",
     "calibration_approach",
+    "calibration_significance",
     "odometry_knot_spacing",
 )
 
@@ -78,6 +79,9 @@ class PipelineConfig:
         distance_factor, position``).
     calibration_approach : float
         Longest approach road the calibration compares [m].
+    calibration_significance : float
+        Level of the test that the approach road rejects the configured vehicle, below which the
+        calibrated one is used (:class:`~vbi_core.identification.CalibrationOptions`).
     odometry_knot_spacing : float
         Knot spacing of the penalised cubic B-spline ``x(t)`` fitted to the odometry [s]
         (issue 14: centimetre noise otherwise biases the estimate), by the assembler to the
@@ -99,6 +103,7 @@ class PipelineConfig:
     calibrate: bool = True
     calibration_fixed: str = ""
     calibration_approach: float = 40.0
+    calibration_significance: float = CALIBRATION_SIGNIFICANCE
     odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
 
     def __post_init__(self) -> None:
@@ -147,6 +152,7 @@ class PipelineConfig:
             min_approach_length=min(30.0, self.calibration_approach),
             odometry_knot_spacing=self.odometry_knot_spacing,
             mismatch_threshold=self.mismatch_threshold,
+            significance=self.calibration_significance,
         )
 
     def assembler(self) -> CrossingAssembler:
