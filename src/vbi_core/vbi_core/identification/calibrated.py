@@ -72,20 +72,9 @@ _NAMES = {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "inertia", 
 def _calibration(
     fit: ApproachFit | None, copts: CalibrationOptions, reason: str, used: bool = True
 ) -> VehicleCalibration:
-    """What the estimate reports of the calibration (``used``: the fitted vehicle was used; if not,
-    the factors are the configured vehicle's, 1)."""
+    """What the estimate reports of the calibration (``used``: the fitted vehicle was used; a good
+    fit not used reports the configured vehicle's factors, 1, and only ``reason``)."""
     fixed = copts.fixed
-    if fit is not None and fit.ok and copts.calibrate and not used:
-        return VehicleCalibration(
-            approach_residual=fit.noise_floor,
-            nominal_residual=fit.nominal_residual_rms,
-            approach_length=fit.approach_used,
-            condition=fit.condition,
-            weakest=fit.weakest_combination(),
-            status="nominal",
-            reason=reason,
-            fixed=fixed,
-        )
     if fit is None or not copts.calibrate:
         status = "off" if not copts.calibrate else "nominal"
         return VehicleCalibration(
@@ -96,7 +85,8 @@ def _calibration(
             reason=reason,
             fixed=fixed,
         )
-    f = fit.factors
+    kept = fit.ok and not used  # a good fit, but the configured vehicle was used
+    f = dict.fromkeys(fit.factors, 1.0) if kept else fit.factors
     return VehicleCalibration(
         k1_factor=f["k1"],
         k2_factor=f["k2"],
@@ -109,8 +99,8 @@ def _calibration(
         approach_length=fit.approach_used,
         condition=fit.condition,
         weakest=fit.weakest_combination(),
-        status="calibrated" if fit.ok else "nominal",
-        reason="; ".join(filter(None, [fit.reason, reason])),
+        status="calibrated" if fit.ok and not kept else "nominal",
+        reason="; ".join(filter(None, ["" if kept else fit.reason, reason])),
         fixed=fixed,
     )
 

@@ -79,19 +79,15 @@ class ProfileInversion:
         self.w_v = motion.wheel_displacement
         self._w_v_corrected: NDArray[Float] | None = None
 
-    def motion(
-        self, acceleration: NDArray[Float], initial_state: NDArray[Float] | None = None
-    ) -> WheelMotion:
-        """Steps 1-3 (the options' low-pass, then :meth:`VehicleModel.wheel_motion`) for
-        accelerations at this record's samples, (..., n, 2) [m/s²]: leading axes are other
-        records at the same positions (the bootstrap's noise draws). From ``initial_state``
-        (default this inversion's)."""
+    def motion(self, acceleration: NDArray[Float]) -> WheelMotion:
+        """Steps 1-3 (the options' low-pass, then :meth:`VehicleModel.wheel_motion` from this
+        inversion's initial state) for accelerations at this record's samples, (..., n, 2)
+        [m/s²]: leading axes are other records at the same positions (the bootstrap's noise draws)."""
         opts = self.options
         acc = acceleration
         if opts.lowpass > 0.0:
             acc = lowpass_filter(acc, self.record.sampling_rate, opts.lowpass, axis=-2)
-        state0 = self.initial_state if initial_state is None else initial_state
-        return self.vehicle.wheel_motion(acc, self.dt, state0, opts.gravity)
+        return self.vehicle.wheel_motion(acc, self.dt, self.initial_state, opts.gravity)
 
     def _check_coverage(self) -> None:
         veh, span = self.vehicle, self.span

@@ -24,7 +24,7 @@ from ..errors import DataError
 from .inversion import ProfileInversion
 from .objectives import RError, register_objective
 from .projection import cubic_at, drift_basis
-from .response import BridgeResponse
+from .response import BridgeResponse, wheel_loads
 
 __all__ = ["BRIDGE_CUTOFF", "DriftProjectedRError", "ShiftedCrossing"]
 
@@ -65,15 +65,7 @@ class DriftProjectedRError:
 
     def residuals(self, xis: NDArray[Float]) -> NDArray[Float]:
         """Projected per-sample mismatch for each damping ratio, (len(xis), n_front) [m]."""
-        b = self.base
-        q = self.response.modal_histories(np.asarray(xis, dtype=float))
-        bridge = (
-            np.einsum("mf,gmf->gf", b._a, q[:, :, b._f])
-            - np.einsum("mf,gmf->gf", b._b, q[:, :, b._r])
-            - np.einsum("mf,gmf->gf", b._c, q[:, :, b._r1])
-            + b._static
-        )
-        d = b.dv - bridge
+        d = self.base.differences(np.asarray(xis, dtype=float))  # base has this objective's response
         return np.asarray(d - (d @ self.q) @ self.q.T)
 
     def errors(self, xis: NDArray[Float], *, chunk: int = 8) -> NDArray[Float]:
@@ -113,7 +105,7 @@ class ShiftedCrossing:
         cutoff: float = BRIDGE_CUTOFF,
     ) -> None:
         self.inv, self.response = inv, response
-        base = RError(inv, response)
+        self.base = base = RError(inv, response)
         n = inv.x.shape[0]
         self.k = np.arange(n, dtype=float)
         self.dxdk = np.gradient(inv.x[:, 0])
@@ -136,10 +128,8 @@ class ShiftedCrossing:
         self.phi_dyn = [p[:, :m] for p in response.phi_dynamic]
         self.om = response.omega[:nd]
         self.unit_xi = response._unit_xi[:nd]
-        self.front, self.rear, self.weight = base.front, base.rear, base.weight
+        self.front = base.front
         self.s_rear = np.interp(inv.x[base.front, 0], inv.x[:, 1], self.k)
-        self.f_idx, self.r_idx = base.front - r0, base.rear - r0
-        self.a, self.b, self.c = base._a, base._b, base._c
         self.q = drift_basis(inv.record.time[base.front], cutoff)
         self.signals = np.hstack([inv.w_v, inv.contact_force])
         self._cache: dict[float, tuple[NDArray[Float], NDArray[Float], NDArray[Float]]] = {}
@@ -155,14 +145,10 @@ class ShiftedCrossing:
         sig = cubic_at(self.signals, idx)[0]
         w_v = sig[:, :2]
         lo, hi = self.lo, self.hi
-        forces = sig[lo:hi, 2:] * self.on
-        mf = -(forces[:, 0] * self.phi_dyn[0] + forces[:, 1] * self.phi_dyn[1])
-        g = self.g
-        wsh = np.stack([-(forces[:, 0] * g[:, i, 0] + forces[:, 1] * g[:, i, 1]) for i in range(2)], axis=1)
+        mf, wsh = wheel_loads(sig[lo:hi, 2:] * self.on, self.phi_dyn, self.g)
         wc = inv.linear_correction(w_v)
         dv = wc[self.front, 0] - cubic_at(wc[:, 1], self.s_rear)[0]
-        f, r, w = self.f_idx, self.r_idx, self.weight
-        static = wsh[f, 0] - ((1.0 - w) * wsh[r, 1] + w * wsh[r + 1, 1])
+        static = self.base.compared(wsh, lo)
         if len(self._cache) > 64:
             self._cache.clear()
         out = (dv, mf, static)
@@ -174,14 +160,7 @@ class ShiftedCrossing:
         dv, mf, static = self._state(delta)
         num, den = self.response.wilson.sdof_filters(self.om, xi * self.unit_xi)
         q = np.stack([scipy.signal.lfilter(num[j, 0], den[j], mf[j]) for j in range(self.om.size)])
-        f, r = self.f_idx, self.r_idx
-        bridge = (
-            np.einsum("mf,mf->f", self.a, q[:, f])
-            - np.einsum("mf,mf->f", self.b, q[:, r])
-            - np.einsum("mf,mf->f", self.c, q[:, r + 1])
-            + static
-        )
-        d = dv - bridge
+        d = dv - (self.base.bridge_term(q) + static)
         return np.asarray(d - self.q @ (self.q.T @ d))
 
     def error(self, xi: float, delta: float) -> float:

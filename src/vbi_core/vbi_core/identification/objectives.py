@@ -133,11 +133,16 @@ class RError:
 
     def _static_term(self, response: BridgeResponse) -> NDArray[Float]:
         """The higher modes' static ``w_b,1 − w_b,2`` at the compared positions, (..., n_front) [m]."""
-        r0, w = response.start, self.weight
-        f_idx, r_idx = self.front - r0, self.rear - r0
-        sh = response.w_static_high
+        return self.compared(response.w_static_high, response.start)
+
+    def compared(self, values: NDArray[Float], start: int = 0) -> NDArray[Float]:
+        """Front minus rear wheel's ``values`` (..., n − start, 2) (from sample ``start`` on) at the
+        compared positions, the rear one interpolated linearly: (..., n_front)."""
+        w = self.weight
+        f_idx, r_idx = self.front - start, self.rear - start
+        v = values
         return np.asarray(
-            sh[..., f_idx, 0] - ((1.0 - w) * sh[..., r_idx, 1] + w * sh[..., r_idx + 1, 1]), dtype=Float
+            v[..., f_idx, 0] - ((1.0 - w) * v[..., r_idx, 1] + w * v[..., r_idx + 1, 1]), dtype=Float
         )
 
     def with_profile(self, w_v_corrected: NDArray[Float]) -> RError:
@@ -162,13 +167,17 @@ class RError:
         """``d(ξ) = r_est,1 − r_est,2`` at the front axle's samples on the bridge, the rear
         wheel's estimate at the same road position, for each damping ratio: (len(xis), n_front) [m]."""
         q = self.response.modal_histories(np.atleast_1d(np.asarray(xis, dtype=float)))
-        bridge = (
-            np.einsum("mf,...gmf->...gf", self._a, q[..., self._f])
-            - np.einsum("mf,...gmf->...gf", self._b, q[..., self._r])
-            - np.einsum("mf,...gmf->...gf", self._c, q[..., self._r1])
-            + self._static
+        return np.asarray(self.dv - (self.bridge_term(q) + self._static), dtype=Float)
+
+    def bridge_term(self, q: NDArray[Float]) -> NDArray[Float]:
+        """The dynamic modes' ``w_b,1 − w_b,2`` at the compared positions for modal displacements
+        ``q`` (..., n_dyn, n') from the response's first sample: (..., n_front) [m]."""
+        return np.asarray(
+            np.einsum("mf,...mf->...f", self._a, q[..., self._f])
+            - np.einsum("mf,...mf->...f", self._b, q[..., self._r])
+            - np.einsum("mf,...mf->...f", self._c, q[..., self._r1]),
+            dtype=Float,
         )
-        return np.asarray(self.dv - bridge, dtype=Float)
 
     def error_of(self, w_b: NDArray[Float]) -> float:
         wb2 = (1.0 - self.weight) * w_b[self.rear, 1] + self.weight * w_b[self.rear + 1, 1]

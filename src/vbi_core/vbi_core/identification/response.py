@@ -16,7 +16,7 @@ from ..models.fe_beam import FEBeam
 from .inversion import ProfileInversion
 from .options import IdentificationOptions
 
-__all__ = ["BridgeResponse", "fe_beam"]
+__all__ = ["BridgeResponse", "fe_beam", "wheel_loads"]
 
 Float = np.float64
 
@@ -54,15 +54,8 @@ class BridgeResponse:
     def _set_forces(self, contact_force: NDArray[Float]) -> None:
         """Modal forces of the dynamic modes and the higher modes' static displacement under the
         wheels for contact forces (..., n, 2) [N] (zero while a wheel is off the beam)."""
-        self._forces = forces = np.asarray(contact_force, dtype=float)[..., self.start :, :] * self._on
-        p1, p2 = self.phi_dynamic
-        self.modal_force = -(forces[..., None, :, 0] * p1 + forces[..., None, :, 1] * p2)  # (..., n_dyn, n')
-        g, f0, f1 = (
-            self.flex_high,
-            forces[..., 0],
-            forces[..., 1],
-        )  # 2 × 2 per sample: not einsum (10× slower batched)
-        self.w_static_high = -np.stack([g[:, i, 0] * f0 + g[:, i, 1] * f1 for i in range(2)], axis=-1)
+        forces = np.asarray(contact_force, dtype=float)[..., self.start :, :] * self._on
+        self.modal_force, self.w_static_high = wheel_loads(forces, self.phi_dynamic, self.flex_high)
 
     def with_forces(self, contact_force: NDArray[Float]) -> BridgeResponse:
         """The same beam and wheel positions under other contact forces (..., n, 2) [N], e.g. a
@@ -138,3 +131,26 @@ class BridgeResponse:
         for i, p in enumerate(self.phi_dynamic):
             out[self.start :, i] += np.einsum("mn,mn->n", p, q)
         return out
+
+
+def wheel_loads(
+    forces: NDArray[Float], phi_dynamic: list[NDArray[Float]], flex_high: NDArray[Float]
+) -> tuple[NDArray[Float], NDArray[Float]]:
+    """What the wheels' forces do to the beam: the modal forces of the dynamic modes, (..., n_dyn, n)
+    [N], and the higher modes' static displacement under the wheels, (..., n, 2) [m].
+
+    Parameters
+    ----------
+    forces : ndarray, shape (..., n, 2)
+        Contact forces pressing down [N], zero while a wheel is off the beam.
+    phi_dynamic : list of 2 ndarrays, shape (n_dyn, n)
+        The dynamic modes under each wheel (:meth:`FEBeam.moving_loads`).
+    flex_high : ndarray, shape (n, 2, 2)
+        The higher modes' flexibility between the wheels [m/N].
+    """
+    f0, f1 = forces[..., 0], forces[..., 1]
+    p1, p2 = phi_dynamic
+    modal_force = -(forces[..., None, :, 0] * p1 + forces[..., None, :, 1] * p2)
+    g = flex_high  # 2 × 2 per sample, written out: einsum is 10× slower with leading axes
+    static = -np.stack([g[:, i, 0] * f0 + g[:, i, 1] * f1 for i in range(2)], axis=-1)
+    return modal_force, static

@@ -173,12 +173,6 @@ class FEBeam:
         rows = self._mode_rows(dofs)
         return np.einsum("na,nam->nm", n, rows), np.einsum("na,nam->nm", dn, rows)
 
-    def mode_shapes_at(self, x: ArrayLike, n_modes: int | None = None) -> NDArray[Float]:
-        """The first ``n_modes`` (default all) mode shapes at ``x``, ``N Φ`` (n, n_modes)
-        (:meth:`modal_interpolation` without the slopes)."""
-        dofs, n, _ = self.shape_functions(x)
-        return np.asarray(np.einsum("na,nam->nm", n, self._mode_rows(dofs, n_modes)), dtype=Float)
-
     def _mode_rows(self, dofs: NDArray[np.intp], n_modes: int | None = None) -> NDArray[Float]:
         """The rows of Φ at each point's 4 element DOFs, (n, 4, n_modes), zero where constrained:
         ``N`` has 4 non-zeros per row, so ``N Φ`` is a gather, not a dense product."""
