@@ -12,7 +12,12 @@ import scipy.stats
 
 from vbi_core import AxleRecord, Bridge, IdentificationOptions, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import identify_calibrated
-from vbi_core.identification.calibration_uncertainty import hac_covariance
+from vbi_core.identification.calibration_uncertainty import (
+    hac_covariance,
+    hac_dof,
+    wald_critical,
+    wald_statistic,
+)
 from vbi_core.models.vehicle import HalfCar
 
 
@@ -44,6 +49,42 @@ def test_the_sandwich_covariance_matches_the_scatter_of_least_squares_under_corr
     # 300 draws: the empirical variances are ±8 % (1 sd)
     np.testing.assert_allclose(np.diag(np.mean(hac, axis=0)), np.diag(empirical), rtol=0.2)
     assert np.all(np.diag(np.mean(plain, axis=0)) < np.diag(empirical) / 4)
+
+
+@pytest.mark.parametrize("band", ["broad", "narrow"])
+def test_the_wald_statistic_follows_hotellings_law_with_the_hac_degrees_of_freedom(band: str) -> None:
+    """Under the null (β = 0) with AR(1) residuals, W of the HAC covariance is Hotelling's T² with
+    Satterthwaite's ν (a few tens when the sensitivities lie in a few bins): its mean is
+    k ν/(ν − k − 1), and the test at wald_critical rejects at its level, where χ²_k rejects
+    far more often when ν is small."""
+    rng = np.random.default_rng(11)
+    n, phi, k, level = 4096, 0.95, 3, 0.1
+    if band == "broad":
+        sos = scipy.signal.butter(4, 0.05, output="sos")
+        jac = scipy.signal.sosfiltfilt(sos, rng.standard_normal((n, k)), axis=0)
+    else:
+        t = np.linspace(0.0, 1.0, n)
+        jac = np.stack([np.sin(2 * np.pi * 3 * t), np.cos(2 * np.pi * 5 * t), t - 0.5], axis=1)
+    stats, dofs = [], []
+    for _ in range(400):
+        e = scipy.signal.lfilter([1.0], [1.0, -phi], rng.standard_normal(n))
+        beta, *_ = np.linalg.lstsq(jac, e, rcond=None)
+        r = e - jac @ beta
+        cov = hac_covariance(jac, r)
+        stats.append(wald_statistic(beta, cov))
+        dofs.append(hac_dof(jac, r, np.linalg.solve(cov, beta)))
+    w, nu = np.array(stats), np.array(dofs)
+    assert np.all((nu > k) & (nu < n))
+    np.testing.assert_allclose(np.mean(w), np.mean(k * nu / (nu - k - 1)), rtol=0.12)
+    rejected = np.mean([wi > wald_critical(k, v, level) for wi, v in zip(w, nu, strict=True)])
+    band_ = 3.0 * np.sqrt(level * (1 - level) / w.size)  # 3 binomial sd: ±0.045
+    assert abs(rejected - level) < band_
+    chi2 = np.mean(w > scipy.stats.chi2.isf(level, k))
+    if band == "narrow":
+        assert np.median(nu) < 40
+        assert chi2 > level + band_
+    assert wald_critical(k, float("nan"), level) == pytest.approx(scipy.stats.chi2.isf(level, k), rel=1e-12)
+    assert wald_critical(k, k - 1.0, level) == np.inf
 
 
 @cache

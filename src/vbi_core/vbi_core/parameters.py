@@ -266,7 +266,7 @@ _TABLE: tuple[Parameter, ...] = (
     _p(
         "calibration_significance",
         "the calibrated vehicle is used only when the approach road rejects the configured one at "
-        "this level (Wald test of the fitted factors, chi-square); 0 = always the calibrated one",
+        "this level (Wald test of the fitted factors, Hotelling T²); 0 = always the calibrated one",
         minimum=0.0,
         maximum=0.5,
     ),

@@ -26,7 +26,6 @@ from contextlib import AbstractContextManager
 
 import numpy as np
 import scipy.optimize
-import scipy.stats
 from numpy.typing import NDArray
 
 from ..models.bridge import Bridge
@@ -41,7 +40,7 @@ from .calibration_options import (
     CalibrationOptions,
 )
 from .calibration_result import VehicleCalibration, calibrated_inputs
-from .calibration_uncertainty import calibration_variance, wald_statistic
+from .calibration_uncertainty import calibration_variance, wald_critical, wald_statistic
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
 from .location import DriftProjectedRError, ShiftedCrossing
@@ -237,13 +236,14 @@ def _identify_calibrated(
         # the calibrated vehicle only when the data reject the configured one (its scatter under
         # noise would otherwise move ξ more than a true vehicle's configuration error does)
         wald = wald_statistic(np.log([fit.factors[n] for n in fit.fit]), fit.covariance)
-        dof = len(fit.fit)
-        critical = float(scipy.stats.chi2.isf(copts.significance, dof))
+        k = len(fit.fit)
+        critical = wald_critical(k, fit.wald_dof, copts.significance)
         if math.isfinite(wald) and wald < critical:
             use_fit = False
+            law = f"Hotelling T²({k}, ν {fit.wald_dof:.3g})" if math.isfinite(fit.wald_dof) else f"χ²({k})"
             reason = (
                 "the approach road agrees with the configured vehicle (Wald statistic of the fitted "
-                f"factors {wald:.3g} < {critical:.3g}, χ²({dof}) at level {copts.significance:g}): it is used"
+                f"factors {wald:.3g} < {critical:.3g}, {law}, at level {copts.significance:g}): it is used"
             )
     model: VehicleModel = fit.vehicle if use_fit and fit is not None else vehicle
     f_x = fit.distance_factor if use_fit and fit is not None else 1.0

@@ -25,6 +25,7 @@ unchanged, so ``m_s`` and the CG come from the weighed axle loads; the six other
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -36,17 +37,11 @@ from numpy.typing import NDArray
 from ..errors import ConfigError, DataError
 from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle import HalfCar
-from .calibration_uncertainty import hac_covariance
+from .calibration_uncertainty import hac_covariance, wald_dof
 from .projection import cubic_at, drift_basis, first_order, integrate_body
 from .record import AxleRecord
 
-__all__ = [
-    "CALIBRATION_PARAMETERS",
-    "DEFAULT_FIT",
-    "FACTOR_BOUNDS",
-    "ApproachFit",
-    "calibrate_vehicle",
-]
+__all__ = ["CALIBRATION_PARAMETERS", "DEFAULT_FIT", "FACTOR_BOUNDS", "ApproachFit", "calibrate_vehicle"]
 
 Float = np.float64
 #: Parameters the approach calibration can fit (log-factors on the configured vehicle).
@@ -94,6 +89,9 @@ class ApproachFit:
     nfev : int
     covariance : ndarray
         Of the fitted ``ln(factor)`` (order of ``fit``): :mod:`.calibration_uncertainty`.
+    wald_dof : float
+        Effective degrees of freedom of ``covariance`` in the direction of the Wald statistic
+        (:func:`~.calibration_uncertainty.wald_dof`; NaN on fallback).
     """
 
     factors: dict[str, float]
@@ -110,6 +108,7 @@ class ApproachFit:
     reason: str
     nfev: int = 0
     covariance: NDArray[Float] = field(default_factory=lambda: np.zeros((0, 0)))
+    wald_dof: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -369,6 +368,7 @@ def calibrate_vehicle(
     reason = ""
     if cond > max_condition:
         status, reason = "ill_conditioned", f"Jacobian condition {cond:.3g} > {max_condition:.3g}"
+    cov = hac_covariance(jac, r)
     calibrated = dataclasses.replace(
         vehicle,
         k1=vehicle.k1 * fac["k1"],
@@ -392,5 +392,6 @@ def calibrate_vehicle(
         status=status,
         reason=reason,
         nfev=int(res.nfev),
-        covariance=hac_covariance(jac, r),
+        covariance=cov,
+        wald_dof=wald_dof(jac, r, res.x, cov),
     )

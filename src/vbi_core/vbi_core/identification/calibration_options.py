@@ -20,9 +20,10 @@ CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "position", "bridge_stiffness")
 #: noise-free and ≤ 1.32 at SNR 20; EJ ±3 % and entrance errors ≥ 5.1 noise-free).
 MISMATCH_THRESHOLD = 1.5
 #: Level of the Wald test of the fitted factors against the configured vehicle below which the
-#: calibrated vehicle is used: on the true vehicle W ~ χ²₆ (8 SNR-20 runs of the 25 m bridge:
-#: 2.4-13.0), with K1 +3 % or C1 +20 % W = 400-8700; without the test the calibration's scatter
-#: (C ±2 % at SNR 20) made the true-vehicle estimates 2-4× worse (docs/calibration.md).
+#: calibrated vehicle is used: on the true vehicle W follows Hotelling's T² of the HAC covariance's
+#: degrees of freedom (90 SNR-20 runs: W 1.6-24, ν 15-94), with K1 +3 % or C1 +20 % W = 400-8700;
+#: without the test the calibration's scatter (C ±2 % at SNR 20) made the true-vehicle estimates
+#: 2-4× worse (docs/calibration.md).
 CALIBRATION_SIGNIFICANCE = 0.01
 
 
@@ -65,10 +66,11 @@ class CalibrationOptions:
         acceleration) [s]; 0: the positions as they are.
     significance : float
         The calibrated vehicle is used only when the approach road rejects the configured one:
-        the fitted log-factors' Wald statistic (:func:`~.calibration_uncertainty.wald_statistic`) above the
-        χ² quantile ``1 − significance``; otherwise the configured vehicle (calibration status
-        ``nominal`` with the statistic in the reason), its interval still widened by the fit's
-        covariance. 0: always the calibrated vehicle.
+        the fitted log-factors' Wald statistic (:func:`~.calibration_uncertainty.wald_statistic`) above
+        its quantile ``1 − significance`` (Hotelling's T² with the covariance's effective degrees of
+        freedom, :func:`~.calibration_uncertainty.wald_critical`); otherwise the configured vehicle
+        (calibration status ``nominal`` with the statistic in the reason), its interval still
+        widened by the fit's covariance. 0: always the calibrated vehicle.
     """
 
     calibrate: bool = True

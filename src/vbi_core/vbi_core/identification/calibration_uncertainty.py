@@ -22,6 +22,12 @@ the interval must carry the calibration's uncertainty too.
 The likelihood's interval is then widened as if its curve were flatter by
 ``F = 1 + σ_cal²/σ_lik²`` (:attr:`~.likelihood.WhittleLikelihood.inflation`), which the fusion of
 crossings inherits (a crossing's curve counts ``1/F`` as much).
+
+Whether the approach road rejects the configured vehicle: :func:`wald_statistic` of the
+log-factors. The covariance is estimated (from a smoothed periodogram), so the statistic is
+Hotelling's T² with the estimate's effective degrees of freedom (:func:`hac_dof`,
+:func:`wald_critical`), not χ², which rejected a true vehicle in 8.9 % of SNR-20 crossings at the
+1 % level.
 """
 
 from __future__ import annotations
@@ -30,17 +36,47 @@ import dataclasses
 import math
 
 import numpy as np
-from numpy.typing import NDArray
+import scipy.stats
+from numpy.typing import ArrayLike, NDArray
 
 from ..models.vehicle import HalfCar
 from .inversion import ProfileInversion
 from .likelihood import bridge_window
 
-__all__ = ["SUSPENSION", "calibration_variance", "hac_covariance", "wald_statistic"]
+__all__ = [
+    "SUSPENSION",
+    "calibration_variance",
+    "hac_covariance",
+    "hac_dof",
+    "wald_critical",
+    "wald_dof",
+    "wald_statistic",
+]
 
 Float = np.float64
+Complex = np.complex128
 #: Fitted factors whose uncertainty enters ξ's interval.
 SUSPENSION = ("k1", "k2", "c1", "c2")
+
+
+def _smoothed_periodogram(
+    jac: NDArray[Float], residual: NDArray[Float], a_inv: NDArray[np.floating], half_width: int
+) -> tuple[NDArray[Complex], NDArray[Float], NDArray[Float]]:
+    """``F = DFT(J)``, the one-sided bin weights ``w`` and the leverage-corrected periodogram of
+    the residual smoothed over ``2 half_width + 1`` bins (``S_k``), for :func:`hac_covariance`."""
+    n = jac.shape[0]
+    fj = np.fft.rfft(jac, axis=0)
+    # the fit removes from bin k a share h_k of the noise (its leverage there, Σ_k w_k h_k = p):
+    # undone before smoothing, else sensitivities concentrated in a few bins see too little noise
+    lev = np.real(np.einsum("ka,ab,kb->k", np.conj(fj), a_inv, fj)) / n
+    per = np.abs(np.fft.rfft(residual)) ** 2 / n / np.clip(1.0 - lev, 0.1, 1.0)
+    k = 2 * half_width + 1
+    s = np.convolve(np.pad(per, half_width, mode="reflect"), np.ones(k) / k, mode="valid")
+    w = np.full(per.size, 2.0)
+    w[0] = 1.0
+    if n % 2 == 0:
+        w[-1] = 1.0
+    return fj, w, s
 
 
 def hac_covariance(jac: NDArray[Float], residual: NDArray[Float], *, half_width: int = 3) -> NDArray[Float]:
@@ -60,24 +96,54 @@ def hac_covariance(jac: NDArray[Float], residual: NDArray[Float], *, half_width:
         NaN when ``JᵀJ`` is singular.
     """
     n, p = jac.shape
-    a = jac.T @ jac
     try:
-        a_inv = np.linalg.inv(a)
+        a_inv = np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
         return np.full((p, p), math.nan)
-    fj = np.fft.rfft(jac, axis=0)
-    # the fit removes from bin k a share h_k of the noise (its leverage there, Σ_k w_k h_k = p):
-    # undone before smoothing, else sensitivities concentrated in a few bins see too little noise
-    lev = np.real(np.einsum("ka,ab,kb->k", np.conj(fj), a_inv, fj)) / n
-    per = np.abs(np.fft.rfft(residual)) ** 2 / n / np.clip(1.0 - lev, 0.1, 1.0)
-    k = 2 * half_width + 1
-    s = np.convolve(np.pad(per, half_width, mode="reflect"), np.ones(k) / k, mode="valid")
-    w = np.full(per.size, 2.0)
-    w[0] = 1.0
-    if n % 2 == 0:
-        w[-1] = 1.0
+    fj, w, s = _smoothed_periodogram(jac, residual, a_inv, half_width)
     m = np.real(np.einsum("ka,kb,k->ab", np.conj(fj), fj, w * s)) / n
     return np.asarray(a_inv @ m @ a_inv, dtype=Float)
+
+
+def hac_dof(
+    jac: NDArray[Float], residual: NDArray[Float], direction: ArrayLike, *, half_width: int = 3
+) -> float:
+    """Effective degrees of freedom ν of :func:`hac_covariance`'s variance of ``aᵀp̂``.
+
+    That variance is a weighted sum ``Σ_j c_j I_j`` of the residual's periodogram ordinates
+    ``I_j`` (each ``S_j χ²₂/2``, independent), so it is ``≈ χ²_ν/ν`` times its mean with
+    Satterthwaite's (1946) ``ν = 2 (Σ c_j S_j)² / Σ c_j² S_j²``: about ``2 (2 half_width + 1)``
+    when the sensitivity ``J (JᵀJ)⁻¹ a`` lies in one bin, more when it spreads over many.
+
+    Parameters
+    ----------
+    jac, residual, half_width
+        As :func:`hac_covariance`.
+    direction : array_like, shape (p,)
+        ``a``; for the Wald statistic ``Σ⁻¹ p̂``.
+
+    Returns
+    -------
+    float
+        ν (NaN when ``JᵀJ`` is singular or the variance is 0).
+    """
+    n, _ = jac.shape
+    try:
+        a_inv = np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        return math.nan
+    fj, w, s = _smoothed_periodogram(jac, residual, a_inv, half_width)
+    g = fj @ (a_inv @ np.asarray(direction, dtype=float))
+    a = w * np.abs(g) ** 2 / n
+    # c = (the smoothing's transpose) a: each bin j collects the weights of the bins whose window
+    # (reflected at both ends, as in _smoothed_periodogram) holds it
+    size, k = s.size, 2 * half_width + 1
+    idx = np.arange(size)[:, None] + np.arange(-half_width, half_width + 1)[None, :]
+    idx = np.abs(idx)
+    idx = np.where(idx > size - 1, 2 * (size - 1) - idx, idx)
+    c = np.bincount(idx.ravel(), weights=np.repeat(a / k, k), minlength=size)
+    den = float(np.sum(c**2 * s**2))
+    return 2.0 * float(c @ s) ** 2 / den if den > 0 else math.nan
 
 
 def calibration_variance(
@@ -130,8 +196,7 @@ def calibration_variance(
 
 def wald_statistic(log_factors: NDArray[Float], covariance: NDArray[Float]) -> float:
     """``W = p̂ᵀ Σ⁻¹ p̂`` of fitted log-factors ``p̂`` (k,) with their covariance ``Σ`` (k, k)
-    (:func:`hac_covariance`): χ²_k when the configured vehicle is the true one (Wald 1943,
-    asymptotically). NaN when ``Σ`` is missing or singular."""
+    (:func:`hac_covariance`). NaN when ``Σ`` is missing or singular. Its law: :func:`wald_critical`."""
     p = np.asarray(log_factors, dtype=float)
     if p.size == 0 or covariance.shape != (p.size, p.size):
         return float("nan")
@@ -139,3 +204,45 @@ def wald_statistic(log_factors: NDArray[Float], covariance: NDArray[Float]) -> f
         return float(p @ np.linalg.solve(covariance, p))
     except np.linalg.LinAlgError:
         return float("nan")
+
+
+def wald_dof(
+    jac: NDArray[Float], residual: NDArray[Float], log_factors: NDArray[Float], covariance: NDArray[Float]
+) -> float:
+    """ν of :func:`hac_dof` in the Wald statistic's direction ``Σ⁻¹ p̂`` (NaN when ``Σ`` is singular)."""
+    try:
+        direction = np.linalg.solve(covariance, np.asarray(log_factors, dtype=float))
+    except np.linalg.LinAlgError:
+        return math.nan
+    return hac_dof(jac, residual, direction)
+
+
+def wald_critical(k: int, dof: float, significance: float) -> float:
+    """The value of :func:`wald_statistic` above which the configured vehicle is rejected.
+
+    With an estimated covariance of ν effective degrees of freedom (:func:`hac_dof`) ``W`` is
+    Hotelling's ``T²`` (Hotelling 1931): ``W (ν − k + 1)/(ν k) ~ F(k, ν − k + 1)`` under the
+    configured vehicle, the fixed-smoothing law of HAC Wald tests (Sun 2013, Econometrics J.
+    16(1)); ``χ²_k`` only as ν → ∞ (the bound for a NaN ν). Measured on 90 true-vehicle SNR-20
+    crossings (docs/calibration.md): ν 15-94 (median 26), W's mean 8.0 against the T² mean
+    ``k ν/(ν − k − 1)`` 8.3 and χ²₆'s 6; at the 1 % level χ²₆ rejected 8.9 % of them, the F law 0 %.
+
+    Parameters
+    ----------
+    k : int
+        Fitted factors.
+    dof : float
+        ν; ``ν ≤ k − 1`` (too few to test anything) gives ``inf``.
+    significance : float
+        Level of the test, in (0, 1).
+
+    Returns
+    -------
+    float
+    """
+    if not math.isfinite(dof):
+        return float(scipy.stats.chi2.isf(significance, k))
+    d2 = dof - k + 1.0
+    if d2 <= 0.0:
+        return math.inf
+    return float(scipy.stats.f.isf(significance, k, d2) * dof * k / d2)
