@@ -112,7 +112,7 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
     per_crossing = {
         (s["last_crossing"], float(s["last_latency_s"])) for s in status if s.get("last_latency_s")
     }
-    lat = [v for _, v in sorted(per_crossing)]
+    lat = [v for _, v in sorted(per_crossing, key=lambda kv: int(kv[0]))]
     recv_front = max((int(s["received_front"]) for s in status), default=0)
     data_s = crossings * (SETTINGS["approach"] + 25 + 3 + 1) / SETTINGS["speed"]
     return {
@@ -128,6 +128,7 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
         "data_s": data_s,
         "latency_max": max(lat) if lat else float("nan"),
         "latency_median": float(np.median(lat)) if lat else float("nan"),
+        "latencies": lat,
         "rss": rss,
     }
 
@@ -165,6 +166,7 @@ def main() -> None:
         )
     for r in rows:
         print(f"rtf {r['rtf']:g}: estimates [%] {r['xi']}")
+        print(f"rtf {r['rtf']:g}: latency per crossing [s] {[round(v, 3) for v in r['latencies']]}")
 
 
 if __name__ == "__main__":

@@ -113,6 +113,7 @@ def run(args: tuple[str, str, float, float, int]) -> dict[str, Any]:
         disp=lk.dispersion,
         kappa=lk.kappa,
         n_band=lk.n_band,
+        kappa_dof=lk.kappa_dof,
         xs=lk.xi[::4],
     )
     return out
@@ -221,6 +222,7 @@ def fusion_report(res: list[dict[str, Any]], n_draws: int) -> None:
                         dispersion=r["disp"],
                         kappa=r["kappa"],
                         n_band=r["n_band"],
+                        kappa_dof=r["kappa_dof"],
                     )
                     for r in rs
                 ]

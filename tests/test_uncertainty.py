@@ -15,6 +15,7 @@ import scipy.stats
 from vbi_core import (
     AxleRecord,
     Bridge,
+    ConfigError,
     IdentificationOptions,
     RoadSpec,
     Scenario,
@@ -23,7 +24,9 @@ from vbi_core import (
 )
 from vbi_core.cli import main as vbi
 from vbi_core.identification import DampingEstimate, Fusion, fuse_estimates
+from vbi_core.identification.fusion import FusionOptions, fuse_curves
 from vbi_core.identification.noise import estimate_noise_sigma, residual_psd
+from vbi_core.identification.uncertainty import LikelihoodCurve
 from vbi_core.models.vehicle import HalfCar
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.simulation.crossing import Crossing
@@ -165,12 +168,37 @@ def test_an_outlier_is_left_out_and_counted(
     bad_curve = dataclasses.replace(lk, nll=200.0 * np.log(lk.xi / 0.05) ** 2, dispersion=1.0, kappa=1.0)
     bad = dataclasses.replace(good[0], damping_refined=0.05, likelihood=bad_curve)
     fused = fuse_estimates([*good, bad])
-    # the mismatched crossing is left out (a genuine one may be too, at the 1 % level) and counted
+    # the mismatched crossing is left out (a genuine one may be too, at the family-wise 1 %) and counted
     assert fused.n_outliers >= 1
     assert fused.n_rejected == fused.n_outliers
     assert fused.n_used + fused.n_outliers == 7
     assert 0.05 not in fused.estimates
     assert fused.damping == pytest.approx(XI, rel=0.05)
+
+
+def test_crossings_that_agree_with_the_noise_model_are_left_out_at_the_family_wise_level() -> None:
+    """Exact Gaussian likelihoods of 20 crossings (standard errors 5-20 % in ln ξ, minima drawn
+    about the truth): the fusion leaves a crossing out in at most ~1 % of 400 fusions (Bonferroni:
+    each tested at 1 %/20), where testing each at 1 % (family-wise 20 %) does so in ~15 %."""
+    rng = np.random.default_rng(5)
+    xs = np.geomspace(0.002, 0.1, 2000)
+    n, trials = 20, 400
+    left_out = {0.01: 0, 0.2: 0}
+    for _ in range(trials):
+        sd = rng.uniform(0.05, 0.2, n)
+        centre = np.log(XI) + sd * rng.standard_normal(n)
+        curves = [
+            LikelihoodCurve(xi=xs, nll=0.5 * ((np.log(xs) - m) / s) ** 2, dispersion=1.0, kappa=1.0, n_band=9)
+            for m, s in zip(centre, sd, strict=True)
+        ]
+        for level in left_out:
+            fused = fuse_curves(curves, options=FusionOptions(outlier_level=level))
+            left_out[level] += bool(fused.outliers)
+    band = 3.0 * math.sqrt(0.01 * 0.99 / trials)  # 3 binomial sd of a 1 % rate: ±1.5 %
+    assert left_out[0.01] / trials <= 0.01 + band
+    assert left_out[0.2] / trials > 0.05
+    with pytest.raises(ConfigError, match="outlier_level"):
+        FusionOptions(outlier_level=1.0)
 
 
 def test_ok_needs_a_narrow_interval_and_says_why_not(crossing: Crossing) -> None:

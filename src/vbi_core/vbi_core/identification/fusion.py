@@ -6,13 +6,15 @@ log-likelihood is the sum of the crossings' (each divided by its over-dispersion
 
     ``L(ξ) = Σ_j (ℓ_j(ξ) − ℓ_j,min) / c_j``.
 
-Crossings whose own data reject the joint value at 1 % (``2 (ℓ_j(ξ̂) − ℓ_j,min)/(c_j κ_j) >
-χ²_{1,0.99}``, e.g. a crossing whose model does not fit) are left out one at a time, the worst
-first, keeping at least half. The 90 % interval is the profile-likelihood set of ``L`` with the
-threshold scaled by the information-weighted sandwich factor ``κ̄ = Σ κ_j ℓ_j''/Σ ℓ_j''`` and the
-Birge ratio ``max(1, Σ_j 2 Δℓ_j/(c_j κ_j) / (N − 1))`` (heterogeneity beyond the noise; Birge
-1932). Measured (issue-12 report, 25 m, SNR 20): mean absolute error 3.6 / 1.03 / 0.50 % for
-N = 1 / 5 / 20, interval width ∝ N^−0.56.
+Crossings whose own data reject the joint value (``2 (ℓ_j(ξ̂) − ℓ_j,min)/(c_j κ_j)`` above the
+χ²₁ quantile ``1 − α/N``, Bonferroni's bound for a family-wise level α = 1 % over the N
+crossings; e.g. a crossing whose model does not fit) are left out one at a time, the worst first,
+keeping at least half. (Until session 18 each crossing was tested at 1 %: on clean SNR-20 runs
+that left out 0.3-0.7 of 20 crossings and made the fused error 5-15 % larger.) The 90 %
+interval is the profile-likelihood set of ``L`` with the threshold scaled by the
+information-weighted sandwich factor ``κ̄ = Σ κ_j ℓ_j''/Σ ℓ_j''`` and the Birge ratio
+``max(1, Σ_j 2 Δℓ_j/(c_j κ_j) / (N − 1))`` (heterogeneity beyond the noise; Birge 1932).
+Measured: ``benchmarks/validate_uncertainty.py`` (README, "Noise and uncertainty").
 
 Offline, :func:`fuse_estimates` takes the estimates of a bag; live, a :class:`Fusion` is fed
 each crossing's estimate as it comes and answers the running joint estimate.
@@ -29,16 +31,24 @@ import scipy.interpolate
 import scipy.stats
 from numpy.typing import NDArray
 
+from ..errors import ConfigError
 from .combine import CombinedEstimate, combine_estimates
 from .estimate import DampingEstimate
-from .uncertainty import CHI2_90, LikelihoodCurve, curve_minimum, level_interval, standard_error
+from .uncertainty import LikelihoodCurve, curve_minimum, level_interval, lr_quantile, standard_error
 
-__all__ = ["OUTLIER_CHI2", "Fusion", "FusionOptions", "fuse_curves", "fuse_estimates"]
+__all__ = ["OUTLIER_LEVEL", "Fusion", "FusionOptions", "fuse_curves", "fuse_estimates", "outlier_threshold"]
 
 Float = np.float64
 
-#: χ²₁ 99 % quantile: a crossing whose own LR statistic at the joint estimate exceeds it is an outlier.
-OUTLIER_CHI2: float = float(scipy.stats.chi2.ppf(0.99, 1))
+#: Family-wise level of the outlier test: the chance that a fusion of crossings that all agree
+#: with the noise model leaves one out.
+OUTLIER_LEVEL: float = 0.01
+
+
+def outlier_threshold(level: float, n: int) -> float:
+    """The LR statistic above which one of ``n`` crossings is an outlier at family-wise ``level``:
+    the χ²₁ quantile ``1 − level/n`` (Bonferroni)."""
+    return float(scipy.stats.chi2.isf(level / max(n, 1), 1))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,15 +60,20 @@ class FusionOptions:
     ok_width : float
         The joint estimate is ``ok`` when its interval is closed and ``(high − low)/ξ̂`` is at
         most this.
-    outlier_chi2 : float
-        Rejection threshold of a crossing's LR statistic at the joint estimate.
+    outlier_level : float
+        Family-wise level in (0, 1) of the test that leaves crossings out
+        (:func:`outlier_threshold`); 0 keeps every crossing.
     heterogeneity : bool
         Scale the interval by the Birge ratio when the crossings disagree beyond their noise.
     """
 
     ok_width: float = 0.25
-    outlier_chi2: float = OUTLIER_CHI2
+    outlier_level: float = OUTLIER_LEVEL
     heterogeneity: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.outlier_level < 1.0:
+            raise ConfigError(f"outlier_level must be in [0, 1) (got {self.outlier_level!r})")
 
 
 @dataclass(frozen=True)
@@ -102,12 +117,13 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     keep = list(range(len(curves)))
     outliers: list[int] = []
     min_keep = max(1, (len(curves) + 1) // 2)
+    limit = outlier_threshold(opts.outlier_level, len(curves)) if opts.outlier_level > 0 else math.inf
     while True:
         tot = cur[keep].sum(axis=0)
         k, xi, _ = curve_minimum(xs, tot)
         stats = 2.0 * cur[keep, k] / kap[keep]
         worst = int(np.argmax(stats))
-        if stats[worst] > opts.outlier_chi2 and len(keep) - 1 >= min_keep:
+        if stats[worst] > limit and len(keep) - 1 >= min_keep:
             outliers.append(keep.pop(worst))
             continue
         break
@@ -118,7 +134,8 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     kappa = float(np.sum(curv * kap[keep]) / np.sum(curv)) if np.sum(curv) > 0 else float(np.mean(kap[keep]))
     birge = float(stats.sum() / (n - 1)) if n > 1 else 1.0
     scale = kappa * (max(1.0, birge) if opts.heterogeneity else 1.0)
-    thr = 0.5 * CHI2_90 * scale
+    # κ̄ pools the used crossings' draws: the F quantile with their summed degrees of freedom
+    thr = 0.5 * lr_quantile(sum(curves[j].kappa_dof for j in keep)) * scale
     if 3 <= k <= xs.size - 4 and tot[k - 2] - tot[k] > thr and tot[k + 2] - tot[k] > thr:
         # a narrow joint interval (many crossings, coarse stored curves): a spline in ln ξ
         u = np.log(xs[k - 3 : k + 4])

@@ -19,9 +19,11 @@ on ``n_fine`` points with a parabolic refinement.
 On noise-free data σ̂ is tiny but the minimum does not depend on the scale of ``Ŝ``; the
 interval then comes from the over-dispersion ``c = ℓ_min/n_band``, i.e. from the model misfit.
 
-Measured (issue-12 report, honest data, 63 runs per span): mean absolute error of a single
-class-A, SNR-20 crossing 20.6 / 3.4 / 0.94 % (15 / 25 / 35 m) against 41.9 / 15.6 / 3.5 % of
-``r_error``; coverage of the 90 % interval 86.5-94.4 % in all span × SNR cells.
+Measured (``benchmarks/validate_uncertainty.py``, honest data, session 18): mean absolute error of
+a single class-A, SNR-20 crossing 16.4 / 2.78 / 0.79 % (15 / 25 / 35 m; 42 runs each) against
+42.2 / 12.3 / 3.3 % of ``r_error``, within the runs' scatter of the Cramér-Rao bound
+(``benchmarks/information_bound.py``: 15.6 / 2.94 / 0.94 %); coverage of the 90 % interval per
+span 94.8 / 91.3 / 92.9 % (252 runs each, SNR 10 / 20 / 50, classes A and C).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from .noise import estimate_noise_sigma, residual_psd
 from .objectives import RError, register_objective
 from .record import AxleRecord
 from .response import BridgeResponse
-from .uncertainty import CHI2_90, LikelihoodCurve, curve_minimum, level_interval, standard_error
+from .uncertainty import LikelihoodCurve, curve_minimum, level_interval, lr_quantile, standard_error
 
 __all__ = ["CrossingUncertainty", "WhittleLikelihood", "bridge_window"]
 
@@ -227,12 +229,13 @@ class WhittleLikelihood:
 
     def uncertainty(self) -> CrossingUncertainty:
         """The minimum on the fine grid and its 90 % profile-likelihood interval (threshold
-        ``½ χ²_{1,0.9} c κ``, :mod:`.uncertainty`)."""
+        ``½ q c κ``, ``q`` the F(1, n_bootstrap) 90 % quantile: :func:`~.uncertainty.lr_quantile`)."""
         xs, vals = self.xi_fine, self.nll_fine
         k, xi_hat, f_min = curve_minimum(xs, vals)
         disp = f_min / self.n_band
         kappa = self.sandwich_factor(xi_hat)
-        thr = 0.5 * CHI2_90 * max(1.0, disp) * kappa * self.inflation
+        dof = float(self._mc.shape[0]) if self._mc is not None and self._mc.shape[0] >= 2 else math.inf
+        thr = 0.5 * lr_quantile(dof) * max(1.0, disp) * kappa * self.inflation
         n = xs.size
         if 3 <= k <= n - 4 and vals[k - 3] - f_min > thr and vals[k + 3] - f_min > thr:
             # an interval within a few fine steps (a sharp minimum, e.g. noise-free data): zoom in
@@ -247,7 +250,9 @@ class WhittleLikelihood:
         f_min = min(f_min, float(vals.min()))
         if self.inflation != 1.0:
             disp = max(1.0, disp) * self.inflation
-        curve = LikelihoodCurve(xi=xs, nll=vals - f_min, dispersion=disp, kappa=kappa, n_band=self.n_band)
+        curve = LikelihoodCurve(
+            xi=xs, nll=vals - f_min, dispersion=disp, kappa=kappa, n_band=self.n_band, kappa_dof=dof
+        )
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)
 

@@ -9,7 +9,10 @@ For a likelihood ``ℓ`` whose terms are Exp(1) under the noise model, ``2 (ℓ(
 with ``c = max(1, ℓ_min / n_band)`` the quasi-likelihood over-dispersion (model error beyond the
 noise; McCullagh & Nelder 1989, §9.2) and ``κ`` the sandwich (composite-likelihood) factor of
 correlated frequency bins (Chandler & Bate 2007, Biometrika 94(1)), estimated by Monte Carlo in
-:mod:`.likelihood`. The standard error is the interval's half-width / z₀.₉₅.
+:mod:`.likelihood`. ``κ`` is estimated from ν = 16 noise draws, so the statistic divided by it
+is a squared Student t: the quantile is F(1, ν)'s (3.05) instead of χ²₁'s (2.71)
+(:func:`lr_quantile`; with χ²₁, 210 SNR-20 crossings per span covered the truth in 86 / 84 / 87 %,
+with F 88 / 86 / 91 %). The standard error is the interval's half-width / z₀.₉₅.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 import scipy.stats
 from numpy.typing import NDArray
 
-__all__ = ["CHI2_90", "Z_95", "LikelihoodCurve", "curve_minimum", "level_interval"]
+__all__ = ["CHI2_90", "Z_95", "LikelihoodCurve", "curve_minimum", "level_interval", "lr_quantile"]
 
 Float = np.float64
 
@@ -47,6 +50,9 @@ class LikelihoodCurve:
         Sandwich factor of the interval threshold.
     n_band : int
         Frequency bins in ℓ.
+    kappa_dof : float
+        Degrees of freedom of ``kappa``'s estimate (the bootstrap draws it came from; ``inf``:
+        known), for :func:`lr_quantile`.
     """
 
     xi: NDArray[Float] = field(repr=False)
@@ -54,11 +60,21 @@ class LikelihoodCurve:
     dispersion: float
     kappa: float
     n_band: int
+    kappa_dof: float = math.inf
 
     @property
     def scale(self) -> float:
         """``c = max(1, dispersion)``: the curve divided by it is a log-likelihood."""
         return max(1.0, self.dispersion)
+
+
+def lr_quantile(kappa_dof: float = math.inf) -> float:
+    """The 90 % quantile of the likelihood-ratio statistic ``2 (ℓ(ξ0) − ℓ_min)/(c κ̂)``: χ²₁ for a
+    known ``κ``; ``F(1, ν)`` when ``κ̂`` is a mean of ν squared scores of noise draws (``κ̂ ~ κ
+    χ²_ν/ν``, so the statistic is a squared Student t; with 16 draws 3.05 instead of 2.71)."""
+    if not math.isfinite(kappa_dof):
+        return CHI2_90
+    return float(scipy.stats.f.ppf(0.90, 1, max(kappa_dof, 1.0)))
 
 
 def curve_minimum(xs: NDArray[Float], vals: NDArray[Float]) -> tuple[int, float, float]:

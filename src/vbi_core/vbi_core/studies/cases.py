@@ -128,7 +128,7 @@ class CaseResult:
     noise: tuple[float, float] = (math.nan, math.nan)
     damping_reference: float = math.nan
     curve: tuple[float, ...] = ()
-    curve_stats: tuple[float, float, int] = (math.nan, math.nan, 0)
+    curve_stats: tuple[float, ...] = (math.nan, math.nan, 0, 0)
 
     @property
     def error_percent(self) -> float:
@@ -150,13 +150,14 @@ class CaseResult:
         """The stored likelihood curve (on :data:`CURVE_GRID`), for fusion; None without one."""
         if not self.curve:
             return None
-        disp, kappa, n_band = self.curve_stats
+        disp, kappa, n_band, dof = (*self.curve_stats, 0.0)[:4]
         return LikelihoodCurve(
             xi=np.array(CURVE_GRID),
             nll=np.array(self.curve),
             dispersion=disp,
             kappa=kappa,
             n_band=int(n_band),
+            kappa_dof=float(dof) if dof > 0 else math.inf,  # 0: known (JSON has no inf)
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -235,12 +236,12 @@ def run_case(case: Case) -> CaseResult:
         )
         reference = ref.damping_refined
     curve: tuple[float, ...] = ()
-    stats: tuple[float, float, int] = (math.nan, math.nan, 0)
+    stats: tuple[float, ...] = (math.nan, math.nan, 0, 0)
     lk = est.likelihood
     if lk is not None:
         on = np.interp(np.log(CURVE_GRID), np.log(lk.xi), lk.nll)
         curve = tuple(float(f"{v:.7g}") for v in on)
-        stats = (lk.dispersion, lk.kappa, lk.n_band)
+        stats = (lk.dispersion, lk.kappa, lk.n_band, lk.kappa_dof if math.isfinite(lk.kappa_dof) else 0.0)
     return CaseResult(
         case=case,
         damping_grid=est.damping,
