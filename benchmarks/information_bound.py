@@ -12,9 +12,10 @@ information of ξ is (e.g. Kay 1993, *Fundamentals of Statistical Signal Process
 
     ``I(ξ) = (∂μ/∂ξ)ᵀ Σ⁻¹ (∂μ/∂ξ)``,
 
-and no unbiased estimator has a standard deviation below ``I^−½``. ``Σ`` is the sample covariance
-of ``--draws`` pure-noise records (σ as measured on the crossing's first noisy record) through steps 1-5 at the true ξ,
-its inverse corrected for the sample size by ``(n − p − 1)/n`` (the mean of an inverse Wishart);
+and no unbiased estimator using ``y`` has a standard deviation below ``I^−½``. ``Σ`` is the sample
+covariance of ``--draws`` pure-noise records (σ as measured on the crossing's first noisy record)
+through steps 1-5 at the true ξ (taken as independent of ξ), its inverse corrected for the sample
+size by ``(n − p − 1)/n`` (the mean of an inverse Wishart);
 ``∂μ/∂ξ`` a central difference of ``T d(ξ)``. For an unbiased estimator with the bound's variance
 the mean absolute error is ``sqrt(2/π) I^−½`` (Gaussian). Fused, the crossings' informations add:
 the bound of any fusion of per-crossing likelihoods (not of a joint model of several crossings
@@ -23,7 +24,7 @@ sharing one road, which would add contrasts between their profiles).
 Per span (class A, SNR 20, 21 speeds × 2 noise seeds, honest data from ``validate_uncertainty``'s
 cache, known initial state, 100 Hz low-pass) the script prints the bound's mean absolute error
 beside what the default ``whittle`` estimator achieves and what the generalised least squares
-with this ``Σ`` (the exact Gaussian likelihood of ``y``, an oracle: Σ from 10³ draws per crossing)
+with this ``Σ`` (the exact Gaussian likelihood of ``y``, an oracle: Σ from ``--draws`` records)
 achieves on the same records; then the bound of N fused crossings at N distinct random speeds
 (300 draws, as ``validate_uncertainty``). The noisy records are ``validate_uncertainty``'s
 (its noise seeds), so its Fig. 13 errors are those printed here for ``whittle``.
@@ -144,9 +145,7 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers, initializer=_set_cache, initargs=(args.cache,)) as ex:
         res = [r for runs in ex.map(crossing, jobs) for r in runs]
     c = math.sqrt(2.0 / math.pi) * 100.0 / vu.XI  # mean |error| in % of ξ per standard deviation
-    print(
-        f"## One crossing: class A, SNR {SNR:g}, {len(vu.SPEEDS)} speeds × {len(SEEDS)} seeds, {args.draws} draws"
-    )
+    print(f"## One crossing: class A, SNR {SNR:g}, {len(vu.SPEEDS)} × {len(SEEDS)} runs, {args.draws} draws")
     print("| span | runs | dim y | bound: MAE % | whittle MAE % | GLS (oracle Σ) MAE % | whittle / bound |")
     print("|---|---|---|---|---|---|---|")
     for span in args.spans:

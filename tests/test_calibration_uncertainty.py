@@ -75,7 +75,8 @@ def test_the_wald_statistic_follows_hotellings_law_with_the_hac_degrees_of_freed
         dofs.append(hac_dof(jac, r, np.linalg.solve(cov, beta)))
     w, nu = np.array(stats), np.array(dofs)
     assert np.all((nu > k) & (nu < n))
-    np.testing.assert_allclose(np.mean(w), np.mean(k * nu / (nu - k - 1)), rtol=0.12)
+    # the T² mean has a heavy tail at ν ≈ 15: ±12 % between seeds of 400 draws
+    np.testing.assert_allclose(np.mean(w), np.mean(k * nu / (nu - k - 1)), rtol=0.2)
     rejected = np.mean([wi > wald_critical(k, v, level) for wi, v in zip(w, nu, strict=True)])
     band_ = 3.0 * np.sqrt(level * (1 - level) / w.size)  # 3 binomial sd: ±0.045
     assert abs(rejected - level) < band_

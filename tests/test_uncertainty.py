@@ -26,7 +26,7 @@ from vbi_core.cli import main as vbi
 from vbi_core.identification import DampingEstimate, Fusion, fuse_estimates
 from vbi_core.identification.fusion import FusionOptions, fuse_curves
 from vbi_core.identification.noise import estimate_noise_sigma, residual_psd
-from vbi_core.identification.uncertainty import LikelihoodCurve
+from vbi_core.identification.uncertainty import LikelihoodCurve, lr_quantile
 from vbi_core.models.vehicle import HalfCar
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.simulation.crossing import Crossing
@@ -164,6 +164,7 @@ def test_an_outlier_is_left_out_and_counted(
     good = [e for e, _, _ in draws[:6]]
     lk = good[0].likelihood
     assert lk is not None
+    assert lk.kappa_dof == IdentificationOptions().likelihood.n_bootstrap  # κ's draws, for F(1, ν)
     # a crossing whose likelihood says 5 %, sharply (a model mismatch)
     bad_curve = dataclasses.replace(lk, nll=200.0 * np.log(lk.xi / 0.05) ** 2, dispersion=1.0, kappa=1.0)
     bad = dataclasses.replace(good[0], damping_refined=0.05, likelihood=bad_curve)
@@ -173,13 +174,21 @@ def test_an_outlier_is_left_out_and_counted(
     assert fused.n_rejected == fused.n_outliers
     assert fused.n_used + fused.n_outliers == 7
     assert 0.05 not in fused.estimates
-    assert fused.damping == pytest.approx(XI, rel=0.05)
+    # the joint estimate is that of the genuine crossings alone, and its interval holds the truth
+    if fused.n_outliers == 1:
+        assert fused.damping == pytest.approx(fuse_estimates(good).damping, rel=1e-9)
+    assert fused.interval[0] <= XI <= fused.interval[1]
 
 
-def test_crossings_that_agree_with_the_noise_model_are_left_out_at_the_family_wise_level() -> None:
+@pytest.mark.parametrize("kappa_dof", [math.inf, 16.0])
+def test_crossings_that_agree_with_the_noise_model_are_left_out_at_the_family_wise_level(
+    kappa_dof: float,
+) -> None:
     """Exact Gaussian likelihoods of 20 crossings (standard errors 5-20 % in ln ξ, minima drawn
-    about the truth): the fusion leaves a crossing out in at most ~1 % of 400 fusions (Bonferroni:
-    each tested at 1 %/20), where testing each at 1 % (family-wise 20 %) does so in ~15 %."""
+    about the truth; with ``kappa_dof`` 16 each curve's sandwich factor an estimate κ̂ ~ χ²₁₆/16,
+    as from 16 draws): the fusion leaves a crossing out in at most ~1 % of 400 fusions
+    (Bonferroni: each tested at 1 %/20 of its law, χ²₁ or F(1, 16)), where testing each at 1 %
+    (family-wise 20 %) does so in ~15 %."""
     rng = np.random.default_rng(5)
     xs = np.geomspace(0.002, 0.1, 2000)
     n, trials = 20, 400
@@ -187,9 +196,17 @@ def test_crossings_that_agree_with_the_noise_model_are_left_out_at_the_family_wi
     for _ in range(trials):
         sd = rng.uniform(0.05, 0.2, n)
         centre = np.log(XI) + sd * rng.standard_normal(n)
+        kappa = rng.chisquare(16, n) / 16 if math.isfinite(kappa_dof) else np.ones(n)
         curves = [
-            LikelihoodCurve(xi=xs, nll=0.5 * ((np.log(xs) - m) / s) ** 2, dispersion=1.0, kappa=1.0, n_band=9)
-            for m, s in zip(centre, sd, strict=True)
+            LikelihoodCurve(
+                xi=xs,
+                nll=0.5 * ((np.log(xs) - m) / s) ** 2,
+                dispersion=1.0,
+                kappa=kap,
+                n_band=9,
+                kappa_dof=kappa_dof,
+            )
+            for m, s, kap in zip(centre, sd, kappa, strict=True)
         ]
         for level in left_out:
             fused = fuse_curves(curves, options=FusionOptions(outlier_level=level))
@@ -199,6 +216,13 @@ def test_crossings_that_agree_with_the_noise_model_are_left_out_at_the_family_wi
     assert left_out[0.2] / trials > 0.05
     with pytest.raises(ConfigError, match="outlier_level"):
         FusionOptions(outlier_level=1.0)
+
+
+def test_the_interval_quantile_is_a_squared_student_t_when_kappa_is_estimated() -> None:
+    """F(1, ν) is t_ν² (closed form): 3.048 for the 16 bootstrap draws, χ²₁'s 2.706 when known."""
+    assert lr_quantile(16.0) == pytest.approx(scipy.stats.t.ppf(0.95, 16) ** 2, rel=1e-9)
+    assert lr_quantile(math.inf) == pytest.approx(scipy.stats.norm.ppf(0.95) ** 2, rel=1e-9)
+    assert lr_quantile(1e6) == pytest.approx(lr_quantile(math.inf), rel=1e-4)
 
 
 def test_ok_needs_a_narrow_interval_and_says_why_not(crossing: Crossing) -> None:

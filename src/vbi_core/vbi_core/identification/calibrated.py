@@ -245,6 +245,12 @@ def _identify_calibrated(
                 "the approach road agrees with the configured vehicle (Wald statistic of the fitted "
                 f"factors {wald:.3g} < {critical:.3g}, {law}, at level {copts.significance:g}): it is used"
             )
+            if fit.wald_dof < 2 * k:  # the covariance is too uncertain for the test to say much
+                reason = (
+                    f"the approach road cannot test the configured vehicle (the fit's covariance has "
+                    f"{fit.wald_dof:.3g} effective degrees of freedom for {k} factors; Wald statistic "
+                    f"{wald:.3g}): it is used"
+                )
     model: VehicleModel = fit.vehicle if use_fit and fit is not None else vehicle
     f_x = fit.distance_factor if use_fit and fit is not None else 1.0
     scaled = AxleRecord(record.acceleration, f_x * record.position, record.sampling_rate, record.t0)

@@ -112,8 +112,9 @@ def hac_dof(
 
     That variance is a weighted sum ``Σ_j c_j I_j`` of the residual's periodogram ordinates
     ``I_j`` (each ``S_j χ²₂/2``, independent), so it is ``≈ χ²_ν/ν`` times its mean with
-    Satterthwaite's (1946) ``ν = 2 (Σ c_j S_j)² / Σ c_j² S_j²``: about ``2 (2 half_width + 1)``
-    when the sensitivity ``J (JᵀJ)⁻¹ a`` lies in one bin, more when it spreads over many.
+    Satterthwaite's (1946) ``ν = 2 (Σ c_j S_j)² / Σ v_j c_j² S_j²`` (``v_j`` = 1, and 2 for the
+    real ordinates at 0 and Nyquist): about ``2 (2 half_width + 1)`` when the sensitivity
+    ``J (JᵀJ)⁻¹ a`` lies in one interior bin, more when it spreads over many, about half that at 0.
 
     Parameters
     ----------
@@ -142,7 +143,8 @@ def hac_dof(
     idx = np.abs(idx)
     idx = np.where(idx > size - 1, 2 * (size - 1) - idx, idx)
     c = np.bincount(idx.ravel(), weights=np.repeat(a / k, k), minlength=size)
-    den = float(np.sum(c**2 * s**2))
+    # an ordinate is S χ²₂/2 (variance S²), but S χ²₁ (variance 2 S²) at 0 and at Nyquist (w = 1)
+    den = float(np.sum((3.0 - w) * c**2 * s**2))
     return 2.0 * float(c @ s) ** 2 / den if den > 0 else math.nan
 
 

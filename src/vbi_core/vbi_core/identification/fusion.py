@@ -7,10 +7,9 @@ log-likelihood is the sum of the crossings' (each divided by its over-dispersion
     ``L(ξ) = Σ_j (ℓ_j(ξ) − ℓ_j,min) / c_j``.
 
 Crossings whose own data reject the joint value (``2 (ℓ_j(ξ̂) − ℓ_j,min)/(c_j κ_j)`` above the
-χ²₁ quantile ``1 − α/N``, Bonferroni's bound for a family-wise level α = 1 % over the N
+quantile ``1 − α/N`` of its law, Bonferroni's bound for a family-wise level α = 1 % over the N
 crossings; e.g. a crossing whose model does not fit) are left out one at a time, the worst first,
-keeping at least half. (Until session 18 each crossing was tested at 1 %: on clean SNR-20 runs
-that left out 0.3-0.7 of 20 crossings and made the fused error 5-15 % larger.) The 90 %
+keeping at least half; F(1, ν) replaces χ²₁ when ``κ_j`` is estimated from ν draws. The 90 %
 interval is the profile-likelihood set of ``L`` with the threshold scaled by the
 information-weighted sandwich factor ``κ̄ = Σ κ_j ℓ_j''/Σ ℓ_j''`` and the Birge ratio
 ``max(1, Σ_j 2 Δℓ_j/(c_j κ_j) / (N − 1))`` (heterogeneity beyond the noise; Birge 1932).
@@ -45,10 +44,14 @@ Float = np.float64
 OUTLIER_LEVEL: float = 0.01
 
 
-def outlier_threshold(level: float, n: int) -> float:
+def outlier_threshold(level: float, n: int, kappa_dof: float = math.inf) -> float:
     """The LR statistic above which one of ``n`` crossings is an outlier at family-wise ``level``:
-    the χ²₁ quantile ``1 − level/n`` (Bonferroni)."""
-    return float(scipy.stats.chi2.isf(level / max(n, 1), 1))
+    the quantile ``1 − level/n`` (Bonferroni) of χ²₁, or of F(1, ν) when the crossing's sandwich
+    factor is estimated from ν draws (:func:`~.uncertainty.lr_quantile`)."""
+    q = level / max(n, 1)
+    if not math.isfinite(kappa_dof):
+        return float(scipy.stats.chi2.isf(q, 1))
+    return float(scipy.stats.f.isf(q, 1, max(kappa_dof, 1.0)))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -117,13 +120,16 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     keep = list(range(len(curves)))
     outliers: list[int] = []
     min_keep = max(1, (len(curves) + 1) // 2)
-    limit = outlier_threshold(opts.outlier_level, len(curves)) if opts.outlier_level > 0 else math.inf
+    level = opts.outlier_level
+    limits = np.array(
+        [outlier_threshold(level, len(curves), c.kappa_dof) if level > 0 else math.inf for c in curves]
+    )
     while True:
         tot = cur[keep].sum(axis=0)
         k, xi, _ = curve_minimum(xs, tot)
         stats = 2.0 * cur[keep, k] / kap[keep]
-        worst = int(np.argmax(stats))
-        if stats[worst] > limit and len(keep) - 1 >= min_keep:
+        worst = int(np.argmax(stats / limits[keep]))
+        if stats[worst] > limits[keep][worst] and len(keep) - 1 >= min_keep:
             outliers.append(keep.pop(worst))
             continue
         break

@@ -4,7 +4,7 @@ with an over-dispersion factor and a sandwich factor, and the curve a crossing c
 For a likelihood ``ℓ`` whose terms are Exp(1) under the noise model, ``2 (ℓ(ξ0) − ℓ(ξ̂))`` is
 χ²₁ (Wilks 1938), so the nominal 90 % interval is
 
-    ``{ξ : ℓ(ξ) − ℓ_min ≤ ½ χ²_{1,0.90} · c · κ}``
+    ``{ξ : ℓ(ξ) − ℓ_min ≤ ½ q · c · κ}``,  ``q = χ²_{1,0.90}`` for a known ``κ``
 
 with ``c = max(1, ℓ_min / n_band)`` the quasi-likelihood over-dispersion (model error beyond the
 noise; McCullagh & Nelder 1989, §9.2) and ``κ`` the sandwich (composite-likelihood) factor of
