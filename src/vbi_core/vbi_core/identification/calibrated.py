@@ -240,16 +240,20 @@ def _identify_calibrated(
         critical = wald_critical(k, fit.wald_dof, copts.significance)
         if math.isfinite(wald) and wald < critical:
             use_fit = False
-            law = f"Hotelling T²({k}, ν {fit.wald_dof:.3g})" if math.isfinite(fit.wald_dof) else f"χ²({k})"
-            reason = (
-                "the approach road agrees with the configured vehicle (Wald statistic of the fitted "
-                f"factors {wald:.3g} < {critical:.3g}, {law}, at level {copts.significance:g}): it is used"
-            )
             if fit.wald_dof < 2 * k:  # the covariance is too uncertain for the test to say much
                 reason = (
                     f"the approach road cannot test the configured vehicle (the fit's covariance has "
                     f"{fit.wald_dof:.3g} effective degrees of freedom for {k} factors; Wald statistic "
                     f"{wald:.3g}): it is used"
+                )
+            else:
+                law = (
+                    f"Hotelling T²({k}, ν {fit.wald_dof:.3g})" if math.isfinite(fit.wald_dof) else f"χ²({k})"
+                )
+                reason = (
+                    "the approach road agrees with the configured vehicle (Wald statistic of the "
+                    f"fitted factors {wald:.3g} < {critical:.3g}, {law}, at level {copts.significance:g}): "
+                    "it is used"
                 )
     model: VehicleModel = fit.vehicle if use_fit and fit is not None else vehicle
     f_x = fit.distance_factor if use_fit and fit is not None else 1.0

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.interpolate
-import scipy.stats
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
@@ -48,10 +47,7 @@ def outlier_threshold(level: float, n: int, kappa_dof: float = math.inf) -> floa
     """The LR statistic above which one of ``n`` crossings is an outlier at family-wise ``level``:
     the quantile ``1 − level/n`` (Bonferroni) of χ²₁, or of F(1, ν) when the crossing's sandwich
     factor is estimated from ν draws (:func:`~.uncertainty.lr_quantile`)."""
-    q = level / max(n, 1)
-    if not math.isfinite(kappa_dof):
-        return float(scipy.stats.chi2.isf(q, 1))
-    return float(scipy.stats.f.isf(q, 1, max(kappa_dof, 1.0)))
+    return lr_quantile(kappa_dof, level / max(n, 1))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -215,10 +215,16 @@ class WhittleLikelihood:
         vals = np.sum(np.abs(x) ** 2 / (self.w2 * self.psd), axis=-1)
         return curve_minimum(self.xi_fine, vals)[1]
 
+    @property
+    def kappa_dof(self) -> float:
+        """Draws behind :meth:`sandwich_factor` (its estimate's degrees of freedom; ``inf`` when
+        it is not estimated: κ = 1)."""
+        return float(self._mc.shape[0]) if self._mc is not None and self._mc.shape[0] >= 2 else math.inf
+
     def sandwich_factor(self, xi: float) -> float:
         """κ = realised variance of the score over its independent-bin value, from the bootstrap
         draws (1 without them)."""
-        if self._mc is None or self._mc.shape[0] < 2:
+        if self._mc is None or not math.isfinite(self.kappa_dof):
             return 1.0
         jac = self._spline(np.log(xi), 1)
         a = jac / (self.w2 * self.psd)
@@ -234,7 +240,7 @@ class WhittleLikelihood:
         k, xi_hat, f_min = curve_minimum(xs, vals)
         disp = f_min / self.n_band
         kappa = self.sandwich_factor(xi_hat)
-        dof = float(self._mc.shape[0]) if self._mc is not None and self._mc.shape[0] >= 2 else math.inf
+        dof = self.kappa_dof
         thr = 0.5 * lr_quantile(dof) * max(1.0, disp) * kappa * self.inflation
         n = xs.size
         if 3 <= k <= n - 4 and vals[k - 3] - f_min > thr and vals[k + 3] - f_min > thr:

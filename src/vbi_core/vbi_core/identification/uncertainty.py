@@ -68,13 +68,14 @@ class LikelihoodCurve:
         return max(1.0, self.dispersion)
 
 
-def lr_quantile(kappa_dof: float = math.inf) -> float:
-    """The 90 % quantile of the likelihood-ratio statistic ``2 (ℓ(ξ0) − ℓ_min)/(c κ̂)``: χ²₁ for a
-    known ``κ``; ``F(1, ν)`` when ``κ̂`` is a mean of ν squared scores of noise draws (``κ̂ ~ κ
-    χ²_ν/ν``, so the statistic is a squared Student t; with 16 draws 3.05 instead of 2.71)."""
+def lr_quantile(kappa_dof: float = math.inf, tail: float = 0.10) -> float:
+    """The quantile ``1 − tail`` (default 90 %) of the likelihood-ratio statistic
+    ``2 (ℓ(ξ0) − ℓ_min)/(c κ̂)``: χ²₁ for a known ``κ``; ``F(1, ν)`` when ``κ̂`` is a mean of ν
+    squared scores of noise draws (``κ̂ ~ κ χ²_ν/ν``, so the statistic is a squared Student t; at
+    90 % with 16 draws 3.05 instead of 2.71)."""
     if not math.isfinite(kappa_dof):
-        return CHI2_90
-    return float(scipy.stats.f.ppf(0.90, 1, max(kappa_dof, 1.0)))
+        return CHI2_90 if tail == 0.10 else float(scipy.stats.chi2.isf(tail, 1))
+    return float(scipy.stats.f.isf(tail, 1, max(kappa_dof, 1.0)))
 
 
 def curve_minimum(xs: NDArray[Float], vals: NDArray[Float]) -> tuple[int, float, float]:
