@@ -1,12 +1,15 @@
 """Benchmark: the live pipeline as separate processes (simulator, identifier, recorder).
 
-    .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--load] [--fastdds-profiles]
+    .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--nice -10 0]
+        [--approach 60] [--load] [--fastdds-profiles]
 
-For each real-time factor: samples published vs received by the identifier and in the bag (lost),
-wall time vs simulated time, latency from a crossing being complete to its estimate (the
-identifier's diagnostics), and the peak RSS of each node. Scenario: 25 m bridge, 25 m/s, 20 m
-approach (1.56 s of data per crossing), ξ = 3 %, class A. ``--load`` runs a busy loop in another
-process meanwhile (one core kept busy, as another job on the machine would).
+For each real-time factor and identification-thread nice value (``identification_nice``):
+samples published vs received by the identifier and in the bag (lost), wall time vs simulated
+time, latency from a crossing being complete to its estimate and the identification's CPU time
+(the identifier's diagnostics), and the peak RSS of each node. Scenario: 25 m bridge, 25 m/s,
+60 m approach (3.56 s of data per crossing: the 45 m the identifier keeps before the entrance,
+so the approach calibration runs, as in the default chain), ξ = 3 %, class A. ``--load`` runs a
+busy loop in another process meanwhile (one core kept busy, as another job on the machine would).
 ``--fastdds-profiles`` starts the nodes with the bringup's Fast DDS profiles (what the launch
 file and ``vbi_demo`` do: histories up to the QoS depths instead of Fast DDS's 5000 samples).
 """
@@ -29,7 +32,7 @@ from rosbags.highlevel import AnyReader
 
 from vbi_core.io.messages import typestore
 
-SETTINGS: dict[str, Any] = {"approach": 20.0, "bridge.preset": "25m", "speed": 25.0}
+SETTINGS: dict[str, Any] = {"approach": 60.0, "bridge.preset": "25m", "speed": 25.0}
 
 
 def spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
@@ -46,7 +49,7 @@ def peak_rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
+def run(rtf: float, crossings: int, work: Path, domain: int, nice: int = -10) -> dict[str, Any]:
     env = {
         "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
         "ROS_DOMAIN_ID": str(domain),
@@ -54,7 +57,7 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
     }
     bag = work / f"bag_rtf{rtf:g}"
     params = {**SETTINGS, "crossings": crossings}
-    ident = spawn("vbi_identify_node.node", params, env, work / "ident.log")
+    ident = spawn("vbi_identify_node.node", {**params, "identification_nice": nice}, env, work / "ident.log")
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, env, work / "rec.log")
     t0 = time.monotonic()
     sim = spawn(
@@ -109,14 +112,20 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
         if st.name == "/vbi/vbi_identify_node"
     ]
     # the identifier's status at each crossing carries that crossing's latency
-    per_crossing = {
-        (s["last_crossing"], float(s["last_latency_s"])) for s in status if s.get("last_latency_s")
-    }
-    lat = [v for _, v in sorted(per_crossing, key=lambda kv: int(kv[0]))]
+    per_crossing: dict[int, tuple[int, float, float]] = {}
+    for s in status:  # the last status naming a crossing has its numbers (the node sets them after)
+        if s.get("last_latency_s"):
+            key = int(s["last_crossing"])
+            per_crossing[key] = (key, float(s["last_latency_s"]), float(s.get("last_cpu_s", "nan")))
+    rows = sorted(per_crossing.values())
+    lat = [v for _, v, _ in rows]
+    cpu = [c for _, _, c in rows]
     recv_front = max((int(s["received_front"]) for s in status), default=0)
     data_s = crossings * (SETTINGS["approach"] + 25 + 3 + 1) / SETTINGS["speed"]
     return {
         "rtf": rtf,
+        "nice": nice,
+        "applied_nice": max((str(s.get("identification_nice", "")) for s in status), default=""),
         "published": published,
         "received": recv_front,
         "bag": counts.get("/vbi/axle_front/imu", 0),
@@ -129,6 +138,8 @@ def run(rtf: float, crossings: int, work: Path, domain: int) -> dict[str, Any]:
         "latency_max": max(lat) if lat else float("nan"),
         "latency_median": float(np.median(lat)) if lat else float("nan"),
         "latencies": lat,
+        "cpu_median": float(np.median(cpu)) if cpu else float("nan"),
+        "cpus": cpu,
         "rss": rss,
     }
 
@@ -137,9 +148,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--crossings", type=int, default=10)
     ap.add_argument("--rtf", type=float, nargs="+", default=[1.0, 3.0, 0.0])
+    ap.add_argument("--nice", type=int, nargs="+", default=[-10], help="identification_nice values")
+    ap.add_argument("--approach", type=float, default=SETTINGS["approach"], help="road before the bridge [m]")
     ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     ap.add_argument("--fastdds-profiles", action="store_true", help="the bringup's Fast DDS profiles")
     args = ap.parse_args()
+    SETTINGS["approach"] = args.approach
     if args.load:
         os.environ["VBI_BENCH_LOAD"] = "1"
     if args.fastdds_profiles:
@@ -148,25 +162,28 @@ def main() -> None:
         print(f"Fast DDS profiles: {use_profiles()}")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for i, rtf in enumerate(args.rtf):
+        runs = [(rtf, nice) for rtf in args.rtf for nice in args.nice]
+        for i, (rtf, nice) in enumerate(runs):
             work = Path(tmp) / f"run{i}"
             work.mkdir()
-            rows.append(run(rtf, args.crossings, work, 150 + (os.getpid() + i) % 80))
+            rows.append(run(rtf, args.crossings, work, 150 + (os.getpid() + i) % 80, nice))
     print(f"{args.crossings} crossings; 'received' = front-axle samples the identifier got (rear alike)")
     print(
-        "| rtf | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | peak RSS sim / ident / rec [MB] |"
+        "| rtf | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | peak RSS sim / ident / rec [MB] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         rss = r["rss"]
         print(
-            f"| {r['rtf']:g} | {r['published']} | {r['received']} | {r['bag']} | {r['published'] - r['received']} | "
+            f"| {r['rtf']:g} | {r['nice']} ({r['applied_nice'] or '-'}) | {r['published']} | {r['received']} | {r['bag']} | {r['published'] - r['received']} | "
             f"{r['estimates']} ({r['ok']}) | {r['publishing']:.1f} | {r['data_s']:.1f} | {r['data_s'] / r['publishing']:.2f} | "
-            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
+            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {r['cpu_median']:.3f} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
         )
     for r in rows:
-        print(f"rtf {r['rtf']:g}: estimates [%] {r['xi']}")
-        print(f"rtf {r['rtf']:g}: latency per crossing [s] {[round(v, 3) for v in r['latencies']]}")
+        tag = f"rtf {r['rtf']:g}, nice {r['nice']}"
+        print(f"{tag}: estimates [%] {r['xi']}")
+        print(f"{tag}: latency per crossing [s] {[round(v, 3) for v in r['latencies']]}")
+        print(f"{tag}: identification CPU per crossing [s] {[round(v, 3) for v in r['cpus']]}")
 
 
 if __name__ == "__main__":

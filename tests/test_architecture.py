@@ -148,7 +148,7 @@ def test_the_core_message_definitions_are_the_interface_package_s() -> None:
 
 #: Subpackages of vbi_core by layer: a module may import its own layer and those below.
 LAYERS = {
-    "errors": 0, "_validate": 0, "parameters": 0,
+    "errors": 0, "_validate": 0, "_blas": 0, "parameters": 0,
     "models": 1, "dynamics": 1,
     "config": 2,
     "simulation": 3,

@@ -174,3 +174,56 @@ def test_flush_identifies_a_crossing_without_its_run_out_and_says_what_is_missin
         assert abs(est.damping_refined - cfg.scenario.bridge.damping_ratio) < 1e-3
     finally:
         node.destroy_node()
+
+
+def _thread_nice(node: Any) -> int:
+    """The nice value of the node's identification thread, read on that thread."""
+    import os
+    import threading
+
+    return int(node._pool.submit(lambda: os.getpriority(os.PRIO_PROCESS, threading.get_native_id())).result())
+
+
+def test_the_identification_thread_runs_at_the_configured_nice_value(context: Any) -> None:
+    import os
+
+    from rclpy.parameter import Parameter
+
+    from vbi_identify_node.node import IdentifyNode
+
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    want = min(base + 5, 19)  # lowering the priority needs no privilege
+    node = IdentifyNode(context=context, parameter_overrides=[Parameter("identification_nice", value=want)])
+    try:
+        assert _thread_nice(node) == want
+        assert node.identification_nice == want
+        assert os.getpriority(os.PRIO_PROCESS, 0) == base  # the thread only, not the process
+        assert node._status()[2]["identification_nice"] == want
+        result = _set(node, "identification_nice", 0)
+        assert not result.successful
+        assert "read-only" in result.reason
+    finally:
+        node.destroy_node()
+
+
+def test_a_nice_value_that_is_not_permitted_is_a_warning_and_the_thread_keeps_the_process_priority(
+    context: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    from rclpy.parameter import Parameter
+
+    from vbi_identify_node.node import IdentifyNode
+
+    def refuse(which: int, who: int, value: int) -> None:
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(os, "setpriority", refuse)
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    node = IdentifyNode(context=context, parameter_overrides=[Parameter("identification_nice", value=-10)])
+    try:
+        assert _thread_nice(node) == base
+        assert node.identification_nice is None
+        assert node._status()[2]["identification_nice"] == ""
+    finally:
+        node.destroy_node()

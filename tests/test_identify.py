@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import scipy.interpolate
 
 from vbi_core import (
     AxleRecord,
@@ -45,6 +46,20 @@ def test_steps_1_to_3_recover_the_true_forces_body_motion_and_wheel_displacement
     w_true = (cr.profile + cr.bridge_displacement)[sl]
     settled = slice(round(0.1 * cr.sampling_rate), None)  # the w_v ODE has forgotten its start
     np.testing.assert_allclose(inv.w_v[settled], w_true[settled], rtol=0, atol=2e-7)  # of ~2 mm
+
+
+def test_profile_difference_equals_the_rear_spline_through_every_sample(crossing_25m) -> None:  # type: ignore[no-untyped-def]
+    cr = crossing_25m
+    rec, state0 = AxleRecord.from_crossing(cr, pre_roll=1.0)
+    inv = ProfileInversion(rec, cr.scenario.vehicle, cr.scenario.bridge.span, state0)
+    rng = np.random.default_rng(11)
+    w_v = np.cumsum(rng.normal(0.0, 1e-5, (3, rec.n_samples, 2)), axis=1)  # 3 records, rough
+    front = np.flatnonzero((inv.x[:, 0] >= 0.0) & (inv.x[:, 0] <= inv.span))
+    for w in (w_v, w_v[0]):
+        rear = scipy.interpolate.CubicSpline(inv.x[:, 1], w[..., 1], axis=-1)(inv.x[front, 0])
+        np.testing.assert_allclose(
+            inv.profile_difference(w), w[..., front, 0] - rear, rtol=0, atol=1e-12 * float(np.abs(w).max())
+        )
 
 
 def test_linear_correction_removes_wrong_initial_conditions(crossing_25m) -> None:  # type: ignore[no-untyped-def]

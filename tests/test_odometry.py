@@ -8,9 +8,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+import scipy.interpolate
 from corpus.bags import _odom
 
 from vbi_core import AxleRecord, ConfigError, simulate_crossing
+from vbi_core.identification import odometry
 from vbi_core.identification.odometry import odometry_nodes, smooth_positions, smooth_record
 from vbi_core.io.drive import DriveMessages
 from vbi_core.io.messages import decode_imu, decode_odometry
@@ -98,3 +100,40 @@ def test_the_assembler_places_the_imu_samples_on_the_smoothed_odometry(
         truth = np.interp(rec.time * 1e9, st.astype(float), x_true) - cfg.bridge_start
         rms[h] = float(np.std(rec.position - truth))
     assert rms[0.05] < 0.2 * rms[0.0], rms  # measured: 0.8 mm against 8.3 mm
+
+
+def _pspline_system(
+    t: np.ndarray, x: np.ndarray, knot_spacing: float
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """BᵀB, Bᵀx, xᵀx and the third-difference penalty of a cubic P-spline (Eilers & Marx 1996)."""
+    n_int = int(np.ceil((t[-1] - t[0]) / knot_spacing))
+    step = (t[-1] - t[0]) / n_int
+    knots = t[0] + step * np.arange(-3, n_int + 4)
+    basis = scipy.interpolate.BSpline.design_matrix(t, knots, 3, extrapolate=True)
+    d3 = np.diff(np.eye(n_int + 3), 3, axis=0)
+    return (basis.T @ basis).toarray(), basis.T @ x, float(x @ x), d3.T @ d3 / step**5
+
+
+@pytest.mark.parametrize("sigma", [1e-4, 1e-3, 1e-2])
+@pytest.mark.parametrize("rate", [50.0, 100.0])
+def test_gcv_over_all_smoothings_at_once_equals_solving_each(sigma: float, rate: float) -> None:
+    rng = np.random.default_rng(int(rate + 1e4 * sigma))
+    t = np.arange(0.0, 4.0, 1.0 / rate)
+    x = 0.3 * np.sin(1.7 * t) + 0.05 * np.cos(5.0 * t) + rng.normal(0.0, sigma, t.size)
+    system = _pspline_system(t, x, 0.05)
+    fast = odometry._gcv_coefficients(*system, t.size)
+    direct = odometry._gcv_coefficients_direct(*system, t.size)
+    assert fast is not None
+    assert direct is not None
+    np.testing.assert_allclose(fast, direct, rtol=0, atol=1e-6 * float(np.max(np.abs(direct))))
+
+
+def test_gcv_on_an_ill_conditioned_spline_solves_each_smoothing() -> None:
+    t = np.arange(0.0, 2.0, 0.01)  # one sample per knot interval: BᵀB all but singular
+    x = np.sin(t) + np.random.default_rng(3).normal(0.0, 1e-3, t.size)
+    system = _pspline_system(t, x, 0.01)
+    fast = odometry._gcv_coefficients(*system, t.size)
+    direct = odometry._gcv_coefficients_direct(*system, t.size)
+    assert fast is not None
+    assert direct is not None
+    np.testing.assert_array_equal(fast, direct)

@@ -190,3 +190,12 @@ def test_a_crossing_whose_imu_tail_never_arrives_is_closed_as_incomplete(
     (c,) = asm.poll()
     assert not c.complete
     assert any("missing" in p or "expected" in p for p in c.problems)
+
+
+def test_the_warm_up_identifies_a_simulated_crossing_of_the_configured_bridge() -> None:
+    from vbi_core.pipeline.offline import warm_up
+
+    cfg = PipelineConfig.from_params({"bridge.preset": "25m", "bridge.damping_ratio": 0.045, "speed": 25.0})
+    est = warm_up(cfg)
+    assert est.status == "ok"
+    np.testing.assert_allclose(est.damping_refined, 0.045, rtol=1e-3)

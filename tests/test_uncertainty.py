@@ -26,7 +26,7 @@ from vbi_core.cli import main as vbi
 from vbi_core.identification import DampingEstimate, Fusion, fuse_estimates
 from vbi_core.identification.fusion import FusionOptions, fuse_curves
 from vbi_core.identification.noise import estimate_noise_sigma, residual_psd
-from vbi_core.identification.uncertainty import LikelihoodCurve, lr_quantile
+from vbi_core.identification.uncertainty import LikelihoodCurve, level_interval, lr_quantile
 from vbi_core.models.vehicle import HalfCar
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.simulation.crossing import Crossing
@@ -223,6 +223,17 @@ def test_the_interval_quantile_is_a_squared_student_t_when_kappa_is_estimated() 
     assert lr_quantile(16.0) == pytest.approx(scipy.stats.t.ppf(0.95, 16) ** 2, rel=1e-9)
     assert lr_quantile(math.inf) == pytest.approx(scipy.stats.norm.ppf(0.95) ** 2, rel=1e-9)
     assert lr_quantile(1e6) == pytest.approx(lr_quantile(math.inf), rel=1e-4)
+
+
+def test_the_interval_holds_its_minimum_when_the_threshold_is_below_the_sampled_minimum() -> None:
+    xs = np.linspace(0.029, 0.031, 21)
+    vals = (xs - 0.03004) ** 2  # the sampled minimum at 0.0300 lies 1.6e-9 above the true one
+    k = int(np.argmin(vals))
+    lower, upper, closed = level_interval(xs, vals, k, 0.0, 1e-13)  # noise-free: threshold ~0
+    assert lower <= xs[k] <= upper
+    assert closed
+    lower, upper, _ = level_interval(xs, vals, k, 0.0, 0.25e-6)  # the ends at ±0.5e-3 (linear)
+    np.testing.assert_allclose([lower, upper], [0.03004 - 0.5e-3, 0.03004 + 0.5e-3], rtol=0, atol=5e-6)
 
 
 def test_ok_needs_a_narrow_interval_and_says_why_not(crossing: Crossing) -> None:

@@ -5,7 +5,9 @@ raw (undeserialised) subscriptions take both axle Imu streams (``axle_front/imu`
 ``axle_rear/imu``) and the odometry (``odom``); a 20 Hz steady timer decodes what arrived and feeds
 a :class:`vbi_core.io.assembler.CrossingAssembler` (the same code as the offline
 ``vbi identify BAG``). Each complete crossing is identified on a worker thread, off the executor,
-and published latched:
+at nice ``identification_nice`` (-10: it takes a core from the simulator, the recorder and other
+jobs while it runs, so that its latency is its CPU time; below 0 needs CAP_SYS_NICE or root,
+else a warning), and published latched:
 
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
@@ -26,7 +28,9 @@ fused estimate use them; every other pipeline parameter is read-only.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import os
 import re
 import threading
 import time
@@ -35,7 +39,7 @@ from typing import Any
 
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry, Path
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future as RclpyFuture
@@ -48,7 +52,7 @@ from vbi_core.identification.fusion import Fusion, FusionOptions
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.config import PipelineConfig
-from vbi_core.pipeline.offline import identify_crossing, rejected
+from vbi_core.pipeline.offline import identify_crossing, rejected, warm_up
 from vbi_interfaces.msg import BridgeEstimate, DampingEstimate
 from vbi_ros.diagnostics import ERROR, OK, WARN, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
@@ -62,11 +66,13 @@ from .messages import bridge_id, bridge_message, profile_paths, to_message
 IDLE_CLOSE_S = 3.0
 #: Parameters applied at run time (``ros2 param set``): the next identification uses them.
 RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
-#: How long an identification has the process to itself [s]: the executor takes no messages
-#: meanwhile (they wait in the subscriptions' queues: SENSOR_QOS keeps 2 s at 8192 Hz, Fast DDS
-#: without the bringup's profiles 5000 samples, 0.6 s), so that reception does not halve the
-#: identification's share of the GIL; then both share it again.
+#: How long an identification has the process to itself [s]: the executor takes no messages (they
+#: wait in the queues: 2 s at 8192 Hz with the bringup's Fast DDS profiles, 0.6 s without), so
+#: that reception does not halve the identification's share of the GIL; then both share it again.
 PRIORITY_S = 0.4
+#: Default nice value of the identification thread: its latency is then its CPU time, 2-3× less
+#: on a busy 2-core machine (``benchmarks/bench_pipeline.py``).
+IDENTIFICATION_NICE = -10
 _MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
 
 
@@ -80,6 +86,19 @@ class IdentifyNode(Node):
             "publish_profiles",
             True,
             ParameterDescriptor(description="publish the estimated road profiles under both wheels"),
+        )
+        self.declare_parameter(
+            "identification_nice",
+            IDENTIFICATION_NICE,
+            ParameterDescriptor(
+                description=(
+                    "nice value of the identification thread (Linux; below 0 needs CAP_SYS_NICE or "
+                    "root, else a warning and the process's own): it takes the CPU from the "
+                    "reception, the recorder and other jobs while a crossing is identified"
+                ),
+                integer_range=[IntegerRange(from_value=-20, to_value=19, step=1)],
+                read_only=True,
+            ),
         )
         self.cfg = cfg = declare_pipeline_parameters(self, runtime=RUNTIME, apply=self._apply)
         self.bridge = bridge_id(cfg)
@@ -102,10 +121,15 @@ class IdentifyNode(Node):
         self._fusion_lock = threading.Lock()
         self.latencies: list[float] = []
         self.last: tuple[int, str, str] | None = None
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
+        self.identification_nice: int | None = None  # the thread's, once set (None: not settable)
+        self.last_cpu = 0.0  # CPU time of the last identification [s]
+        self._pool = ThreadPoolExecutor(
+            max_workers=1, thread_name_prefix="vbi_identify", initializer=self._set_priority
+        )
         self._jobs: list[Future[None]] = []
         self._wake = RclpyFuture()
         self._started: float | None = None  # when the running identification started
+        self._pool.submit(lambda: None)  # starts the thread: its priority and warm-up
         self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
         self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
@@ -126,6 +150,20 @@ class IdentifyNode(Node):
             f"watching {cfg.scenario.bridge.span:g} m bridge at odom x = {cfg.bridge_start:g} m "
             f"on {', '.join(topics)}"
         )
+
+    def _set_priority(self) -> None:
+        """The identification thread's initializer: its nice value (``identification_nice``), then
+        :func:`~vbi_core.pipeline.offline.warm_up` (before the first crossing)."""
+        want = int(self.get_parameter("identification_nice").value)
+        try:
+            tid = threading.get_native_id()
+            os.setpriority(os.PRIO_PROCESS, tid, want)
+            self.identification_nice = os.getpriority(os.PRIO_PROCESS, tid)
+        except (OSError, AttributeError) as err:  # EACCES without CAP_SYS_NICE; no setpriority
+            msg = f"could not give the identification thread nice {want} ({err}): it keeps the process's"
+            self.get_logger().warning(f"{msg} (grant CAP_SYS_NICE, or set identification_nice 0)")
+        with contextlib.suppress(Exception):  # warm-up; should it fail, the first crossing pays for it
+            warm_up(self.cfg)
 
     def _apply(self, cfg: PipelineConfig) -> None:
         """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
@@ -158,6 +196,7 @@ class IdentifyNode(Node):
             "queue_front_rear_odom": ",".join(map(str, pending)),
             "largest_drain": self.peak_batch,
             "identifications_running": sum(not j.done() for j in self._jobs),
+            "identification_nice": "" if self.identification_nice is None else self.identification_nice,
             "malformed_messages": self.malformed,
             "samples_missing": self.missing_samples,
             "samples_without_odometry": self.assembler.discarded,
@@ -170,6 +209,7 @@ class IdentifyNode(Node):
         index, status, reason = self.last
         values.update({"last_crossing": index, "last_status": status, "last_reason": reason})
         values["last_latency_s"] = f"{self.latencies[-1]:.3f}" if self.latencies else ""
+        values["last_cpu_s"] = f"{self.last_cpu:.3f}"
         with self._fusion_lock:
             n = self.fusion.current() if len(self.fusion) else None
         if n is not None:
@@ -239,6 +279,7 @@ class IdentifyNode(Node):
     def _identify(self, crossing: AssembledCrossing, t_ready: float, generation: int = 0) -> None:
         cfg = self.cfg
         self._started = time.monotonic()
+        cpu0 = time.thread_time()
         try:
             est = identify_crossing(crossing, cfg)
         except VbiError as err:  # identify_crossing maps these already; belt and braces
@@ -248,7 +289,7 @@ class IdentifyNode(Node):
             est = rejected(f"internal error: {err!r}", crossing)
         finally:
             self._started = None
-        self._publish(est, crossing, t_ready, generation)
+        self._publish(est, crossing, t_ready, generation, time.thread_time() - cpu0)
         if est.status != "rejected" and self.get_parameter("publish_profiles").value:
             try:
                 paths = profile_paths(crossing, est, cfg)
@@ -260,17 +301,23 @@ class IdentifyNode(Node):
                     pub.publish(path)
 
     def _publish(
-        self, est: Estimate, crossing: AssembledCrossing | None, t_ready: float, generation: int = 0
+        self,
+        est: Estimate,
+        crossing: AssembledCrossing | None,
+        t_ready: float,
+        generation: int = 0,
+        cpu: float = 0.0,
     ) -> None:
         msg = to_message(est, crossing, self.bridge)
         self.pub.publish(msg)
         latency = time.monotonic() - t_ready
-        self.latencies.append(latency)
         if crossing is not None:
             self.estimates.append((crossing, est))
         self.missing_samples += sum(int(m) for m in _MISSING.findall(est.reason))
         index = crossing.index if crossing else -1
         self.last = (index, est.status, est.reason)
+        self.latencies.append(latency)
+        self.last_cpu = cpu
         with self._fusion_lock:
             if generation == self._generation:
                 self.fusion.add(est)

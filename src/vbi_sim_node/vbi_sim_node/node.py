@@ -19,6 +19,7 @@ before the context goes (no publish on an invalid context).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -32,6 +33,7 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
 from vbi_core import VbiError, simulate_crossing
+from vbi_core._blas import one_blas_thread
 from vbi_core.io.drive import drive_messages
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_ros.diagnostics import OK, Heartbeat, Status
@@ -42,6 +44,9 @@ from vbi_ros.qos import CLOCK_QOS, LATCHED_QOS, ODOM_QOS, SENSOR_QOS
 from vbi_ros.time import time_from_ns
 
 CHUNK = 256  # samples published between yields when as fast as possible
+#: The next crossing is simulated while the vehicle is on the bridge (the streams pausing) only
+#: when the first took less than this [s]: well under the identifier's 3 s idle close.
+ON_BRIDGE_PREPARE_S = 1.0
 
 
 class SimNode(PublishingNode):
@@ -122,18 +127,30 @@ class SimNode(PublishingNode):
             time.sleep(0.02)
         return False
 
+    def _prepare(self, k: int, t0_ns: int) -> tuple[Any, Any, int]:
+        """Crossing ``k`` simulated and serialised, stamps from ``t0_ns`` (one BLAS thread: see
+        :mod:`vbi_core._blas`): ``(scenario, messages, index of the entrance sample)``."""
+        sc = self.cfg.scenario_for(k)
+        with one_blas_thread():
+            crossing = simulate_crossing(sc)
+            msgs = drive_messages(crossing, bridge_start=self.cfg.bridge_start, t0_ns=t0_ns)
+        return sc, msgs, int(np.searchsorted(crossing.position, 0.0))
+
     def publish_loop(self) -> None:
         cfg = self.cfg
         try:
             self.wait_subscribers(float(self.get_parameter("startup_wait").value))
-            t0_ns = 0
+            self.crossing, self.state = 1, "simulating"
+            started = time.monotonic()
+            nxt: tuple[Any, Any, int] | None = self._prepare(0, 0)
+            # on the bridge only when a crossing takes well under the identifier's idle close
+            on_bridge = time.monotonic() - started < ON_BRIDGE_PREPARE_S
             for k in range(cfg.crossings):
-                if self.stopping():
+                if self.stopping() or nxt is None:
                     break
-                self.crossing, self.state = k + 1, "simulating"
-                sc = cfg.scenario_for(k)
-                crossing = simulate_crossing(sc)
-                msgs = drive_messages(crossing, bridge_start=cfg.bridge_start, t0_ns=t0_ns)
+                sc, msgs, entrance = nxt
+                nxt = None
+                self.crossing = k + 1
                 self.pub_truth.publish(Float64(data=sc.bridge.damping_ratio))
                 self.get_logger().info(
                     f"crossing {k + 1}/{cfg.crossings}: {msgs.stamps_ns.size} samples, "
@@ -143,8 +160,12 @@ class SimNode(PublishingNode):
                 if k == 0:  # the data's clock before its first sample, for use_sim_time nodes
                     self.pub_clock.publish(Clock(clock=time_from_ns(int(msgs.stamps_ns[0]))))
                     time.sleep(0.1)
-                self._publish(msgs)
-                t0_ns = int(msgs.stamps_ns[-1]) + 1_000_000_000
+                # the next crossing is simulated while this one's vehicle is on the bridge, when
+                # the identifier only buffers: a real vehicle's sensors have no such burst of work,
+                # and at the crossing's end it would take the identification's CPU
+                t_next = int(msgs.stamps_ns[-1]) + 1_000_000_000
+                prepare = (lambda k=k, t=t_next: self._prepare(k + 1, t)) if k + 1 < cfg.crossings else None
+                nxt = self._publish(msgs, entrance if on_bridge else msgs.stamps_ns.size, prepare)
             if self.stopping():
                 self.state = "stopped"
                 return
@@ -164,7 +185,15 @@ class SimNode(PublishingNode):
                 raise
             self.state = "stopped"  # shut down under it: nothing left to publish to
 
-    def _publish(self, msgs: Any) -> None:
+    def _publish(
+        self,
+        msgs: Any,
+        entrance: int,
+        prepare: Callable[[], tuple[Any, Any, int]] | None,
+    ) -> tuple[Any, Any, int] | None:
+        """Publish one crossing's messages; ``prepare`` (the next crossing) is called once sample
+        ``entrance`` is out, the pace re-anchored after it (no burst to catch up), or at the end.
+        Returns what it returned; its error is raised once this crossing is out."""
         rtf = self.cfg.real_time_factor
         stamps = msgs.stamps_ns
         n = stamps.size
@@ -173,6 +202,8 @@ class SimNode(PublishingNode):
         wall0 = time.monotonic()
         sim0 = int(stamps[0])
         i = 0
+        nxt = None
+        error: VbiError | None = None
         while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
@@ -192,8 +223,20 @@ class SimNode(PublishingNode):
                     j += 1
             self.published += stop - i
             i = stop
+            if prepare is not None and i > entrance:
+                try:
+                    nxt = prepare()
+                except VbiError as err:  # this crossing goes out whole first
+                    error = err
+                prepare = None
+                wall0, sim0 = time.monotonic(), int(stamps[min(i, n - 1)])
             # let the other threads of this process (an executor taking the messages) run
             time.sleep(0.005 if rtf > 0 else 0.0005)
+        if error is not None:
+            raise error
+        if prepare is not None and not self.stopping():
+            nxt = prepare()
+        return nxt
 
 
 def main(args: list[str] | None = None) -> None:

@@ -19,15 +19,14 @@ Study and thresholds: ``/tmp/h11/REPORT.md``; measured on this code: ``docs/cali
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-from contextlib import AbstractContextManager
 
 import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
+from .._blas import one_blas_thread
 from ..models.bridge import Bridge
 from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle import HalfCar
@@ -183,16 +182,8 @@ def identify_calibrated(
         With ``calibration`` filled in and status ``model_mismatch`` when the bridge section is
         not explained by the (calibrated) models.
     """
-    with _one_blas_thread():  # small dense algebra: threads only cost (3× under load, measured)
+    with one_blas_thread():  # small dense algebra: threads only cost (3× under load, measured)
         return _identify_calibrated(record, vehicle, bridge, options, calibration)
-
-
-def _one_blas_thread() -> AbstractContextManager[object]:
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # optional: without it BLAS keeps its own threads
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _identify_calibrated(

@@ -78,6 +78,7 @@ class ProfileInversion:
         self.body_state = motion.body_state
         self.w_v = motion.wheel_displacement
         self._w_v_corrected: NDArray[Float] | None = None
+        self._comparison: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[Float]] | None = None
 
     def motion(self, acceleration: NDArray[Float]) -> WheelMotion:
         """Steps 1-3 (the options' low-pass, then :meth:`VehicleModel.wheel_motion` from this
@@ -181,21 +182,38 @@ class ProfileInversion:
         """Front samples on the bridge and, for each, the rear samples bracketing that position.
 
         Returns ``(front_idx, rear_idx, weight)``: the rear value at the front sample's position is
-        ``(1 − weight) v[rear_idx] + weight v[rear_idx + 1]``.
+        ``(1 − weight) v[rear_idx] + weight v[rear_idx + 1]``. Computed once (read-only arrays).
         """
-        xf, xr = self.x[:, 0], self.x[:, 1]
-        front = np.flatnonzero((xf >= 0.0) & (xf <= self.span))
-        pos = xf[front]
-        j = np.clip(np.searchsorted(xr, pos, side="right") - 1, 0, xr.size - 2)
-        w = (pos - xr[j]) / (xr[j + 1] - xr[j])
-        return front, j, w
+        if self._comparison is None:
+            xf, xr = self.x[:, 0], self.x[:, 1]
+            front = np.flatnonzero((xf >= 0.0) & (xf <= self.span))
+            pos = xf[front]
+            j = np.clip(np.searchsorted(xr, pos, side="right") - 1, 0, xr.size - 2)
+            w = (pos - xr[j]) / (xr[j + 1] - xr[j])
+            for a in (front, j, w):
+                a.flags.writeable = False
+            self._comparison = (front, j, w)
+        return self._comparison
 
     def profile_difference(self, w_v: NDArray[Float]) -> NDArray[Float]:
         """``w_v,1 − w_v,2`` at the same road positions over the bridge (cubic in ``w_v,2``);
-        ``w_v`` (..., n, 2) [m] → (..., n_front)."""
-        front, _, _ = self.comparison()
-        spline = scipy.interpolate.CubicSpline(self.x[:, 1], w_v[..., 1], axis=-1)
+        ``w_v`` (..., n, 2) [m] → (..., n_front).
+
+        The rear wheel's not-a-knot cubic spline is built on the samples around the bridge only
+        (:data:`_SPLINE_PAD` more on each side): a cubic spline's dependence on a far sample
+        decays as ``(2 − √3)^k`` over ``k`` knots (de Boor, *A Practical Guide to Splines*, 2001,
+        ch. IV), ``10⁻²⁵`` here, so it equals the spline through every sample to rounding."""
+        front, rear, _ = self.comparison()
+        if front.size == 0:
+            return np.asarray(w_v[..., front, 0], dtype=Float)
+        lo = max(int(rear[0]) - _SPLINE_PAD, 0)
+        hi = min(int(rear[-1]) + 2 + _SPLINE_PAD, self.x.shape[0])
+        spline = scipy.interpolate.CubicSpline(self.x[lo:hi, 1], w_v[..., lo:hi, 1], axis=-1)
         return np.asarray(w_v[..., front, 0] - spline(self.x[front, 0]), dtype=Float)
+
+
+#: Samples beyond the compared positions on which the rear wheel's spline is built.
+_SPLINE_PAD = 48
 
 
 def _interp(x: NDArray[Float], xp: NDArray[Float], fp: NDArray[Float]) -> NDArray[Float]:

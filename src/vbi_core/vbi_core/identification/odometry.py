@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 import scipy.interpolate
+import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, non_negative
@@ -52,6 +53,8 @@ MAX_INTERVALS = 400
 GCV_GAMMA = 1.4
 #: Smoothing parameters searched, ``λ`` in units of ``∫ x‴² dt`` against the residual sum.
 LAMBDAS = np.logspace(-8.0, 12.0, 81)
+#: Largest estimated condition of ``BᵀB`` for the one-factorisation GCV (well-posed fits: < 10³).
+MAX_CONDITION = 1e6
 #: A second difference of the positions above this fraction of the median step is a kink.
 KINK_FRACTION = 1e-6
 
@@ -100,7 +103,57 @@ def smooth_positions(
     xtx = float(x @ x)
     d3 = np.diff(np.eye(btb.shape[0]), 3, axis=0)
     penalty = d3.T @ d3 / step**5
-    m = t.size
+    coef = _gcv_coefficients(btb, btx, xtx, penalty, t.size)
+    if coef is None:
+        return None
+    out = np.asarray(scipy.interpolate.BSpline(knots, coef, 3)(ta) + quad(ta - t0), dtype=Float)
+    if ta.size > 1 and np.any(np.diff(out) <= 0.0):
+        return None
+    return out
+
+
+def _gcv_coefficients(
+    btb: NDArray[Float], btx: NDArray[Float], xtx: float, penalty: NDArray[Float], m: int
+) -> NDArray[Float] | None:
+    """The P-spline coefficients at the ``λ`` of :data:`LAMBDAS` minimising GCV (γ
+    :data:`GCV_GAMMA`), or None when no ``λ`` leaves residual degrees of freedom.
+
+    Every ``λ`` at once in the Demmler-Reinsch basis (Demmler & Reinsch, *Numer. Math.* 24, 1975,
+    375-382; Eilers & Marx 1996, §5): with ``BᵀB = L Lᵀ`` and ``L⁻¹ P L⁻ᵀ = V S Vᵀ``,
+    ``(BᵀB + λP)⁻¹ = L⁻ᵀ V (I + λS)⁻¹ Vᵀ L⁻¹``, so with ``z = Vᵀ L⁻¹ Bᵀx`` and ``h = 1/(1 + λs)``
+    the fit's degrees of freedom are ``Σ h``, the residual sum ``xᵀx − Σ z² (2h − h²)`` and the
+    coefficients ``L⁻ᵀ V (h z)``: one Cholesky factor and one eigen-decomposition instead of two
+    solves per ``λ``. A ``BᵀB`` that is not positive definite or is ill-conditioned (fewer samples
+    than knots in places; its condition estimated as ``(max Lᵢᵢ / min Lᵢᵢ)²`` above
+    :data:`MAX_CONDITION`) falls back to solving each ``λ``.
+    """
+    try:
+        chol = np.linalg.cholesky(btb)
+    except np.linalg.LinAlgError:
+        chol = None
+    diag = np.diag(chol) if chol is not None else np.zeros(1)
+    if chol is None or not diag.min() > MAX_CONDITION**-0.5 * diag.max():
+        return _gcv_coefficients_direct(btb, btx, xtx, penalty, m)
+    li = scipy.linalg.solve_triangular(chol, np.eye(btb.shape[0]), lower=True)  # L⁻¹
+    s, v = np.linalg.eigh(li @ penalty @ li.T)
+    s = np.maximum(s, 0.0)
+    s[:3] = 0.0  # the third differences' null space, the quadratics (ascending: the 3 smallest)
+    z = v.T @ (li @ btx)
+    h = 1.0 / (1.0 + LAMBDAS[:, None] * s)  # (n_λ, n_coef)
+    dof = h.sum(axis=1)
+    rss = np.maximum(xtx - (z**2 * (2.0 * h - h**2)).sum(axis=1), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        score = np.where(m - GCV_GAMMA * dof > 0.0, m * rss / (m - GCV_GAMMA * dof) ** 2, np.inf)
+    if not np.any(np.isfinite(score)):
+        return None
+    best = int(np.argmin(score))
+    return np.asarray(li.T @ (v @ (h[best] * z)), dtype=Float)
+
+
+def _gcv_coefficients_direct(
+    btb: NDArray[Float], btx: NDArray[Float], xtx: float, penalty: NDArray[Float], m: int
+) -> NDArray[Float] | None:
+    """:func:`_gcv_coefficients` by two solves per ``λ`` (any ``BᵀB``)."""
     best: tuple[float, NDArray[Float]] | None = None
     for lam in LAMBDAS:
         a = btb + lam * penalty
@@ -115,12 +168,7 @@ def smooth_positions(
         score = m * rss / (m - GCV_GAMMA * dof) ** 2
         if best is None or score < best[0]:
             best = (score, coef)
-    if best is None:
-        return None
-    out = np.asarray(scipy.interpolate.BSpline(knots, best[1], 3)(ta) + quad(ta - t0), dtype=Float)
-    if ta.size > 1 and np.any(np.diff(out) <= 0.0):
-        return None
-    return out
+    return None if best is None else best[1]
 
 
 def odometry_nodes(time: ArrayLike, position: ArrayLike) -> tuple[NDArray[Float], NDArray[Float]]:

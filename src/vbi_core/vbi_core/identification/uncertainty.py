@@ -112,11 +112,15 @@ def level_interval(
     Returns
     -------
     lower, upper : float
-        Interval ends (clipped to the grid ends when the curve does not rise that far).
+        Interval ends (clipped to the grid ends when the curve does not rise that far), with
+        ``lower <= xs[k] <= upper``.
     closed : bool
         Both ends found inside the grid.
     """
-    ex = vals - v_min - threshold
+    ex = np.array(vals - v_min - threshold, dtype=Float)
+    # the minimum belongs to the set even when its sample lies above ``v_min + threshold`` (an
+    # interpolated ``v_min`` below it and a threshold of ~0: noise-free data)
+    ex[k] = min(ex[k], 0.0)
     lo_i = np.flatnonzero(ex[:k] > 0)
     hi_i = np.flatnonzero(ex[k:] > 0)
     if lo_i.size:

@@ -210,12 +210,11 @@ class FEBeam:
         h = self._flexibility_matrix(n_modes)
         flex = np.empty((x.shape[0], k, k))
         for i in range(k):
-            rows = np.einsum("na,nam->nm", sf[i][1], h[sf[i][0]])  # N(x_i) H, (n, n_dof + 1)
+            di, ni, _ = sf[i]
             for j in range(i, k):
                 dj, nj, _ = sf[j]
-                flex[:, i, j] = flex[:, j, i] = np.einsum(
-                    "nb,nb->n", np.take_along_axis(rows, dj, axis=1), nj
-                )
+                h_ij = h[di[:, :, None], dj[:, None, :]]  # H between the two elements' DOFs, (n, 4, 4)
+                flex[:, i, j] = flex[:, j, i] = np.einsum("na,nab,nb->n", ni, h_ij, nj)
         return phi, flex
 
     def _flexibility_matrix(self, skip_modes: int) -> NDArray[Float]:

@@ -13,11 +13,13 @@ from ..errors import VbiError
 from ..identification.calibrated import identify_calibrated
 from ..identification.estimate import DampingEstimate, identify_damping
 from ..identification.options import IdentificationOptions
+from ..identification.record import AxleRecord
 from ..io.assembler import AssembledCrossing
 from ..io.bag_reader import read_bag_crossings
+from ..simulation.interaction import simulate_crossing
 from .config import PipelineConfig
 
-__all__ = ["identify_bag", "identify_crossing", "rejected"]
+__all__ = ["identify_bag", "identify_crossing", "rejected", "warm_up"]
 
 
 def rejected(reason: str, crossing: AssembledCrossing | None = None) -> DampingEstimate:
@@ -58,6 +60,23 @@ def identify_crossing(
     if crossing.notes:  # what was corrected in the data is said with the estimate
         est = dataclasses.replace(est, reason="; ".join(filter(None, [*crossing.notes, est.reason])))
     return est
+
+
+def warm_up(cfg: PipelineConfig) -> DampingEstimate:
+    """Identify a simulated, noise-free crossing of ``cfg``'s scenario once, as a long-running
+    identifier does at start-up: the lazy imports, the bridge's FE modes (cached per bridge), FFT
+    plans and BLAS's thread control are then ready for the first real crossing, whose latency
+    was 0.05-0.1 s longer than the others' (``benchmarks/bench_pipeline.py``).
+
+    Examples
+    --------
+    >>> from vbi_core.pipeline.config import PipelineConfig
+    >>> warm_up(PipelineConfig.from_params({"approach": 50.0})).status
+    'ok'
+    """
+    sc = cfg.scenario.replace(approach=cfg.record_approach + 5.0, snr=0.0, run_out=5.0)
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=cfg.record_approach, run_out=4.0)
+    return identify_crossing(AssembledCrossing(-1, rec, (), 0, 0, rec.n_samples), cfg)
 
 
 def identify_bag(
