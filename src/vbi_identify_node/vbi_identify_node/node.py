@@ -6,8 +6,8 @@ raw (undeserialised) subscriptions take both axle Imu streams (``axle_front/imu`
 a :class:`vbi_core.io.assembler.CrossingAssembler` (the same code as the offline
 ``vbi identify BAG``). Each complete crossing is identified on a worker thread, off the executor,
 at nice ``identification_nice`` (-10: it takes a core from the simulator, the recorder and other
-jobs while it runs, so that its latency is its CPU time; below 0 needs CAP_SYS_NICE or root,
-else a warning), and published latched:
+work of the same session while it runs, so that its latency is its CPU time; below 0 needs
+CAP_SYS_NICE or root, else a warning), and published latched:
 
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
@@ -28,7 +28,6 @@ fused estimate use them; every other pipeline parameter is read-only.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import os
 import re
@@ -94,7 +93,7 @@ class IdentifyNode(Node):
                 description=(
                     "nice value of the identification thread (Linux; below 0 needs CAP_SYS_NICE or "
                     "root, else a warning and the process's own): it takes the CPU from the "
-                    "reception, the recorder and other jobs while a crossing is identified"
+                    "reception, the recorder and other work of its session while it identifies"
                 ),
                 integer_range=[IntegerRange(from_value=-20, to_value=19, step=1)],
                 read_only=True,
@@ -129,7 +128,8 @@ class IdentifyNode(Node):
         self._jobs: list[Future[None]] = []
         self._wake = RclpyFuture()
         self._started: float | None = None  # when the running identification started
-        self._pool.submit(lambda: None)  # starts the thread: its priority and warm-up
+        # the warm-up runs first on that thread; a failure stays in its future (the first crossing pays)
+        self._pool.submit(warm_up, cfg)
         self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
         self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
@@ -152,8 +152,7 @@ class IdentifyNode(Node):
         )
 
     def _set_priority(self) -> None:
-        """The identification thread's initializer: its nice value (``identification_nice``), then
-        :func:`~vbi_core.pipeline.offline.warm_up` (before the first crossing)."""
+        """The identification thread's initializer: its nice value (``identification_nice``)."""
         want = int(self.get_parameter("identification_nice").value)
         try:
             tid = threading.get_native_id()
@@ -162,8 +161,6 @@ class IdentifyNode(Node):
         except (OSError, AttributeError) as err:  # EACCES without CAP_SYS_NICE; no setpriority
             msg = f"could not give the identification thread nice {want} ({err}): it keeps the process's"
             self.get_logger().warning(f"{msg} (grant CAP_SYS_NICE, or set identification_nice 0)")
-        with contextlib.suppress(Exception):  # warm-up; should it fail, the first crossing pays for it
-            warm_up(self.cfg)
 
     def _apply(self, cfg: PipelineConfig) -> None:
         """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,

@@ -130,9 +130,9 @@ def _gcv_coefficients(
     try:
         chol = np.linalg.cholesky(btb)
     except np.linalg.LinAlgError:
-        chol = None
-    diag = np.diag(chol) if chol is not None else np.zeros(1)
-    if chol is None or not diag.min() > MAX_CONDITION**-0.5 * diag.max():
+        return _gcv_coefficients_direct(btb, btx, xtx, penalty, m)
+    diag = np.diag(chol)
+    if not diag.min() > MAX_CONDITION**-0.5 * diag.max():
         return _gcv_coefficients_direct(btb, btx, xtx, penalty, m)
     li = scipy.linalg.solve_triangular(chol, np.eye(btb.shape[0]), lower=True)  # L⁻¹
     s, v = np.linalg.eigh(li @ penalty @ li.T)
