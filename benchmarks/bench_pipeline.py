@@ -3,15 +3,18 @@
     .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--nice -10 0]
         [--approach 60] [--load] [--fastdds-profiles]
 
-For each real-time factor and identification-thread nice value (``identification_nice``):
+For each real-time factor and identification-process nice value (``identification_nice``):
 samples published vs received by the identifier and in the bag (lost), wall time vs simulated
 time, latency from a crossing being complete to its estimate and the identification's CPU time
-(the identifier's diagnostics), and the peak RSS of each node. Scenario: 25 m bridge, 25 m/s,
-60 m approach (3.56 s of data per crossing: the 45 m the identifier keeps before the entrance,
-so the approach calibration runs, as in the default chain), ξ = 3 %, class A. ``--load`` runs a
+(the identifier's diagnostics), the cores each node used while publishing (its CPU time over
+the wall time) and its peak RSS (the identifier's with its identification process). Scenario:
+25 m bridge, 25 m/s, 60 m approach (3.56 s of data per crossing: the 45 m the identifier keeps
+before the entrance, so the approach calibration runs, as in the default chain), ξ = 3 %,
+class A. ``--load`` runs a
 busy loop in another process meanwhile (one core kept busy, as another job on the machine would).
 ``--fastdds-profiles`` starts the nodes with the bringup's Fast DDS profiles (what the launch
-file and ``vbi_demo`` do: histories up to the QoS depths instead of Fast DDS's 5000 samples).
+file and ``vbi_demo`` do: histories up to the QoS depths instead of Fast DDS's 5000 samples,
+a larger shared-memory transport and a 0.1 s writer heartbeat).
 """
 
 from __future__ import annotations
@@ -42,11 +45,32 @@ def spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -
     return subprocess.Popen(args, env={**os.environ, **env}, stdout=log.open("wb"), stderr=subprocess.STDOUT)
 
 
+def _children(pid: int) -> list[int]:
+    return [int(c) for t in Path(f"/proc/{pid}/task").iterdir() for c in (t / "children").read_text().split()]
+
+
 def peak_rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
+    """Peak resident memory of process ``pid`` and its live children [MB] (the identifier's
+    includes its identification process)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text().splitlines()
+        children = _children(pid)
+    except OSError:
+        return float("nan")
+    own = next((int(line.split()[1]) / 1024 for line in status if line.startswith("VmHWM:")), float("nan"))
+    return own + sum(peak_rss_mb(c) for c in children)
+
+
+def cpu_s(pid: int) -> float:
+    """CPU time (user + system) of process ``pid`` and its live children so far [s] (nan once it
+    has ended): the identifier's includes its identification process."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        children = _children(pid)
+    except OSError:
+        return float("nan")
+    own = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return own + sum(cpu_s(c) for c in children)
 
 
 def run(rtf: float, crossings: int, work: Path, domain: int, nice: int = -10) -> dict[str, Any]:
@@ -72,9 +96,18 @@ def run(rtf: float, crossings: int, work: Path, domain: int, nice: int = -10) ->
         if os.environ.get("VBI_BENCH_LOAD")
         else None
     )
+    procs = {"sim": sim, "identifier": ident, "recorder": rec}
+    cpu0: dict[str, float] = {}
+    cpu1: dict[str, float] = {}
+    t_cpu = [0.0, 0.0]
     try:
         while sim.poll() is None:
             rss["sim"] = max(rss.get("sim", 0.0), peak_rss_mb(sim.pid))
+            now = {k: cpu_s(p.pid) for k, p in procs.items()}
+            if not cpu0 and "crossing 1/" in (work / "sim.log").read_text(errors="replace"):
+                cpu0, t_cpu[0] = now, time.monotonic()  # publishing has started
+            elif cpu0 and all(np.isfinite(v) for v in now.values()):
+                cpu1, t_cpu[1] = now, time.monotonic()
             time.sleep(0.2)
         wall = time.monotonic() - t0
         time.sleep(2.0)
@@ -141,6 +174,8 @@ def run(rtf: float, crossings: int, work: Path, domain: int, nice: int = -10) ->
         "cpu_median": float(np.median(cpu)) if cpu else float("nan"),
         "cpus": cpu,
         "rss": rss,
+        # cores used while publishing (CPU time over wall time, from the first crossing on)
+        "cores": {k: (cpu1[k] - cpu0[k]) / (t_cpu[1] - t_cpu[0]) for k in cpu1} if cpu1 else {},
     }
 
 
@@ -169,15 +204,16 @@ def main() -> None:
             rows.append(run(rtf, args.crossings, work, 150 + (os.getpid() + i) % 80, nice))
     print(f"{args.crossings} crossings; 'received' = front-axle samples the identifier got (rear alike)")
     print(
-        "| rtf | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | peak RSS sim / ident / rec [MB] |"
+        "| rtf | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | cores sim / ident / rec | peak RSS sim / ident / rec [MB] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        rss = r["rss"]
+        rss, cores = r["rss"], r["cores"]
+        used = " / ".join(f"{cores.get(k, float('nan')):.2f}" for k in ("sim", "identifier", "recorder"))
         print(
             f"| {r['rtf']:g} | {r['nice']} ({r['applied_nice'] or '-'}) | {r['published']} | {r['received']} | {r['bag']} | {r['published'] - r['received']} | "
             f"{r['estimates']} ({r['ok']}) | {r['publishing']:.1f} | {r['data_s']:.1f} | {r['data_s'] / r['publishing']:.2f} | "
-            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {r['cpu_median']:.3f} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
+            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {r['cpu_median']:.3f} | {used} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
         )
     for r in rows:
         tag = f"rtf {r['rtf']:g}, nice {r['nice']}"

@@ -94,3 +94,38 @@ def test_a_process_loading_the_profiles_holds_a_burst_beyond_the_default_cap(ros
     assert out.returncode == 0, out.stderr
     assert "XMLPARSER" not in out.stdout + out.stderr  # Fast DDS read the file without error
     assert f"held {n}" in out.stdout, out.stdout + out.stderr
+
+
+def _seconds(duration: ET.Element) -> float:
+    sec, nanosec = (duration.findtext(f"dds:{k}", namespaces=NS) for k in ("sec", "nanosec"))
+    return int(sec or "") + int(nanosec or "") * 1e-9
+
+
+def test_a_gap_is_asked_for_well_within_the_writer_history_and_a_descheduled_reader_is_buffered() -> None:
+    """A reliable reader asks for a lost sample on the writer's next heartbeat: it must come
+    well before the sample leaves the writer's KEEP_LAST history (2 s of one axle stream); the
+    shared-memory port and segment hold half a second of both axle streams (a reader
+    descheduled for that long loses nothing); discovery and other hosts keep UDPv4."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import Imu
+
+    from vbi_core.pipeline.config import PipelineConfig
+    from vbi_ros.qos import SENSOR_QOS
+
+    rate = PipelineConfig.from_params({}).scenario.sampling_rate  # [Hz], one stream
+    root = ET.parse(PROFILES).getroot()
+    heartbeat = root.find("dds:profiles/dds:data_writer/dds:times/dds:heartbeatPeriod", NS)
+    assert heartbeat is not None
+    assert _seconds(heartbeat) <= SENSOR_QOS.depth / rate / 10
+    (participant,) = root.findall("dds:profiles/dds:participant", NS)
+    assert participant.get("is_default_profile") == "true"
+    used = [e.text for e in participant.findall("dds:rtps/dds:userTransports/dds:transport_id", NS)]
+    path = "dds:profiles/dds:transport_descriptors/dds:transport_descriptor"
+    descriptors = {d.findtext("dds:transport_id", namespaces=NS): d for d in root.findall(path, NS)}
+    kinds = {t: descriptors[t].findtext("dds:type", namespaces=NS) or "" for t in used}
+    assert sorted(kinds.values()) == ["SHM", "UDPv4"]  # what Fast DDS's built-in transports are
+    (shm,) = (descriptors[t] for t, kind in kinds.items() if kind == "SHM")
+    port = int(shm.findtext("dds:port_queue_capacity", namespaces=NS) or "")
+    assert port >= 2 * rate * 0.5
+    imu = len(serialize_message(Imu()))
+    assert int(shm.findtext("dds:segment_size", namespaces=NS) or "") >= 2 * port * imu  # + RTPS headers
