@@ -1,17 +1,18 @@
 """Benchmark: the live pipeline as separate processes (simulator, identifier, recorder).
 
     .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--nice -10 0]
-        [--approach 60] [--load] [--fastdds-profiles]
+        [--approach 60] [--load] [--fastdds-profiles] [--discovery-range LOCALHOST]
 
-For each real-time factor and identification-process nice value (``identification_nice``):
+For each real-time factor and identification-thread nice value (``identification_nice``):
 samples published vs received by the identifier and in the bag (lost), wall time vs simulated
 time, latency from a crossing being complete to its estimate and the identification's CPU time
 (the identifier's diagnostics), the cores each node used while publishing (its CPU time over
-the wall time) and its peak RSS (the identifier's with its identification process). Scenario:
-25 m bridge, 25 m/s, 60 m approach (3.56 s of data per crossing: the 45 m the identifier keeps
-before the entrance, so the approach calibration runs, as in the default chain), ξ = 3 %,
-class A. ``--load`` runs a
-busy loop in another process meanwhile (one core kept busy, as another job on the machine would).
+the wall time) and its peak RSS. Scenario: 25 m bridge, 25 m/s, 60 m approach (3.56 s of data
+per crossing: the 45 m the identifier keeps before the entrance, so the approach calibration
+runs, as in the default chain), ξ = 3 %, class A. ``--load`` runs a busy loop in another
+process meanwhile (one core kept busy, as another job on the machine would).
+``--discovery-range`` is ``ROS_AUTOMATIC_DISCOVERY_RANGE`` (LOCALHOST, as the tests; SUBNET is
+ROS's default, under which the Fast DDS profiles' transports are used as they are).
 ``--fastdds-profiles`` starts the nodes with the bringup's Fast DDS profiles (what the launch
 file and ``vbi_demo`` do: histories up to the QoS depths instead of Fast DDS's 5000 samples,
 a larger shared-memory transport and a 0.1 s writer heartbeat).
@@ -36,6 +37,7 @@ from rosbags.highlevel import AnyReader
 from vbi_core.io.messages import typestore
 
 SETTINGS: dict[str, Any] = {"approach": 60.0, "bridge.preset": "25m", "speed": 25.0}
+SETTINGS_ENV = {"discovery_range": "LOCALHOST"}
 
 
 def spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
@@ -50,8 +52,7 @@ def _children(pid: int) -> list[int]:
 
 
 def peak_rss_mb(pid: int) -> float:
-    """Peak resident memory of process ``pid`` and its live children [MB] (the identifier's
-    includes its identification process)."""
+    """Peak resident memory of process ``pid`` and its live children [MB]."""
     try:
         status = Path(f"/proc/{pid}/status").read_text().splitlines()
         children = _children(pid)
@@ -63,7 +64,7 @@ def peak_rss_mb(pid: int) -> float:
 
 def cpu_s(pid: int) -> float:
     """CPU time (user + system) of process ``pid`` and its live children so far [s] (nan once it
-    has ended): the identifier's includes its identification process."""
+    has ended)."""
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
         children = _children(pid)
@@ -75,7 +76,7 @@ def cpu_s(pid: int) -> float:
 
 def run(rtf: float, crossings: int, work: Path, domain: int, nice: int = -10) -> dict[str, Any]:
     env = {
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": SETTINGS_ENV["discovery_range"],
         "ROS_DOMAIN_ID": str(domain),
         "ROS_LOG_DIR": str(work / "log"),
     }
@@ -187,7 +188,14 @@ def main() -> None:
     ap.add_argument("--approach", type=float, default=SETTINGS["approach"], help="road before the bridge [m]")
     ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     ap.add_argument("--fastdds-profiles", action="store_true", help="the bringup's Fast DDS profiles")
+    ap.add_argument(
+        "--discovery-range",
+        default="LOCALHOST",
+        choices=["LOCALHOST", "SUBNET"],
+        help="ROS_AUTOMATIC_DISCOVERY_RANGE",
+    )
     args = ap.parse_args()
+    SETTINGS_ENV["discovery_range"] = args.discovery_range
     SETTINGS["approach"] = args.approach
     if args.load:
         os.environ["VBI_BENCH_LOAD"] = "1"

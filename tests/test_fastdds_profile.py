@@ -1,6 +1,7 @@
-"""The Fast DDS profiles the bringup ships (issue 13): they parse, are the default writer and
+"""The Fast DDS profiles the bringup ships (issues 13, 11): they parse, are the default writer and
 reader profiles, lift the resource limits to every depth of vbi_ros.qos, and a process that loads
-them holds a whole SENSOR_QOS burst that Fast DDS's default 5000-sample cap would cut."""
+them holds a whole SENSOR_QOS burst that Fast DDS's default 5000-sample cap would cut; the
+writers' heartbeat and the shared-memory transport keep a reliable stream whole on a busy host."""
 
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ def test_the_shipped_profile_is_the_default_and_fits_every_qos_depth(entity: str
     depth = _deepest_qos_depth()
     assert limits["max_samples_per_instance"] >= depth
     assert limits["max_samples"] >= limits["max_instances"] * limits["max_samples_per_instance"]  # consistent
-    assert profile.find("dds:qos", NS) is None  # the code's QoS applies: only resource limits here
+    assert profile.find("dds:qos", NS) is None  # the code's QoS applies: no QoS policies here
 
 
 def test_the_demo_points_fast_dds_at_the_shipped_profiles_unless_the_user_named_a_file() -> None:

@@ -35,13 +35,15 @@ def _set(node: Any, name: str, value: Any) -> Any:
 def test_quality_thresholds_change_at_run_time_and_the_next_crossing_uses_them(
     ident: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    import vbi_identify_node.node as ident_module
+
     seen: list[PipelineConfig] = []
 
-    def fake_worker(fn: Any, crossing: AssembledCrossing, cfg: PipelineConfig) -> Any:
-        seen.append(cfg)  # what the identification process would have been given
-        return rejected("fake", crossing), 0.0
+    def fake_identify(crossing: AssembledCrossing, cfg: PipelineConfig) -> Any:
+        seen.append(cfg)
+        return rejected("fake", crossing)
 
-    monkeypatch.setattr(ident._worker, "call", fake_worker)
+    monkeypatch.setattr(ident_module, "identify_crossing", fake_identify)
     for name, value in (("ok_width", 0.5), ("mismatch_threshold", 3.0), ("lowpass", 80.0)):
         result = _set(ident, name, value)
         assert result.successful, result.reason
@@ -174,14 +176,15 @@ def test_flush_identifies_a_crossing_without_its_run_out_and_says_what_is_missin
         node.destroy_node()
 
 
-def _worker_nice(node: Any) -> int:
-    """The nice value of the node's identification process, read in that process."""
+def _thread_nice(node: Any) -> int:
+    """The nice value of the node's identification thread, read on that thread."""
     import os
+    import threading
 
-    return int(node._worker.call(os.getpriority, os.PRIO_PROCESS, 0))
+    return int(node._pool.submit(lambda: os.getpriority(os.PRIO_PROCESS, threading.get_native_id())).result())
 
 
-def test_the_identification_runs_in_its_own_process_at_the_configured_nice_value(context: Any) -> None:
+def test_the_identification_thread_runs_at_the_configured_nice_value(context: Any) -> None:
     import os
 
     from rclpy.parameter import Parameter
@@ -192,10 +195,9 @@ def test_the_identification_runs_in_its_own_process_at_the_configured_nice_value
     want = min(base + 5, 19)  # lowering the priority needs no privilege
     node = IdentifyNode(context=context, parameter_overrides=[Parameter("identification_nice", value=want)])
     try:
-        assert node._worker.call(os.getpid) != os.getpid()
-        assert _worker_nice(node) == want
+        assert _thread_nice(node) == want
         assert node.identification_nice == want
-        assert os.getpriority(os.PRIO_PROCESS, 0) == base  # the worker only, not the node
+        assert os.getpriority(os.PRIO_PROCESS, 0) == base  # the thread only, not the process
         assert node._status()[2]["identification_nice"] == want
         result = _set(node, "identification_nice", 0)
         assert not result.successful
@@ -204,61 +206,24 @@ def test_the_identification_runs_in_its_own_process_at_the_configured_nice_value
         node.destroy_node()
 
 
-def test_a_nice_value_that_is_not_permitted_is_reported_and_the_worker_keeps_its_priority(
-    monkeypatch: pytest.MonkeyPatch,
+def test_a_nice_value_that_is_not_permitted_is_a_warning_and_the_thread_keeps_the_process_priority(
+    context: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import os
 
-    import vbi_identify_node.worker as worker
+    from rclpy.parameter import Parameter
+
+    from vbi_identify_node.node import IdentifyNode
 
     def refuse(which: int, who: int, value: int) -> None:
         raise PermissionError(13, "Permission denied")
 
     monkeypatch.setattr(os, "setpriority", refuse)
-    monkeypatch.setattr(worker, "warm_up", lambda cfg: None)
     base = os.getpriority(os.PRIO_PROCESS, 0)
-    applied, problem = worker.start(PipelineConfig.from_params({}), -10)
-    assert applied is None
-    assert problem == "could not take nice -10 ([Errno 13] Permission denied)"
-    assert os.getpriority(os.PRIO_PROCESS, 0) == base
-
-
-def test_a_worker_that_dies_twice_on_one_job_raises_and_the_next_job_gets_a_new_worker(ident: Any) -> None:
-    import os
-
-    first = ident._worker.call(os.getpid)
-    with pytest.raises(Exception, match="terminated abruptly"):
-        ident._worker.call(os._exit, 3)  # dies, is restarted, dies again: the error is raised
-    assert ident._worker.call(os.getpid) not in (first, os.getpid())  # a new worker
-
-
-def test_a_worker_killed_while_it_identifies_is_restarted_and_the_crossing_still_identified(
-    context: Any,
-) -> None:
-    import os
-    import signal
-
-    from rclpy.parameter import Parameter
-
-    from vbi_core.identification.record import AxleRecord
-    from vbi_core.simulation import simulate_crossing
-    from vbi_identify_node.node import IdentifyNode
-
-    params = {"approach": 50.0, "publish_profiles": False}
-    node = IdentifyNode(
-        context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()]
-    )
+    node = IdentifyNode(context=context, parameter_overrides=[Parameter("identification_nice", value=-10)])
     try:
-        cfg = node.cfg
-        sc = cfg.scenario.replace(approach=cfg.record_approach + 5.0, snr=0.0, run_out=5.0)
-        rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=cfg.record_approach, run_out=4.0)
-        first = node._worker.call(os.getpid)
-        node._submit([AssembledCrossing(0, rec, (), 0, 0, rec.n_samples)], 0.0)
-        os.kill(first, signal.SIGKILL)  # a crash in the numerics, or the OOM killer
-        node.wait_idle()
-        ((_, est),) = node.estimates
-        assert est.status == "ok", est.reason
-        assert est.damping_refined == pytest.approx(sc.bridge.damping_ratio, rel=1e-3)
-        assert node._worker.call(os.getpid) not in (first, os.getpid())
+        assert _thread_nice(node) == base
+        assert node.identification_nice is None
+        assert node._status()[2]["identification_nice"] == ""
     finally:
         node.destroy_node()

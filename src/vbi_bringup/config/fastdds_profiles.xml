@@ -11,8 +11,9 @@
 
   Two more settings keep a RELIABLE 8192 Hz stream whole on a busy machine (session 20,
   benchmarks/bench_pipeline.py with its load option, 10 crossings per run, one core kept
-  busy: without them 2 of 3 runs lost 10000-17000 samples in short gaps, up to 7 crossings
-  rejected; with them 0 samples lost in 6 of 6 runs; each alone still lost 1760-48000):
+  busy: without them 6 of 8 runs lost samples, 941-20000 of 291650 per axle in short gaps, in
+  the identifier or the bag, up to 7 crossings rejected; with them none were lost in 18 of 18
+  runs, LOCALHOST and SUBNET; each setting alone still lost 1760-48000):
   - a shared-memory transport with a 16 MB segment and a 16384-message port (Fast DDS's default:
     512 KB and 512 messages, 30-60 ms of the two axle streams): a reader descheduled for longer
     lost what its port could not hold. With it, the UDPv4 transport for discovery and other

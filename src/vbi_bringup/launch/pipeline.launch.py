@@ -5,7 +5,8 @@ the built-in scenario), bag (directory), namespace (default /vbi: the vehicle; s
 vehicle with another namespace), compression (MCAP chunks: zstd, lz4, none), fastdds_profiles
 (the Fast DDS XML profiles every node process reads, default:
 share/vbi_bringup/config/fastdds_profiles.xml, which lifts Fast DDS's 5000-sample history cap to
-the code's QoS depths; the code's QoS still applies, RMW_FASTRTPS_USE_QOS_FROM_XML stays unset).
+the code's QoS depths, enlarges the shared-memory transport and shortens the writers' heartbeat;
+the code's QoS still applies, RMW_FASTRTPS_USE_QOS_FROM_XML stays unset).
 
 Every node reads the same config file and runs with use_sim_time: true, the simulator's
 /clock (the data's clock), so every stamp and the bag's log times share one time base.

@@ -2,7 +2,9 @@
 
 Fast DDS caps each DataWriter's and DataReader's history at 5000 samples by default, whatever
 depth the code's QoS asks for; the shipped default profiles raise the resource limits to the
-depths of :mod:`vbi_ros.qos`. Fast DDS reads the file named by ``FASTRTPS_DEFAULT_PROFILES_FILE``
+depths of :mod:`vbi_ros.qos`, and give the participants a larger shared-memory transport and the
+writers a 0.1 s heartbeat, so that a reader descheduled on a busy machine loses no sample (the
+file's comment has the measurement). Fast DDS reads the file named by ``FASTRTPS_DEFAULT_PROFILES_FILE``
 (Fast DDS 2.x, ROS 2 Jazzy; ``FASTDDS_DEFAULT_PROFILES_FILE`` from Fast DDS 3 on) when a process
 creates its first participant. ``RMW_FASTRTPS_USE_QOS_FROM_XML`` stays unset, so history,
 reliability and durability remain the code's.

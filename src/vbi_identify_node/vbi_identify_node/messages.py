@@ -10,7 +10,7 @@ from nav_msgs.msg import Path
 
 from vbi_core.identification import DampingEstimate as Estimate
 from vbi_core.identification.combine import CombinedEstimate
-from vbi_core.identification.profiles import ProfileEstimate
+from vbi_core.identification.profiles import estimated_profiles
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_interfaces.msg import BridgeEstimate, DampingEstimate
@@ -81,12 +81,18 @@ def to_message(est: Estimate, crossing: AssembledCrossing | None, bridge: str) -
     return msg
 
 
-def profile_paths(crossing: AssembledCrossing, est: Estimate, prof: ProfileEstimate) -> tuple[Path, Path]:
-    """The road profiles ``prof`` estimated under the front and the rear wheel at the identified
-    damping (:func:`~vbi_core.identification.profiles.estimated_profiles`), as two
-    ``nav_msgs/Path`` (x = road position [m], z = elevation [m], frame ``bridge``, each pose
-    stamped with its sample time)."""
-    assert crossing.record is not None
+def profile_paths(
+    crossing: AssembledCrossing, est: Estimate, cfg: PipelineConfig
+) -> tuple[Path, Path] | None:
+    """The road profiles estimated under the front and the rear wheel at the identified damping,
+    as two ``nav_msgs/Path`` (x = road position [m], z = elevation [m], frame ``bridge``, each
+    pose stamped with its sample time); ``None`` when there is nothing to show."""
+    if crossing.record is None or not math.isfinite(est.damping_refined):
+        return None
+    sc = cfg.scenario
+    prof = estimated_profiles(
+        crossing.record, sc.vehicle, sc.bridge, est.damping_refined, options=cfg.identification_options()
+    )
     times = crossing.record.time
     step = max(1, -(-times.size // PROFILE_POSES))
     stamp = crossing_end(est, crossing)

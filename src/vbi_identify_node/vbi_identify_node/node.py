@@ -4,13 +4,10 @@ In its namespace (``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` say
 raw (undeserialised) subscriptions take both axle Imu streams (``axle_front/imu``,
 ``axle_rear/imu``) and the odometry (``odom``); a 20 Hz steady timer decodes what arrived and feeds
 a :class:`vbi_core.io.assembler.CrossingAssembler` (the same code as the offline
-``vbi identify BAG``). Each complete crossing is identified in a worker process of the node's
-(:mod:`.worker`: one ``spawn``-started interpreter running :mod:`vbi_core` only, so that the
-16384 messages/s of reception and the identification never share a GIL, and a crash of the
-numerics restarts the worker instead of ending the node), at nice ``identification_nice`` (-10:
-it takes a core from the simulator, the recorder and other work of the same session while it
-runs, so that its latency is its CPU time; below 0 needs CAP_SYS_NICE or root, else a
-warning), and published latched:
+``vbi identify BAG``). Each complete crossing is identified on a worker thread, off the executor,
+at nice ``identification_nice`` (-10: it takes a core from the simulator, the recorder and other
+work of the same session while it runs, so that its latency is its CPU time; below 0 needs
+CAP_SYS_NICE or root, else a warning), and published latched:
 
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
@@ -32,7 +29,7 @@ fused estimate use them; every other pipeline parameter is read-only.
 from __future__ import annotations
 
 import dataclasses
-import math
+import os
 import re
 import threading
 import time
@@ -48,12 +45,13 @@ from rclpy.task import Future as RclpyFuture
 from sensor_msgs.msg import Imu
 from std_srvs.srv import Trigger
 
+from vbi_core import VbiError
 from vbi_core.identification import DampingEstimate as Estimate
 from vbi_core.identification.fusion import Fusion, FusionOptions
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.config import PipelineConfig
-from vbi_core.pipeline.offline import rejected
+from vbi_core.pipeline.offline import identify_crossing, rejected, warm_up
 from vbi_interfaces.msg import BridgeEstimate, DampingEstimate
 from vbi_ros.diagnostics import ERROR, OK, WARN, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
@@ -61,19 +59,17 @@ from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
 from vbi_ros.qos import LATCHED_QOS, ODOM_QOS, SENSOR_QOS
 from vbi_ros.type_watch import TypeWatch
 
-from . import worker
 from .messages import bridge_id, bridge_message, profile_paths, to_message
 
 #: Seconds without any message after which an open crossing is closed (as incomplete if it is).
 IDLE_CLOSE_S = 3.0
 #: Parameters applied at run time (``ros2 param set``): the next identification uses them.
 RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
-#: How long an identification has the CPU before the node's reception [s]: the executor takes no
-#: messages (they wait in the queues: 2 s at 8192 Hz with the bringup's Fast DDS profiles, 0.6 s
-#: without), so that the reception's 0.3 core does not slow the identification (on 2 cores,
-#: without it: 0.56 / 0.64 s median / max at nice 0 instead of 0.40 / 0.55 s; bench_pipeline).
+#: How long an identification has the process to itself [s]: the executor takes no messages (they
+#: wait in the queues: 2 s at 8192 Hz with the bringup's Fast DDS profiles, 0.6 s without), so
+#: that reception does not halve the identification's share of the GIL; then both share it again.
 PRIORITY_S = 0.4
-#: Default nice value of the identification process: its latency is then its CPU time, 2-3× less
+#: Default nice value of the identification thread: its latency is then its CPU time, 2-3× less
 #: on a busy 2-core machine (``benchmarks/bench_pipeline.py``).
 IDENTIFICATION_NICE = -10
 _MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
@@ -95,8 +91,8 @@ class IdentifyNode(Node):
             IDENTIFICATION_NICE,
             ParameterDescriptor(
                 description=(
-                    "nice value of the identification process (Linux; below 0 needs CAP_SYS_NICE or "
-                    "root, else a warning and the node's own): it takes the CPU from the "
+                    "nice value of the identification thread (Linux; below 0 needs CAP_SYS_NICE or "
+                    "root, else a warning and the process's own): it takes the CPU from the "
                     "reception, the recorder and other work of its session while it identifies"
                 ),
                 integer_range=[IntegerRange(from_value=-20, to_value=19, step=1)],
@@ -124,19 +120,16 @@ class IdentifyNode(Node):
         self._fusion_lock = threading.Lock()
         self.latencies: list[float] = []
         self.last: tuple[int, str, str] | None = None
+        self.identification_nice: int | None = None  # the thread's, once set (None: not settable)
         self.last_cpu = 0.0  # CPU time of the last identification [s]
-        # one thread hands the crossings, in order, to the identification process and publishes
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi_identify")
-        self._worker = worker.IdentificationProcess(
-            int(self.get_parameter("identification_nice").value),
-            cfg,
-            warn=self.get_logger().warning,
-            error=self.get_logger().error,
+        self._pool = ThreadPoolExecutor(
+            max_workers=1, thread_name_prefix="vbi_identify", initializer=self._set_priority
         )
         self._jobs: list[Future[None]] = []
         self._wake = RclpyFuture()
         self._started: float | None = None  # when the running identification started
-        self._pool.submit(self._worker.start)
+        # the warm-up runs first on that thread; a failure stays in its future (the first crossing pays)
+        self._pool.submit(warm_up, cfg)
         self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
         self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
@@ -158,10 +151,16 @@ class IdentifyNode(Node):
             f"on {', '.join(topics)}"
         )
 
-    @property
-    def identification_nice(self) -> int | None:
-        """The identification process's nice value (None: refused, or not started yet)."""
-        return self._worker.nice
+    def _set_priority(self) -> None:
+        """The identification thread's initializer: its nice value (``identification_nice``)."""
+        want = int(self.get_parameter("identification_nice").value)
+        try:
+            tid = threading.get_native_id()
+            os.setpriority(os.PRIO_PROCESS, tid, want)
+            self.identification_nice = os.getpriority(os.PRIO_PROCESS, tid)
+        except (OSError, AttributeError) as err:  # EACCES without CAP_SYS_NICE; no setpriority
+            msg = f"could not give the identification thread nice {want} ({err}): it keeps the process's"
+            self.get_logger().warning(f"{msg} (grant CAP_SYS_NICE, or set identification_nice 0)")
 
     def _apply(self, cfg: PipelineConfig) -> None:
         """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
@@ -259,7 +258,7 @@ class IdentifyNode(Node):
             self._jobs.append(self._pool.submit(self._identify, crossing, t_ready, gen))
         self._jobs = [j for j in self._jobs if not j.done()]
         if crossings:
-            self._started = time.monotonic()  # priority from now, before the worker has started
+            self._started = time.monotonic()  # priority from now, before the worker has the GIL
             if not self._wake.done():
                 self._wake.set_result(None)  # the spin returns and gives the identification priority
 
@@ -277,23 +276,26 @@ class IdentifyNode(Node):
     def _identify(self, crossing: AssembledCrossing, t_ready: float, generation: int = 0) -> None:
         cfg = self.cfg
         self._started = time.monotonic()
-        cpu = 0.0
+        cpu0 = time.thread_time()
         try:
-            est, cpu = self._worker.call(worker.identify, crossing, cfg)
+            est = identify_crossing(crossing, cfg)
+        except VbiError as err:  # identify_crossing maps these already; belt and braces
+            est = rejected(str(err), crossing)
         except Exception as err:  # a bug must not stop the node
             self.get_logger().error(f"identification crashed: {err!r}")
             est = rejected(f"internal error: {err!r}", crossing)
         finally:
             self._started = None
-        self._publish(est, crossing, t_ready, generation, cpu)
-        wanted = self.get_parameter("publish_profiles").value and est.status != "rejected"
-        if wanted and crossing.record is not None and math.isfinite(est.damping_refined):
+        self._publish(est, crossing, t_ready, generation, time.thread_time() - cpu0)
+        if est.status != "rejected" and self.get_parameter("publish_profiles").value:
             try:
-                prof = self._worker.call(worker.road_profiles, crossing, est, cfg)
-                for pub, path in zip(self.pub_profiles, profile_paths(crossing, est, prof), strict=True):
-                    pub.publish(path)
+                paths = profile_paths(crossing, est, cfg)
             except Exception as err:  # the estimate is out; a plot must not stop the node
                 self.get_logger().error(f"road profiles failed: {err!r}")
+                paths = None
+            if paths is not None:
+                for pub, path in zip(self.pub_profiles, paths, strict=True):
+                    pub.publish(path)
 
     def _publish(
         self,
@@ -376,7 +378,6 @@ class IdentifyNode(Node):
 
     def destroy_node(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=False)
-        self._worker.shutdown()
         super().destroy_node()
 
 
