@@ -48,7 +48,13 @@ def spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -
 
 
 def _children(pid: int) -> list[int]:
-    return [int(c) for t in Path(f"/proc/{pid}/task").iterdir() for c in (t / "children").read_text().split()]
+    """Live children of ``pid`` (none where the kernel has no ``/proc/PID/task/TID/children``)."""
+    try:
+        return [
+            int(c) for t in Path(f"/proc/{pid}/task").iterdir() for c in (t / "children").read_text().split()
+        ]
+    except FileNotFoundError:
+        return []
 
 
 def peak_rss_mb(pid: int) -> float:
@@ -105,9 +111,10 @@ def run(rtf: float, crossings: int, work: Path, domain: int, nice: int = -10) ->
         while sim.poll() is None:
             rss["sim"] = max(rss.get("sim", 0.0), peak_rss_mb(sim.pid))
             now = {k: cpu_s(p.pid) for k, p in procs.items()}
-            if not cpu0 and "crossing 1/" in (work / "sim.log").read_text(errors="replace"):
+            readable = all(np.isfinite(v) for v in now.values())
+            if not cpu0 and readable and "crossing 1/" in (work / "sim.log").read_text(errors="replace"):
                 cpu0, t_cpu[0] = now, time.monotonic()  # publishing has started
-            elif cpu0 and all(np.isfinite(v) for v in now.values()):
+            elif cpu0 and readable:
                 cpu1, t_cpu[1] = now, time.monotonic()
             time.sleep(0.2)
         wall = time.monotonic() - t0

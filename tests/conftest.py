@@ -24,9 +24,9 @@ def short_scenario() -> Scenario:
 @pytest.fixture
 def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
     """Isolated ROS graph: localhost discovery, a domain id of its own, logs in tmp; Fast DDS
-    with the bringup's profiles (history limits at the QoS depths, as the launch file and the
-    demo run the nodes: without them a reader holds 5000 samples, which in-process nodes sharing
-    one executor overflow)."""
+    with the bringup's profiles (history limits at the QoS depths, its transport and heartbeat),
+    as the launch file and the demo run the nodes: without them a reader holds 5000 samples,
+    which in-process nodes sharing one executor overflow."""
     from vbi_bringup.fastdds import use_profiles
 
     env = {

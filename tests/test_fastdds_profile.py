@@ -94,6 +94,7 @@ def test_a_process_loading_the_profiles_holds_a_burst_beyond_the_default_cap(ros
     )
     assert out.returncode == 0, out.stderr
     assert "XMLPARSER" not in out.stdout + out.stderr  # Fast DDS read the file without error
+    assert "Unable to Register SHM" not in out.stdout + out.stderr  # no silent fall-back to UDP
     assert f"held {n}" in out.stdout, out.stdout + out.stderr
 
 
@@ -120,6 +121,9 @@ def test_a_gap_is_asked_for_well_within_the_writer_history_and_a_descheduled_rea
     assert _seconds(heartbeat) <= SENSOR_QOS.depth / rate / 10
     (participant,) = root.findall("dds:profiles/dds:participant", NS)
     assert participant.get("is_default_profile") == "true"
+    assert (
+        participant.findtext("dds:rtps/dds:useBuiltinTransports", namespaces=NS) == "false"
+    )  # these replace them
     used = [e.text for e in participant.findall("dds:rtps/dds:userTransports/dds:transport_id", NS)]
     path = "dds:profiles/dds:transport_descriptors/dds:transport_descriptor"
     descriptors = {d.findtext("dds:transport_id", namespaces=NS): d for d in root.findall(path, NS)}

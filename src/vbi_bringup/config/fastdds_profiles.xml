@@ -12,13 +12,16 @@
   Two more settings keep a RELIABLE 8192 Hz stream whole on a busy machine (session 20,
   benchmarks/bench_pipeline.py with its load option, 10 crossings per run, one core kept
   busy: without them 6 of 8 runs lost samples, 941-20000 of 291650 per axle in short gaps, in
-  the identifier or the bag, up to 7 crossings rejected; with them none were lost in 18 of 18
-  runs, LOCALHOST and SUBNET; each setting alone still lost 1760-48000):
+  the identifier or the bag, up to 7 crossings rejected; with them none in 18 of 18 runs
+  (LOCALHOST and SUBNET; 8 with the shipped identifier, 10 with a worker-process variant that
+  was dropped); each setting alone still lost samples (heartbeat only 22396 / 1760, transport
+  only 48261 / 0, identification at nice -10 / 0)):
   - a shared-memory transport with a 16 MB segment and a 16384-message port (Fast DDS's default:
     512 KB and 512 messages, 30-60 ms of the two axle streams): a reader descheduled for longer
     lost what its port could not hold. With it, the UDPv4 transport for discovery and other
-    hosts, as Fast DDS's built-in transports would have it (ROS_AUTOMATIC_DISCOVERY_RANGE
-    LOCALHOST adds its own localhost transports to these);
+    hosts, as Fast DDS's built-in transports would have it (with ROS_AUTOMATIC_DISCOVERY_RANGE
+    LOCALHOST, rmw_fastrtps appends a default shared-memory and a UDPv4 transport behind these;
+    the data goes by the first of each kind);
   - a writer heartbeat every 0.1 s instead of 3 s: a reader asks for what it missed only on a
     heartbeat, and a KEEP_LAST history of 16384 samples holds only 2 s of one stream, so with
     the default every gap was lost for good before it could be asked for.
