@@ -37,7 +37,6 @@ from rosbags.highlevel import AnyReader
 from vbi_core.io.messages import typestore
 
 SETTINGS: dict[str, Any] = {"approach": 60.0, "bridge.preset": "25m", "speed": 25.0}
-SETTINGS_ENV = {"discovery_range": "LOCALHOST"}
 
 
 def spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
@@ -47,42 +46,27 @@ def spawn(module: str, params: dict[str, Any], env: dict[str, str], log: Path) -
     return subprocess.Popen(args, env={**os.environ, **env}, stdout=log.open("wb"), stderr=subprocess.STDOUT)
 
 
-def _children(pid: int) -> list[int]:
-    """Live children of ``pid`` (none where the kernel has no ``/proc/PID/task/TID/children``)."""
-    try:
-        return [
-            int(c) for t in Path(f"/proc/{pid}/task").iterdir() for c in (t / "children").read_text().split()
-        ]
-    except FileNotFoundError:
-        return []
-
-
 def peak_rss_mb(pid: int) -> float:
-    """Peak resident memory of process ``pid`` and its live children [MB]."""
-    try:
-        status = Path(f"/proc/{pid}/status").read_text().splitlines()
-        children = _children(pid)
-    except OSError:
-        return float("nan")
-    own = next((int(line.split()[1]) / 1024 for line in status if line.startswith("VmHWM:")), float("nan"))
-    return own + sum(peak_rss_mb(c) for c in children)
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
 
 
 def cpu_s(pid: int) -> float:
-    """CPU time (user + system) of process ``pid`` and its live children so far [s] (nan once it
-    has ended)."""
+    """CPU time (user + system) of process ``pid`` so far [s] (nan once it cannot be read)."""
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        children = _children(pid)
     except OSError:
         return float("nan")
-    own = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    return own + sum(cpu_s(c) for c in children)
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def run(rtf: float, crossings: int, work: Path, domain: int, nice: int = -10) -> dict[str, Any]:
+def run(
+    rtf: float, crossings: int, work: Path, domain: int, nice: int = -10, discovery_range: str = "LOCALHOST"
+) -> dict[str, Any]:
     env = {
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": SETTINGS_ENV["discovery_range"],
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": discovery_range,
         "ROS_DOMAIN_ID": str(domain),
         "ROS_LOG_DIR": str(work / "log"),
     }
@@ -202,7 +186,6 @@ def main() -> None:
         help="ROS_AUTOMATIC_DISCOVERY_RANGE",
     )
     args = ap.parse_args()
-    SETTINGS_ENV["discovery_range"] = args.discovery_range
     SETTINGS["approach"] = args.approach
     if args.load:
         os.environ["VBI_BENCH_LOAD"] = "1"
@@ -216,7 +199,8 @@ def main() -> None:
         for i, (rtf, nice) in enumerate(runs):
             work = Path(tmp) / f"run{i}"
             work.mkdir()
-            rows.append(run(rtf, args.crossings, work, 150 + (os.getpid() + i) % 80, nice))
+            domain = 150 + (os.getpid() + i) % 80
+            rows.append(run(rtf, args.crossings, work, domain, nice, args.discovery_range))
     print(f"{args.crossings} crossings; 'received' = front-axle samples the identifier got (rear alike)")
     print(
         "| rtf | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | cores sim / ident / rec | peak RSS sim / ident / rec [MB] |"
