@@ -1,7 +1,8 @@
 """The Fast DDS profiles the bringup ships (issues 13, 11): they parse, are the default writer and
 reader profiles, lift the resource limits to every depth of vbi_ros.qos, and a process that loads
 them holds a whole SENSOR_QOS burst that Fast DDS's default 5000-sample cap would cut; the
-writers' heartbeat and the shared-memory transport keep a reliable stream whole on a busy host."""
+writers' heartbeat and the UDPv4 socket buffer keep a reliable stream whole on a busy host, and
+the data never takes shared memory (which a killed reader can block)."""
 
 from __future__ import annotations
 
@@ -94,7 +95,6 @@ def test_a_process_loading_the_profiles_holds_a_burst_beyond_the_default_cap(ros
     )
     assert out.returncode == 0, out.stderr
     assert "XMLPARSER" not in out.stdout + out.stderr  # Fast DDS read the file without error
-    assert "Unable to Register SHM" not in out.stdout + out.stderr  # no silent fall-back to UDP
     assert f"held {n}" in out.stdout, out.stdout + out.stderr
 
 
@@ -103,11 +103,12 @@ def _seconds(duration: ET.Element) -> float:
     return int(sec or "") + int(nanosec or "") * 1e-9
 
 
-def test_a_gap_is_asked_for_well_within_the_writer_history_and_a_descheduled_reader_is_buffered() -> None:
+def test_a_gap_is_asked_for_well_within_the_writer_history_and_the_data_never_takes_shared_memory() -> None:
     """A reliable reader asks for a lost sample on the writer's next heartbeat: it must come
-    well before the sample leaves the writer's KEEP_LAST history (2 s of one axle stream); the
-    shared-memory port and segment hold half a second of both axle streams (a reader
-    descheduled for that long loses nothing); discovery and other hosts keep UDPv4."""
+    well before the sample leaves the writer's KEEP_LAST history (2 s of one axle stream). The
+    data goes by UDPv4 only (a reader killed while holding its shared-memory port's mutex blocks
+    every writer sending to it: tests/test_faults.py), whose socket buffer holds half a second
+    of both axle streams' payload; no shared-memory transport of ours."""
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import Imu
 
@@ -127,10 +128,12 @@ def test_a_gap_is_asked_for_well_within_the_writer_history_and_a_descheduled_rea
     used = [e.text for e in participant.findall("dds:rtps/dds:userTransports/dds:transport_id", NS)]
     path = "dds:profiles/dds:transport_descriptors/dds:transport_descriptor"
     descriptors = {d.findtext("dds:transport_id", namespaces=NS): d for d in root.findall(path, NS)}
-    kinds = {t: descriptors[t].findtext("dds:type", namespaces=NS) or "" for t in used}
-    assert sorted(kinds.values()) == ["SHM", "UDPv4"]  # what Fast DDS's built-in transports are
-    (shm,) = (descriptors[t] for t, kind in kinds.items() if kind == "SHM")
-    port = int(shm.findtext("dds:port_queue_capacity", namespaces=NS) or "")
-    assert port >= 2 * rate * 0.5
-    imu = len(serialize_message(Imu()))
-    assert int(shm.findtext("dds:segment_size", namespaces=NS) or "") >= 2 * port * imu  # + RTPS headers
+    assert {descriptors[t].findtext("dds:type", namespaces=NS) for t in used} == {"UDPv4"}
+    assert not [d for d in descriptors.values() if d.findtext("dds:type", namespaces=NS) == "SHM"]
+    # every endpoint announces UDPv4 locators only: no writer sends it data by shared memory
+    locators = participant.findall("dds:rtps/dds:defaultUnicastLocatorList/dds:locator", NS)
+    assert locators
+    assert all([child.tag for child in loc] == [f"{{{NS['dds']}}}udpv4"] for loc in locators)
+    (udp,) = (descriptors[t] for t in used)
+    imu = len(serialize_message(Imu())) + 64  # + the RTPS header and DATA submessage
+    assert int(udp.findtext("dds:receiveBufferSize", namespaces=NS) or "") >= 2 * rate * 0.5 * imu

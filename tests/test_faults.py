@@ -4,10 +4,11 @@ never identify an incomplete crossing as if it were complete."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,8 @@ def _estimates(path: Path) -> list[Any]:
 def _stop_recorder_mid_stream(
     ros_env: dict[str, str], tmp_path: Path, stop: Callable[[subprocess.Popen[bytes]], int | None]
 ) -> tuple[Path, int | None]:
-    """Record a 3.9 s drive, stop the recorder 1.5 s into it with ``stop``; (bag, its exit code)."""
+    """Record a 3.9 s drive, stop the recorder with ``stop`` once the front axle is on the bridge
+    (2.4 s into it); (bag, its exit code)."""
     bag = tmp_path / "bag"
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     sim = None
@@ -59,9 +61,8 @@ def _stop_recorder_mid_stream(
             ros_env,
             tmp_path / "sim.log",
         )
-        assert wait_for_line(tmp_path / "sim.log", r"crossing 1/1", timeout=60)
-        time.sleep(1.5)  # mid-stream
-        rc = stop(rec)
+        assert wait_for_line(tmp_path / "sim.log", r"front axle on the bridge", timeout=60)
+        rc = stop(rec)  # mid-stream: 2.4 s of the drive's 3.9 s are out
     finally:
         reap(rec, sim)
     return bag, rc
@@ -121,51 +122,220 @@ def test_recorder_killed_mid_stream_leaves_a_bag_readable_up_to_its_last_chunk(
     assert all(e.status == "rejected" for _, e in results)  # the crossing itself was cut short
 
 
-def test_identifier_killed_mid_crossing_and_restarted_rejects_the_partial_crossing(
+#: A slow crossing of the 35 m bridge at 10 m/s: 5.4 s of data (15 m approach, 3 m wheelbase, 1 m run-out).
+SLOW: dict[str, Any] = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0}
+#: A reliable reader of both axle streams besides the pipeline's: it says when it listens and
+#: how many samples of each axle it has taken, twice a second.
+ECHO = """
+import rclpy
+from rclpy.experimental import EventsExecutor
+from sensor_msgs.msg import Imu
+from vbi_ros.qos import SENSOR_QOS
+rclpy.init()
+node = rclpy.create_node("echo", namespace="/vbi")
+got = [0, 0]
+def counter(i):
+    def count(_):
+        got[i] += 1
+    return count
+node.create_subscription(Imu, "axle_front/imu", counter(0), SENSOR_QOS, raw=True)
+node.create_subscription(Imu, "axle_rear/imu", counter(1), SENSOR_QOS, raw=True)
+print("listening", flush=True)
+ex = EventsExecutor()
+ex.add_node(node)
+while True:
+    ex.spin_once(timeout_sec=0.5)
+    print("received", *got, flush=True)
+"""
+
+
+def _text(log: Path) -> str:
+    return log.read_text(errors="replace")
+
+
+def _drive(ros_env: dict[str, str], log: Path, *, subscribers: int, start_stamp: float = 0.0) -> Any:
+    """One crossing of :data:`SLOW` at real time, once ``subscribers`` readers of each axle
+    stream have matched (the simulator waits for them)."""
+    params = {**SLOW, "crossings": 1, "real_time_factor": 1.0, "exit_when_done": True}
+    params.update(startup_wait=60.0, subscribers=subscribers, start_stamp=start_stamp)
+    return spawn("vbi_sim_node.node", params, ros_env, log)
+
+
+def _paced(log: Path) -> tuple[int, float, float, float]:
+    """(samples per axle, wall time [s], data time [s], longest publish call [s]) of the
+    simulator's crossing, from its log."""
+    out = r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*longest publish ([\d.]+) ms"
+    m = wait_for_line(log, out, 1)
+    assert m is not None, log.read_text()
+    pub = wait_for_line(log, r"published (\d+) samples per axle", 1)
+    assert pub is not None, log.read_text()
+    assert int(pub.group(1)) == int(m.group(1)), log.read_text()
+    return int(m.group(1)), float(m.group(2)), float(m.group(3)), float(m.group(4)) * 1e-3
+
+
+def _kept_pace(log: Path) -> int:
+    """The simulator's crossing went out, never held by a dead reader: with Fast DDS's
+    shared-memory transport a reader killed holding its port's mutex blocked each publish call
+    (~1 s) until its lease ran out, 25-130 s in all. A busy machine slows the whole pace (to
+    0.3x on 2 cores running 6 other jobs) but never holds one call for a second, so the bounds
+    are a publish call of 1 s and ten times the data's duration; the pace itself is measured by
+    ``benchmarks/fault_pipeline.py``. Returns the samples per axle it published."""
+    n, wall, data, held = _paced(log)
+    assert held < 1.0, log.read_text()
+    assert wall < 10.0 * data, log.read_text()
+    return n
+
+
+def _shm_owned(pid: int) -> list[Path]:
+    """The shared-memory segments (and their lock files) that process ``pid`` owns: it holds
+    their ``_el`` lock file open."""
+    from vbi_ros.shm import SHM_DIR
+
+    locks = {os.readlink(fd) for fd in Path(f"/proc/{pid}/fd").iterdir() if str(SHM_DIR) in os.readlink(fd)}
+    owned = [Path(lock) for lock in sorted(locks) if lock.endswith("_el")]
+    return [p for lock in owned for p in (lock, lock.with_name(lock.name.removesuffix("_el")))]
+
+
+def test_a_killed_identifier_neither_stalls_the_streams_nor_leaves_shared_memory_and_its_restart_hears(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
-    """Two crossings of the 35 m bridge at 10 m/s (5.4 s each); the identifier is killed (SIGKILL)
-    2.5 s into the first, with the front axle 10 m onto the bridge, and restarted at once. (Two,
-    not three: on 2 busy cores a restarted identifier's 1.7 s calibrated identification of one
-    crossing can starve the reception of the next beyond its 2 s queue, detected as gaps.)"""
+    """The identifier is SIGKILLed with the front axle on the bridge and restarted at once. The
+    simulator keeps its pace, the recorder keeps every sample, the restart removes the shared
+    memory the dead process left, and the restarted identifier identifies the next complete
+    crossing (a second drive, started once it listens); what it got of the first is rejected."""
     bag = tmp_path / "bag"
-    slow = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0, "crossings": 2}
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
-    first = spawn("vbi_identify_node.node", slow, ros_env, tmp_path / "ident1.log")
-    sim = second = None
+    first = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident1.log")
+    second = sim1 = sim2 = None
     try:
-        assert wait_for_line(tmp_path / "ident1.log", "watching", timeout=60)
-        sim = spawn(
-            "vbi_sim_node.node",
-            {**slow, "real_time_factor": 1.0, "exit_when_done": True, "startup_wait": 20.0, "subscribers": 2},
-            ros_env,
-            tmp_path / "sim.log",
-        )
-        assert wait_for_line(tmp_path / "sim.log", r"crossing 1/2", timeout=60)
-        time.sleep(2.5)  # the front axle entered the bridge 1.5 s after the start
+        assert wait_for_line(tmp_path / "rec.log", "recording", 60)
+        assert wait_for_line(tmp_path / "ident1.log", "watching", 60)
+        sim1 = _drive(ros_env, tmp_path / "sim1.log", subscribers=2)
+        assert wait_for_line(tmp_path / "sim1.log", "front axle on the bridge", 60), (
+            tmp_path / "sim1.log"
+        ).read_text()
+        left = _shm_owned(first.pid)
+        assert left  # with LOCALHOST discovery rmw_fastrtps gives every participant a segment
         first.kill()
         first.wait(timeout=10)
-        second = spawn("vbi_identify_node.node", slow, ros_env, tmp_path / "ident2.log")
-        assert sim.wait(timeout=120) == 0, (tmp_path / "sim.log").read_text()
-        # both crossings' estimates out (on 2 busy cores the calibrated 35 m one may take > 2 s)
-        both = r"crossing \d+: \w+, xi = [\s\S]*crossing \d+: \w+, xi = "
-        assert wait_for_line(tmp_path / "ident2.log", both, 60), (tmp_path / "ident2.log").read_text()
-        time.sleep(0.5)  # for the recorder to write the last estimate
+        second = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident2.log")
+        assert sim1.wait(timeout=60) == 0, (tmp_path / "sim1.log").read_text()
+        published = _kept_pace(tmp_path / "sim1.log")
+        assert wait_for_line(tmp_path / "ident2.log", "watching", 60), (tmp_path / "ident2.log").read_text()
+        assert not [p for p in left if p.exists()]  # removed before the restarted one's participant
+        # the next drive starts once the recorder and the restarted identifier have matched
+        sim2 = _drive(ros_env, tmp_path / "sim2.log", subscribers=2, start_stamp=100.0)
+        assert sim2.wait(timeout=60) == 0, (tmp_path / "sim2.log").read_text()
+        published += _kept_pace(tmp_path / "sim2.log")
+        ok = r"crossing \d+: ok, xi = ([\d.]+) %"
+        found = wait_for_line(tmp_path / "ident2.log", ok, 60)
+        assert found is not None, (tmp_path / "ident2.log").read_text()
         rec.send_signal(signal.SIGINT)
         second.send_signal(signal.SIGINT)
         assert rec.wait(timeout=30) == 0
+        assert second.wait(timeout=30) == 0
     finally:
-        reap(rec, first, second, sim)
-    log2 = (tmp_path / "ident2.log").read_text()
-    estimates = _estimates(bag)
-    assert [e.status for e in estimates] == [2, 0], log2  # rejected, ok
-    assert "starts too close to (or on) the bridge" in estimates[0].reason
-    for e in estimates[1:]:
-        assert e.damping_refined == pytest.approx(0.03, abs=5e-4)
+        reap(rec, first, second, sim1, sim2)
+    results = re.findall(r"crossing \S+: (\w+), xi = ([\d.na]+) %(.*)", (tmp_path / "ident2.log").read_text())
+    # what the restarted identifier got of the first drive (if anything) is rejected, never `ok`
+    assert [status for status, _, _ in results[:-1]] == ["rejected"] * (len(results) - 1), results
+    assert results[-1][0] == "ok"
+    assert float(results[-1][1]) == pytest.approx(3.0, abs=0.05)
     # the recorder kept recording through the identifier's crash: every published sample
-    published = int(wait_for_line(tmp_path / "sim.log", r"published (\d+) samples", 1).group(1))  # type: ignore[union-attr]
     topics = _bag(bag)
     assert len(topics["/vbi/axle_front/imu"]) == len(topics["/vbi/axle_rear/imu"]) == published
+
+
+@pytest.mark.parametrize("victim", ["recorder", "subscriber"])
+def test_a_reader_killed_mid_crossing_neither_stalls_the_streams_nor_costs_the_others_a_sample(
+    ros_env: dict[str, str], tmp_path: Path, victim: str
+) -> None:
+    """The recorder or a third reliable subscriber of the axle streams is SIGKILLed with the
+    front axle on the bridge: the simulator keeps its pace, the identifier identifies the
+    crossing `ok` and the surviving reader has every sample."""
+    import sys
+
+    bag = tmp_path / "bag"
+    rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
+    ident = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident.log")
+    echo = subprocess.Popen(
+        [sys.executable, "-c", ECHO],
+        env={**os.environ, **ros_env},
+        stdout=(tmp_path / "echo.log").open("wb"),
+        stderr=subprocess.STDOUT,
+    )
+    sim = None
+    try:
+        for log, line in (("rec.log", "recording"), ("ident.log", "watching"), ("echo.log", "listening")):
+            assert wait_for_line(tmp_path / log, line, 60), (tmp_path / log).read_text()
+        sim = _drive(ros_env, tmp_path / "sim.log", subscribers=3)
+        assert wait_for_line(tmp_path / "sim.log", "front axle on the bridge", 60), (
+            tmp_path / "sim.log"
+        ).read_text()
+        killed = rec if victim == "recorder" else echo
+        killed.kill()
+        killed.wait(timeout=10)
+        assert sim.wait(timeout=60) == 0, (tmp_path / "sim.log").read_text()
+        published = _kept_pace(tmp_path / "sim.log")
+        found = wait_for_line(tmp_path / "ident.log", r"crossing \d+: (\w+), xi = ([\d.na]+) %", 60)
+        assert found is not None, (tmp_path / "ident.log").read_text()
+        assert found.group(1) == "ok", (tmp_path / "ident.log").read_text()  # a sample missing: rejected
+        assert float(found.group(2)) == pytest.approx(3.0, abs=0.05)
+        if victim == "recorder":
+            got = wait_for_line(tmp_path / "echo.log", rf"received {published} {published}\n", 30)
+            assert got is not None, (tmp_path / "echo.log").read_text()[-300:]
+        else:
+            rec.send_signal(signal.SIGINT)
+            assert rec.wait(timeout=30) == 0
+            topics = _bag(bag)
+            assert len(topics["/vbi/axle_front/imu"]) == len(topics["/vbi/axle_rear/imu"]) == published
+    finally:
+        reap(rec, ident, echo, sim)
+
+
+@pytest.fixture
+def full_disk(tmp_path: Path) -> Iterator[Path]:
+    """A 3 MB file system (tmpfs): a disk that fills during one drive. Mounting needs root."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(disk)], capture_output=True, text=True
+    )
+    if mounted.returncode != 0:
+        pytest.skip(f"a small file system needs root to mount: {mounted.stderr.strip()}")
+    try:
+        yield disk
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)
+
+
+def test_the_recorder_on_a_full_disk_says_so_stops_at_the_first_interrupt_and_keeps_a_salvageable_bag(
+    ros_env: dict[str, str], tmp_path: Path, full_disk: Path
+) -> None:
+    from vbi_core.io.mcap_salvage import McapSalvage
+
+    log = tmp_path / "rec.log"
+    rec = spawn("vbi_tools.recorder", {"bag": str(full_disk / "bag"), "compression": "none"}, ros_env, log)
+    sim = None
+    try:
+        assert wait_for_line(log, "recording", 60)
+        params = {**SETTINGS, "real_time_factor": 0.0, "exit_when_done": True}
+        sim = spawn("vbi_sim_node.node", params, ros_env, tmp_path / "sim.log")
+        assert wait_for_line(log, r"failed: the disk is full .*recording stopped", 120), _text(log)
+        assert sim.wait(timeout=120) == 0
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait(timeout=10) == 1, _text(log)  # the first Ctrl-C; 1: the bag is not whole
+    finally:
+        reap(rec, sim)
+    text = _text(log)
+    assert "Traceback" not in text
+    assert re.search(r"bag .* could not be closed: the disk is full", text), text
+    (mcap,) = (full_disk / "bag").glob("*.mcap")
+    salvage = McapSalvage(mcap)
+    front = decode_imu([d for t, _, _, d in salvage.messages() if t == "/vbi/axle_front/imu"])[0]
+    assert salvage.truncated
+    assert front.size > 1000  # what was written before the disk filled
+    assert np.all(np.abs(np.diff(front) - DT_NS) <= 1)  # gap-free up to the damage
 
 
 def test_live_identifier_rejects_damaged_crossings_and_goes_on(context: Any, tmp_path: Path) -> None:

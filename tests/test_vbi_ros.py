@@ -199,3 +199,53 @@ def test_the_spin_takes_no_messages_while_an_identification_has_priority(
     assert spins, "the executor was never spun"
     assert spins[0][0] >= 0.15
     assert all(f is Node.wake for _, f in spins)
+
+
+def test_only_the_shared_memory_files_of_dead_processes_are_removed(tmp_path: Path) -> None:
+    """Fast DDS's layout: a segment's owner holds an exclusive flock on its ``_el`` file, a port's
+    readers on its ``_el``/``_sl`` file, writers map a port without a lock."""
+    import fcntl
+    import mmap
+
+    from vbi_ros.shm import dead_files, remove_dead_files
+
+    def make(*names: str, size: int = 4096) -> None:
+        for name in names:
+            (tmp_path / name).write_bytes(b"\0" * size)
+
+    alive, dead = "fastrtps_0123456789abcdef", "fastrtps_fedcba9876543210"
+    make(alive, f"{alive}_el", dead, f"{dead}_el")
+    make("fastrtps_port7000", "fastrtps_port7000_el", "sem.fastrtps_port7000_mutex")  # reader died
+    make("fastrtps_port7002", "fastrtps_port7002_sl")  # a living reader's
+    make("fastrtps_port7004", "sem.fastrtps_port7004_mutex")  # a living writer maps it, no lock
+    make("lttng-ust-wait-6", "unrelated_el")  # not Fast DDS's
+    held = [open(tmp_path / f"{alive}_el", "rb"), open(tmp_path / "fastrtps_port7002_sl", "rb")]  # noqa: SIM115
+    fcntl.flock(held[0], fcntl.LOCK_EX)
+    fcntl.flock(held[1], fcntl.LOCK_SH)
+    writer = open(tmp_path / "fastrtps_port7004", "r+b")  # noqa: SIM115
+    mapping = mmap.mmap(writer.fileno(), 4096)
+    try:
+        port = ("fastrtps_port7000", "fastrtps_port7000_el", "sem.fastrtps_port7000_mutex")
+        expected = {dead, f"{dead}_el", *port}
+        assert {p.name for p in dead_files(tmp_path)} == expected
+        removed = remove_dead_files(tmp_path)
+        assert (removed.files, removed.bytes) == (5, 5 * 4096)
+        assert not [name for name in expected if (tmp_path / name).exists()]
+        assert remove_dead_files(tmp_path).files == 0  # nothing left to remove; the living kept
+        assert {p.name for p in tmp_path.iterdir()} == {
+            alive, f"{alive}_el", "fastrtps_port7002", "fastrtps_port7002_sl", "fastrtps_port7004",
+            "sem.fastrtps_port7004_mutex", "lttng-ust-wait-6", "unrelated_el",
+        }  # fmt: skip
+    finally:
+        mapping.close()
+        writer.close()
+        for f in held:
+            f.close()
+    # once their owners are gone, they are dead too (the writer's port: once nobody maps it)
+    assert {p.name for p in dead_files(tmp_path)} >= {alive, "fastrtps_port7002", "fastrtps_port7004"}
+
+
+def test_shared_memory_clean_up_is_a_no_op_without_the_directory(tmp_path: Path) -> None:
+    from vbi_ros.shm import Removed, remove_dead_files
+
+    assert remove_dead_files(tmp_path / "absent") == Removed(files=0, bytes=0)

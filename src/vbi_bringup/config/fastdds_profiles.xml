@@ -9,22 +9,28 @@
   against qos.py). With RMW_FASTRTPS_USE_QOS_FROM_XML unset (the default), history, reliability
   and durability stay the code's QoS.
 
-  Two more settings keep a RELIABLE 8192 Hz stream whole on a busy machine (session 20,
-  benchmarks/bench_pipeline.py with its load option, 10 crossings per run, one core kept
-  busy: without them 6 of 8 runs lost samples, 941-20000 of 291650 per axle in short gaps, in
-  the identifier or the bag, up to 7 crossings rejected; with them none in 18 of 18 runs
-  (LOCALHOST and SUBNET; 8 with the shipped identifier, 10 with a worker-process variant that
-  was dropped); each setting alone still lost samples (heartbeat only 22396 / 1760, transport
-  only 48261 / 0, identification at nice -10 / 0)):
-  - a shared-memory transport with a 16 MB segment and a 16384-message port (Fast DDS's default:
-    512 KB and 512 messages, 30-60 ms of the two axle streams): a reader descheduled for longer
-    lost what its port could not hold. With it, the UDPv4 transport for discovery and other
-    hosts, as Fast DDS's built-in transports would have it (with ROS_AUTOMATIC_DISCOVERY_RANGE
-    LOCALHOST, rmw_fastrtps appends a default shared-memory and a UDPv4 transport behind these;
-    the data goes by the first of each kind);
+  Three more settings keep every RELIABLE stream whole and its pace kept, on a busy machine and
+  when a node dies:
+  - user data goes by UDPv4 only (defaultUnicastLocatorList: a UDPv4 locator on every
+    interface; no shared-memory transport of ours), never by Fast DDS's shared-memory
+    transport. A reader SIGKILLed while its receive thread held its shared-memory port's
+    mutex leaves that mutex locked for good: every writer sending to it then blocked in
+    SharedMemManager::Port::regenerate_port on each sample until the dead participant's lease
+    ran out, and the simulator at real time stalled for 25-130 s (session 21: 2 of 4 kills
+    with the shared-memory profile; a restarted reader took over the dead one's port and heard
+    nothing). A UDP datagram to a dead reader's port is dropped by the kernel: nobody waits.
+    With ROS_AUTOMATIC_DISCOVERY_RANGE LOCALHOST rmw_fastrtps still appends a default
+    shared-memory transport (its 512 KB segment per process; vbi_ros.shm removes the ones dead
+    processes left), but no endpoint announces a shared-memory locator, so no data takes it;
+  - a 8 MB socket receive buffer (Fast DDS's default is the OS's, 208 KB on Debian: 10-20 ms of
+    the two axle streams). Linux caps it at net.core.rmem_max (Fast DDS then warns and uses the
+    cap): raise that (sysctl net.core.rmem_max=8388608) on a vehicle computer. What a
+    descheduled reader still loses is asked for again on the next heartbeat:
   - a writer heartbeat every 0.1 s instead of 3 s: a reader asks for what it missed only on a
     heartbeat, and a KEEP_LAST history of 16384 samples holds only 2 s of one stream, so with
-    the default every gap was lost for good before it could be asked for.
+    the default every gap was lost for good before it could be asked for (session 20: with the
+    shared-memory transport each setting alone still lost samples, both together none in 18
+    runs; the UDPv4 measurements are in README.md).
 
   Use: FASTRTPS_DEFAULT_PROFILES_FILE=<this file> (the launch file and vbi_demo set it).
 -->
@@ -32,20 +38,19 @@
     <profiles>
         <transport_descriptors>
             <transport_descriptor>
-                <transport_id>vbi_shm</transport_id>
-                <type>SHM</type>
-                <segment_size>16777216</segment_size>
-                <port_queue_capacity>16384</port_queue_capacity>
-            </transport_descriptor>
-            <transport_descriptor>
                 <transport_id>vbi_udp</transport_id>
                 <type>UDPv4</type>
+                <receiveBufferSize>8388608</receiveBufferSize>
             </transport_descriptor>
         </transport_descriptors>
         <participant profile_name="vbi_default_participant" is_default_profile="true">
             <rtps>
+                <defaultUnicastLocatorList>
+                    <locator>
+                        <udpv4/>
+                    </locator>
+                </defaultUnicastLocatorList>
                 <userTransports>
-                    <transport_id>vbi_shm</transport_id>
                     <transport_id>vbi_udp</transport_id>
                 </userTransports>
                 <useBuiltinTransports>false</useBuiltinTransports>

@@ -54,10 +54,12 @@ def run(argv: list[str] | None = None) -> int:
     from vbi_core.pipeline.config import PipelineConfig
     from vbi_identify_node.node import IdentifyNode
     from vbi_ros.entry import STARTUP_ERRORS, localhost_by_default, startup_failed
+    from vbi_ros.shm import remove_dead_files
     from vbi_sim_node.node import SimNode
     from vbi_tools.recorder import RecorderNode, default_bag_path
 
     localhost_by_default()
+    remove_dead_files()  # what killed processes left in /dev/shm, before this one's participant
     rclpy.init()
     nodes: list[Any] = []
     try:

@@ -128,8 +128,6 @@ class IdentifyNode(Node):
         self._jobs: list[Future[None]] = []
         self._wake = RclpyFuture()
         self._started: float | None = None  # when the running identification started
-        # the warm-up runs first on that thread; a failure stays in its future (the first crossing pays)
-        self._pool.submit(warm_up, cfg)
         self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
         self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
@@ -150,6 +148,10 @@ class IdentifyNode(Node):
             f"watching {cfg.scenario.bridge.span:g} m bridge at odom x = {cfg.bridge_start:g} m "
             f"on {', '.join(topics)}"
         )
+        # listening first (a restarted node must hear the next crossing), then the warm-up on the
+        # identification thread, while the messages wait in the subscriptions' queues; a failure
+        # stays in its future (the first crossing pays)
+        self._pool.submit(warm_up, cfg)
 
     def _set_priority(self) -> None:
         """The identification thread's initializer: its nice value (``identification_nice``)."""

@@ -34,6 +34,8 @@ from rclpy.task import Future
 
 from vbi_core import VbiError
 
+from .shm import remove_dead_files
+
 __all__ = [
     "STARTUP_ERRORS",
     "Yielding",
@@ -96,12 +98,18 @@ def run_node(
     """Entry point of every vbi node: init (own signal handling), make the node, spin it with
     ``spin(executor, node)`` until SIGINT/SIGTERM or the node is done, then
     ``node.shutdown_gracefully(executor)`` when the node has it, ``destroy_node`` and shutdown.
-    A bad configuration or parameter at start-up prints ``name: error: …`` and exits 2."""
+    A bad configuration or parameter at start-up prints ``name: error: …`` and exits 2.
+    Before the participant is created, the shared-memory files that dead processes left in
+    ``/dev/shm`` are removed (:func:`vbi_ros.shm.remove_dead_files`; logged when there were any).
+    A node's ``exit_code`` attribute, when non-zero after it stopped, is the process's exit code."""
     install_stop_handlers()
+    removed = remove_dead_files()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = make()
+        if removed.files:
+            node.get_logger().info(f"removed the shared memory of dead processes: {removed}")
         executor = EventsExecutor()
         executor.add_node(node)
         spin(executor, node)
@@ -118,6 +126,9 @@ def run_node(
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    code = getattr(node, "exit_code", 0)
+    if code:  # the node ran but failed at its job (the recorder on a full disk): say so to its supervisor
+        raise SystemExit(code)
 
 
 class Yielding(Protocol):

@@ -2,8 +2,8 @@
 
 Simulates each crossing with :func:`vbi_core.simulate_crossing` and publishes, in its namespace
 (``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` says otherwise), with the sample times
-as stamps (the data's clock, from 0 at the first sample; also published on ``/clock``, ahead of
-each batch of samples, so that nodes with ``use_sim_time`` share it):
+as stamps (the data's clock, from ``start_stamp`` (0) at the first sample; also published on
+``/clock``, ahead of each batch of samples, so that nodes with ``use_sim_time`` share it):
 
 - ``axle_front/imu``, ``axle_rear/imu`` (sensor_msgs/Imu, REP 145, one per sample, 8192 Hz);
 - ``odom`` (nav_msgs/Odometry, 100 Hz): front-axle distance from the start of the drive, speed;
@@ -76,6 +76,18 @@ class SimNode(PublishingNode):
                 integer_range=[IntegerRange(from_value=0, to_value=100, step=1)],
             ),
         )
+        self.declare_parameter(
+            "start_stamp",
+            0.0,
+            ParameterDescriptor(
+                description=(
+                    "stamp of the drive's first sample [s]: 0, the simulation's clock; an epoch time "
+                    "(e.g. 1.8e9) stamps the data as a real vehicle's clock would"
+                ),
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=4.0e9, step=0.0)],
+                read_only=True,
+            ),
+        )
         self.cfg = declare_pipeline_parameters(self, runtime=("real_time_factor",), apply=self._apply)
         # refuse at start-up (exit 2) a drive that would not fit in memory, with the number
         self.cfg.scenario.check_simulation_size()
@@ -86,6 +98,8 @@ class SimNode(PublishingNode):
         self.pub_truth = self.create_publisher(Float64, "truth/damping", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.published = 0
+        #: Wall time [s] the last complete crossing took to go out (its next one's simulation excluded).
+        self.last_publish_s = float("nan")
         self.crossing = 0
         self.state = "waiting for subscribers"
         self.data_time_ns = 0
@@ -142,7 +156,8 @@ class SimNode(PublishingNode):
             self.wait_subscribers(float(self.get_parameter("startup_wait").value))
             self.crossing, self.state = 1, "simulating"
             started = time.monotonic()
-            nxt: tuple[Any, Any, int] | None = self._prepare(0, 0)
+            start_ns = round(float(self.get_parameter("start_stamp").value) * 1e9)
+            nxt: tuple[Any, Any, int] | None = self._prepare(0, start_ns)
             # on the bridge only when a crossing takes well under the identifier's idle close
             on_bridge = time.monotonic() - started < ON_BRIDGE_PREPARE_S
             for k in range(cfg.crossings):
@@ -165,7 +180,7 @@ class SimNode(PublishingNode):
                 # and at the crossing's end it would take the identification's CPU
                 t_next = int(msgs.stamps_ns[-1]) + 1_000_000_000
                 prepare = (lambda k=k, t=t_next: self._prepare(k + 1, t)) if k + 1 < cfg.crossings else None
-                nxt = self._publish(msgs, entrance if on_bridge else msgs.stamps_ns.size, prepare)
+                nxt = self._publish(msgs, entrance, prepare if on_bridge else None, prepare)
             if self.stopping():
                 self.state = "stopped"
                 return
@@ -189,11 +204,13 @@ class SimNode(PublishingNode):
         self,
         msgs: Any,
         entrance: int,
+        on_bridge: Callable[[], tuple[Any, Any, int]] | None,
         prepare: Callable[[], tuple[Any, Any, int]] | None,
     ) -> tuple[Any, Any, int] | None:
-        """Publish one crossing's messages; ``prepare`` (the next crossing) is called once sample
-        ``entrance`` is out, the pace re-anchored after it (no burst to catch up), or at the end.
-        Returns what it returned; its error is raised once this crossing is out."""
+        """Publish one crossing's messages; once sample ``entrance`` (the front axle at the
+        bridge's entrance) is out, log it and call ``on_bridge`` (the next crossing), the pace
+        re-anchored after it (no burst to catch up); else ``prepare`` at the end. Returns what
+        it returned; its error is raised once this crossing is out."""
         rtf = self.cfg.real_time_factor
         stamps = msgs.stamps_ns
         n = stamps.size
@@ -204,6 +221,7 @@ class SimNode(PublishingNode):
         i = 0
         nxt = None
         error: VbiError | None = None
+        started, preparing, held = time.monotonic(), 0.0, 0.0
         while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
@@ -215,28 +233,54 @@ class SimNode(PublishingNode):
             self.data_time_ns = int(stamps[stop - 1])
             self.pub_clock.publish(Clock(clock=time_from_ns(self.data_time_ns)))
             for s in range(i, stop):
+                t_call = time.monotonic()
                 self.pub_front.publish(msgs.front[s])
                 self.pub_rear.publish(msgs.rear[s])
+                held = max(held, time.monotonic() - t_call)
                 while j < len(odom_idx) and odom_idx[j] <= s:
                     self.pub_odom.publish(msgs.odom[j])
                     self.pub_mid.publish(msgs.midspan[j])
                     j += 1
             self.published += stop - i
             i = stop
-            if prepare is not None and i > entrance:
+            if i > entrance >= 0:
+                entrance = -1
+                self.get_logger().info(
+                    f"crossing {self.crossing}/{self.cfg.crossings}: front axle on the bridge "
+                    f"(data time {self.data_time_ns * 1e-9:.3f} s)"
+                )
+            if on_bridge is not None and entrance < 0:
+                t_prepare = time.monotonic()
                 try:
-                    nxt = prepare()
+                    nxt = on_bridge()
                 except VbiError as err:  # this crossing goes out whole first
                     error = err
-                prepare = None
+                on_bridge = prepare = None
+                preparing = time.monotonic() - t_prepare
                 wall0, sim0 = time.monotonic(), int(stamps[min(i, n - 1)])
             # let the other threads of this process (an executor taking the messages) run
             time.sleep(0.005 if rtf > 0 else 0.0005)
+        if i == n:
+            wall = time.monotonic() - started - preparing
+            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, held, rtf)
         if error is not None:
             raise error
         if prepare is not None and not self.stopping():
             nxt = prepare()
         return nxt
+
+    def _log_pace(self, n: int, data_s: float, wall_s: float, held_s: float, rtf: float) -> None:
+        """Log how long a crossing's ``n`` samples (``data_s`` of data) took to go out, the
+        next crossing's simulation excluded (at ``rtf`` > 0 the pace kept, else the speed), and
+        the longest a sample's publish calls held the thread (``held_s``: a reader that blocks
+        its writer shows here, a busy machine in the pace)."""
+        self.last_publish_s = wall_s
+        pace = f"{data_s / wall_s:.2f}x real time" if wall_s > 0 else "at once"
+        self.get_logger().info(
+            f"crossing {self.crossing}/{self.cfg.crossings} out: {n} samples in {wall_s:.2f} s "
+            f"for {data_s:.2f} s of data ({pace}, real_time_factor {rtf:g}; longest publish "
+            f"{1e3 * held_s:.1f} ms)"
+        )
 
 
 def main(args: list[str] | None = None) -> None:

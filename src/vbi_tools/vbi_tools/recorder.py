@@ -21,6 +21,7 @@ nothing newer from the streams, and closes the bag.
 
 from __future__ import annotations
 
+import errno
 import importlib
 import queue
 import threading
@@ -36,7 +37,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 
 from vbi_core.io.bag_writer import COMPRESSIONS, BagRecorder
 from vbi_core.io.messages import GLOBAL_TOPICS, IMU_TYPE, TOPICS, header_stamp_ns
-from vbi_ros.diagnostics import OK, Heartbeat, Status
+from vbi_ros.diagnostics import ERROR, OK, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
 from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
 from vbi_ros.qos import profile_for
@@ -111,6 +112,9 @@ class RecorderNode(Node):
         #: (topic, log time [ns], raw message) from the callbacks to the writer thread; None ends it
         self._queue: queue.SimpleQueue[tuple[str, int, bytes] | None] = queue.SimpleQueue()
         self._bag_open, self._abandon = True, threading.Event()
+        #: Why writing stopped (a full disk), else None; messages received after it: ``lost``.
+        self.failure: str | None = None
+        self.lost = 0
         self._write_thread = threading.Thread(
             target=self._write_queued, name="vbi_recorder_writer", daemon=True
         )
@@ -140,6 +144,9 @@ class RecorderNode(Node):
             with self._lock:
                 if self.closed:
                     return
+                if self.failure is not None:
+                    self.lost += 1
+                    return
                 if stream:
                     stamp = header_stamp_ns(data)
                     if self._cut is not None and stamp > self._cut:
@@ -153,17 +160,24 @@ class RecorderNode(Node):
         return write
 
     def _write_queued(self) -> None:
-        """The writer thread: append the queued messages to the bag until ``None``."""
-        failed = 0
+        """The writer thread: append the queued messages to the bag until ``None``. The first
+        write that fails (a full disk) ends the writing: what came before stays in the bag, what
+        comes after is counted as lost (the node keeps running, its diagnostics say why)."""
         while (item := self._queue.get()) is not None and not self._abandon.is_set():
+            if self.failure is not None:
+                self.lost += 1
+                continue
             try:
                 self.bag.write(*item)
-            except Exception as err:  # a full disk must not stop the node: count, report once
-                failed += 1
-                if failed == 1:
-                    self.get_logger().error(f"writing to {self.path} failed: {err!r}")
-        if failed:
-            self.get_logger().error(f"{failed} message(s) could not be written to {self.path}")
+            except OSError as err:
+                self.failure, self.lost = _failure(err), self.lost + 1
+                written = sum(self.bag.counts.values())
+                self.get_logger().error(
+                    f"writing to {self.path} failed: {self.failure}; recording stopped, the bag keeps "
+                    f"the {written} messages written before (up to its last complete chunk)"
+                )
+        if self.lost:
+            self.get_logger().error(f"{self.lost} message(s) could not be written to {self.path}")
 
     def _drained(self) -> bool:
         return not self._caught_up.done() and all(
@@ -176,8 +190,11 @@ class RecorderNode(Node):
             "bag": str(self.path),
             "messages": sum(counts.values()),
             "queued": self._queue.qsize(),
+            "lost": self.lost,
         }
         values.update({t: n for t, n in counts.items()})
+        if self.failure is not None:
+            return ERROR, f"not recording: {self.failure}", values
         return OK, "closed" if self.closed else f"recording to {self.path}", values
 
     def shutdown_gracefully(self, executor: Any) -> None:
@@ -204,19 +221,41 @@ class RecorderNode(Node):
         if self._write_thread.ident is not None:
             self._write_thread.join()
         with self._lock:
-            if self._bag_open:
-                self._bag_open = False
+            if not self._bag_open:
+                return
+            self._bag_open = False
+            n = sum(self.bag.counts.values())
+            try:
                 self.bag.close()
-                n = sum(self.bag.counts.values())
+            except OSError as err:  # the footer and metadata.yaml could not be written
+                self.failure = self.failure or _failure(err)
+                self.get_logger().error(
+                    f"bag {self.path} could not be closed: {_failure(err)}; its {n} messages up to the "
+                    "last complete chunk stay readable (`vbi identify` salvages an unclosed MCAP bag)"
+                )
+            else:
                 self.get_logger().info(f"bag closed: {self.path} ({n} messages)")
+
+    @property
+    def exit_code(self) -> int:
+        """1 once the bag could not be written whole (:attr:`failure`), else 0."""
+        return 0 if self.failure is None else 1
 
     def destroy_node(self) -> None:
         self.close()
         super().destroy_node()
 
 
+def _failure(err: OSError) -> str:
+    """What a failed write says to the operator."""
+    if err.errno == errno.ENOSPC:
+        return f"the disk is full ({err.strerror})"
+    return f"{err.strerror or err}" + (f" ({errno.errorcode.get(err.errno, err.errno)})" if err.errno else "")
+
+
 def main(args: list[str] | None = None) -> None:
-    """Entry point (:func:`vbi_ros.entry.run_node`); SIGINT and SIGTERM drain and close the bag."""
+    """Entry point (:func:`vbi_ros.entry.run_node`); SIGINT and SIGTERM drain and close the bag;
+    exit code 1 when the bag could not be written whole (a full disk)."""
     run_node("vbi_recorder", RecorderNode, lambda executor, _: spin_in_slices(executor), args)
 
 
