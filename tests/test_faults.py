@@ -245,6 +245,50 @@ def test_a_node_started_with_a_bad_parameter_exits_2_naming_it(
     assert "Traceback" not in res.stderr
 
 
+def _odom_bag(path: Path, *, t0_ns: int, n: int, dt_ns: int) -> None:
+    """A small bag: ``n`` odometry messages on /vbi/odom every ``dt_ns`` from ``t0_ns`` on."""
+    from vbi_core.io.bag_writer import BagRecorder
+    from vbi_core.io.messages import ODOM_TYPE, encode_odometry
+
+    with BagRecorder(path) as rec:
+        rec.add_topic("/vbi/odom", ODOM_TYPE)
+        for i in range(n):
+            rec.write("/vbi/odom", t0_ns + i * dt_ns, encode_odometry(t0_ns + i * dt_ns, 0.1 * i, 20.0))
+
+
+@pytest.mark.parametrize(
+    ("param", "message"),
+    [
+        # rosbags' messages(connections=[]) means every connection: it once played nothing of
+        # the filter and failed in the publishing thread (KeyError, exit 0)
+        (
+            "topics:=[/vbi/axle_front/imu]",
+            "topics ['/vbi/axle_front/imu'] match none of the bag's topics ['/vbi/odom']",
+        ),
+        # once silently played nothing (exit 0)
+        ("start_offset:=2.5", "start_offset 2.5 s is past the end of the bag (it lasts 0.99 s)"),
+    ],
+    ids=["topic-filter-matching-nothing", "start-offset-past-the-end"],
+)
+def test_the_player_refuses_to_start_when_it_would_play_nothing(
+    ros_env: dict[str, str], tmp_path: Path, param: str, message: str
+) -> None:
+    import sys
+
+    bag = tmp_path / "bag"
+    _odom_bag(bag, t0_ns=1_800_000_000 * 10**9, n=100, dt_ns=10**7)
+    res = subprocess.run(
+        [sys.executable, "-m", "vbi_tools.player", "--ros-args", "-p", f"bag:={bag}", "-p", param],
+        env={**os.environ, **ros_env},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert res.returncode == 2, res.stderr
+    assert message in res.stderr
+    assert "Traceback" not in res.stderr
+
+
 def test_discovery_stays_on_localhost_unless_configured(monkeypatch: pytest.MonkeyPatch) -> None:
     from vbi_ros.entry import localhost_by_default
 

@@ -370,6 +370,9 @@ def test_player_rate_offset_topic_filter_loop_and_clock(context: Any, tmp_path: 
     helper.create_subscription(Imu, "/vbi/axle_front/imu", front.append, SENSOR_QOS, raw=True)
     helper.create_subscription(Imu, "/vbi/axle_rear/imu", rear.append, SENSOR_QOS, raw=True)
     helper.create_subscription(Clock, "/clock", clock.append, CLOCK_QOS)
+    # the publishing thread starts in the constructor: a clock started after it misses part of
+    # the replay (under load the test measured 0.2-0.5 s of a 0.63 s replay)
+    t0 = time.monotonic()
     player = PlayerNode(
         context=context,
         parameter_overrides=[
@@ -383,7 +386,6 @@ def test_player_rate_offset_topic_filter_loop_and_clock(context: Any, tmp_path: 
     ex = EventsExecutor(context=context)
     for n in (helper, player):
         ex.add_node(n)
-    t0 = time.monotonic()
     try:
         assert spin_until(ex, player.done.is_set, timeout=60)
         wall = time.monotonic() - t0

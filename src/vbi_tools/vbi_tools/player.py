@@ -4,8 +4,10 @@
 - ``rate``: playback speed relative to the recording (0 = as fast as the subscribers
   acknowledge);
 - ``loop``: start again at the end;
-- ``start_offset``: skip the first seconds of the bag [s];
-- ``topics``: play only these topics (empty: all);
+- ``start_offset``: skip the first seconds of the bag [s] (at or past the bag's end: a start-up
+  error naming its duration);
+- ``topics``: play only these topics (empty: all; a filter matching none of the bag's topics is
+  a start-up error naming them, topics not in the bag a warning);
 - ``clock``: publish ``/clock`` at this rate [Hz] from the playback position on the bag's
   time line (0: off; the bag's own ``/clock``, if recorded, is then replayed instead), so nodes
   with ``use_sim_time`` follow the replay.
@@ -111,11 +113,11 @@ class PlayerNode(PublishingNode):
             self.reader.open()
         except (AnyReaderError, OSError) as err:
             raise DataError(f"cannot open bag {str(self.path)!r}: {err}") from err
-        self.connections = [
-            c
-            for c in self.reader.connections
-            if (not wanted or c.topic in wanted) and not (self.clock_hz > 0 and c.topic == "/clock")
-        ]
+        try:
+            self.connections = self._selected(wanted)
+        except ConfigError:
+            self.reader.close()
+            raise
         self.pubs = {
             c.topic: self.create_publisher(message_class(c.msgtype), c.topic, recorded_profile(c))
             for c in self.connections
@@ -130,6 +132,38 @@ class PlayerNode(PublishingNode):
             + (f", /clock at {self.clock_hz:g} Hz" if self.pub_clock is not None else "")
             + ")"
         )
+
+    def _selected(self, wanted: set[str]) -> list[Any]:
+        """The bag's connections to play: those of ``topics`` (all when empty) but ``/clock``
+        when the player publishes its own. A selection that plays nothing is a
+        :class:`~vbi_core.errors.ConfigError` (rosbags' ``messages(connections=[])`` would play
+        every connection), and so is a ``start_offset`` at or past the bag's end."""
+        topics = sorted({c.topic for c in self.reader.connections})
+        selected = [
+            c
+            for c in self.reader.connections
+            if (not wanted or c.topic in wanted) and not (self.clock_hz > 0 and c.topic == "/clock")
+        ]
+        if not selected and wanted:
+            raise ConfigError(
+                f"nothing to play in {str(self.path)!r}: topics {sorted(wanted)} match none of the"
+                f" bag's topics {topics}"
+                + (" (/clock is left out with clock > 0)" if self.clock_hz > 0 and "/clock" in wanted else "")
+            )
+        if not selected or self.reader.message_count == 0:
+            raise ConfigError(
+                f"nothing to play in {str(self.path)!r}: the bag holds no messages"
+                + (" but /clock's, left out with clock > 0" if topics == ["/clock"] else "")
+                + f" (its topics: {topics})"
+            )
+        if missing := sorted(wanted - set(topics)):
+            self.get_logger().warning(f"topics {missing} are not in the bag (its topics: {topics})")
+        if self.start_offset_ns >= self.reader.duration:
+            raise ConfigError(
+                f"nothing to play in {str(self.path)!r}: start_offset {self.start_offset_ns * 1e-9:g} s"
+                f" is past the end of the bag (it lasts {self.reader.duration * 1e-9:.3g} s)"
+            )
+        return selected
 
     def publish_loop(self) -> None:
         try:
@@ -177,6 +211,11 @@ class PlayerNode(PublishingNode):
             if self.rate == 0 and n % 2048 == 2047:
                 for p in imu:
                     p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
+        if t_first is None and not self.stopping():
+            self.get_logger().warning(
+                f"played nothing: {sorted(self.pubs)} have no message after start_offset"
+                f" {self.start_offset_ns * 1e-9:g} s (the bag lasts {self.reader.duration * 1e-9:.3g} s)"
+            )
 
 
 def main(args: list[str] | None = None) -> None:
