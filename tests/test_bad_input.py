@@ -56,6 +56,41 @@ def test_cli_exits_2_naming_the_bad_configuration(path: Path, capsys: pytest.Cap
     assert _expected(path) in err
 
 
+def _list_config(path: Path, n: int) -> Path:
+    """A parameter file whose ``speed`` is a list of ``n`` numbers (7 bytes each)."""
+    with path.open("w") as f:
+        f.write("/**:\n  ros__parameters:\n    speed: [")
+        f.write("0.125, " * (n - 1) + "0.125]\n")
+    return path
+
+
+def test_a_huge_config_file_is_rejected_by_its_size_before_it_is_parsed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """14 MB, a two-million-element list: once composed node by node for 73 s and 1.6 GB before
+    the alias-bomb bound rejected it."""
+    path = _list_config(tmp_path / "huge.yaml", 2_000_000)
+    size = path.stat().st_size
+    assert size > 14_000_000
+    with pytest.raises(ConfigError) as err:
+        PipelineConfig.from_file(path)
+    assert f"config file {str(path)!r} is too large: {size} bytes, more than the 1048576 bytes" in str(
+        err.value
+    )
+    assert vbi(["simulate", "--config", str(path), "--out", "/dev/null"]) == 2
+    assert "is too large" in capsys.readouterr().err
+
+
+def test_a_config_file_of_more_nodes_than_the_bound_is_rejected_while_it_is_composed(tmp_path: Path) -> None:
+    """30000 list items in 210 kB, under the size bound and without an alias: rejected by the node
+    bound as it is composed (once composed whole, 1.7 s, and then rejected for the list)."""
+    path = _list_config(tmp_path / "long.yaml", 30_000)
+    assert path.stat().st_size < 1_048_576
+    with pytest.raises(ConfigError) as err:
+        PipelineConfig.from_file(path)
+    assert f"config file {str(path)!r} is too large: more than 10000 YAML nodes" in str(err.value)
+
+
 @pytest.mark.parametrize("case", sorted(BAD_DRIVES))
 def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified(
     case: str, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages

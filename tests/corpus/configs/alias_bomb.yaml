@@ -1,4 +1,4 @@
-# expect: expands to more than 100000 YAML nodes (an alias bomb?)
+# expect: expands to more than 10000 YAML nodes (an alias bomb?)
 # 9 levels of 9 aliases each: 387 million strings once expanded
 a: &a ["x", "x", "x", "x", "x", "x", "x", "x", "x"]
 b: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]

@@ -43,10 +43,32 @@ def flatten_parameters(params: Mapping[str, Any], prefix: str = "") -> dict[str,
     return out
 
 
+#: Largest YAML document accepted: its size (bytes of a file, characters of a text), its nodes
+#: (counted while it is composed, and again after expanding aliases) and its nesting depth. A
+#: parameter or study file has a few dozen nodes in a few kB; a 10-line alias bomb expands to
+#: billions, and pure-Python YAML composes some 20k nodes a second: the bounds reject a
+#: two-million-element list at once instead of after a minute and 1.6 GB.
+MAX_BYTES = 1_048_576
+MAX_NODES = 10_000
+MAX_DEPTH = 64
+
+
+class _TooManyNodesError(Exception):
+    """Raised while composing, when the document has more than :data:`MAX_NODES` nodes."""
+
+
 class _Loader(yaml.SafeLoader):
     """``yaml.SafeLoader`` reading numbers as ROS 2 does: ``1e7`` and ``1.5e6`` are floats
     (YAML 1.1 wants a dot and a signed exponent, and would read them as strings); quoted
-    scalars stay strings."""
+    scalars stay strings. It stops composing after :data:`MAX_NODES` nodes."""
+
+    composed = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self.composed += 1
+        if self.composed > MAX_NODES:
+            raise _TooManyNodesError
+        return super().compose_node(parent, index)
 
 
 _Loader.add_implicit_resolver(
@@ -54,11 +76,6 @@ _Loader.add_implicit_resolver(
     re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
     list("-+0123456789."),
 )
-
-#: Largest YAML document accepted: nodes after expanding aliases, and nesting depth. A
-#: parameter file has a few dozen nodes; a 10-line alias bomb expands to billions.
-MAX_NODES = 100_000
-MAX_DEPTH = 64
 
 
 def _check_size(root: yaml.Node, what: str) -> None:
@@ -79,13 +96,20 @@ def _check_size(root: yaml.Node, what: str) -> None:
 
 
 def parse_yaml(text: str, what: str) -> Any:
-    """Parse YAML text safely (executes nothing; bounded size and depth; ``1e7`` is a float).
+    """Parse YAML text safely (executes nothing; bounded size, node count and depth; ``1e7`` is a
+    float).
 
     Raises
     ------
     ConfigError
-        Not valid YAML, nested too deeply, or too large once aliases are expanded.
+        Not valid YAML, longer than :data:`MAX_BYTES` characters, more than :data:`MAX_NODES`
+        nodes (as written, or once aliases are expanded), or nested too deeply.
     """
+    if len(text) > MAX_BYTES:
+        raise ConfigError(
+            f"{what} is too large: {len(text)} characters, more than the {MAX_BYTES} a YAML document"
+            " may have (a parameter file has a few kB)"
+        )
     loader = _Loader(text)
     try:
         node = loader.get_single_node()
@@ -93,6 +117,11 @@ def parse_yaml(text: str, what: str) -> Any:
             return None
         _check_size(node, what)
         return loader.construct_document(node)
+    except _TooManyNodesError as err:
+        raise ConfigError(
+            f"{what} is too large: more than {MAX_NODES} YAML nodes (list items, keys and values),"
+            " the most a YAML document may have (a parameter file has a few dozen)"
+        ) from err
     except yaml.YAMLError as err:
         raise ConfigError(f"{what} is not valid YAML: {err}") from err
     except RecursionError as err:
@@ -105,7 +134,16 @@ def read_yaml(path: str | Path, what: str) -> Any:
     """Parse a YAML file with :func:`parse_yaml` (executes nothing); clear errors naming ``what``."""
     p = Path(path)
     try:
-        text = p.read_bytes().decode("utf-8")
+        with p.open("rb") as f:
+            data = f.read(MAX_BYTES + 1)  # bounded: a device or a huge file is not read whole
+        if len(data) > MAX_BYTES:
+            size = p.stat().st_size
+            raise ConfigError(
+                f"{what} {str(p)!r} is too large: "
+                + (f"{size} bytes, " if size > MAX_BYTES else "")
+                + f"more than the {MAX_BYTES} bytes a YAML file may have (a parameter file has a few kB)"
+            )
+        text = data.decode("utf-8")
     except OSError as err:
         raise ConfigError(f"cannot read {what} {str(p)!r}: {err.strerror}") from err
     except UnicodeDecodeError as err:
