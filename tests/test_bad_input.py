@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -207,6 +208,79 @@ def test_wrong_message_type_on_a_topic_is_named(tmp_path: Path, cfg: PipelineCon
         DataError, match=r"topic /vbi/odom holds std_msgs/msg/Float64, expected nav_msgs/msg/Odometry"
     ):
         identify_bag(tmp_path / "wrong", cfg)
+
+
+#: Imu topics whose MCAP schema carries another definition under the name sensor_msgs/msg/Imu:
+#: (definition, what the error must say).
+OTHER_IMU_DEFINITIONS = {
+    "lacking-a-field": (
+        "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
+        "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
+        "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n",
+        "no field orientation_covariance (float64[9])",
+    ),
+    "another-message": (  # geometry_msgs/Vector3Stamped's fields
+        "std_msgs/Header header\ngeometry_msgs/Vector3 vector\n",
+        "sensor_msgs/msg/Imu has the fields std_msgs/msg/Header header, geometry_msgs/msg/Vector3 vector;"
+        " expected std_msgs/msg/Header header, geometry_msgs/msg/Quaternion orientation, float64[9]",
+    ),
+}
+
+
+@pytest.mark.parametrize("both", [False, True], ids=["front-only", "both-axles"])
+@pytest.mark.parametrize("case", sorted(OTHER_IMU_DEFINITIONS))
+def test_an_imu_topic_carrying_another_message_definition_is_named(
+    case: str, both: bool, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages
+) -> None:
+    """Once rejected only as 'no front-axle samples in the crossing' (its messages undecodable).
+    Front only: two definitions of one type name, which rosbags' AnyReader refuses to open (the
+    MCAP is read record by record); both axles: AnyReader opens it."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from vbi_core.io.messages import IMU_TYPE, typestore
+
+    definition, message = OTHER_IMU_DEFINITIONS[case]
+    ours = typestore()
+    other = get_typestore(Stores.EMPTY)
+    other.register({k: v for k, v in ours.fielddefs.items() if k != IMU_TYPE})
+    other.register(get_types_from_msg(definition, IMU_TYPE))
+    msgdef, _ = other.generate_msgdef(IMU_TYPE, ros_version=2)
+    names = [name for name, _ in other.fielddefs[IMU_TYPE][1]]
+
+    def rewritten(raw: bytes) -> bytes:
+        m: Any = ours.deserialize_cdr(raw, IMU_TYPE)
+        fields: dict[str, Any] = {n: getattr(m, n, m.linear_acceleration) for n in names}
+        return bytes(other.serialize_cdr(other.types[IMU_TYPE](**fields), IMU_TYPE))
+
+    bag = tmp_path / "bag"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        front = w.add_connection(
+            cfg.topic("axle_front/imu"), IMU_TYPE, msgdef=msgdef, rihs01=other.hash_rihs01(IMU_TYPE)
+        )
+        rear = (
+            w.add_connection(
+                cfg.topic("axle_rear/imu"), IMU_TYPE, msgdef=msgdef, rihs01=other.hash_rihs01(IMU_TYPE)
+            )
+            if both
+            else w.add_connection(cfg.topic("axle_rear/imu"), IMU_TYPE, typestore=ours)
+        )
+        odom = w.add_connection(cfg.topic("odom"), TOPICS["odom"], typestore=ours)
+        j = 0
+        for i in range(drive.stamps_ns.size):
+            s = int(drive.stamps_ns[i])
+            w.write(front, s, rewritten(drive.front[i]))
+            w.write(rear, s, rewritten(drive.rear[i]) if both else drive.rear[i])
+            if j < drive.odom_index.size and drive.odom_index[j] == i:
+                w.write(odom, s, drive.odom[j])
+                j += 1
+    with pytest.raises(DataError) as err:
+        identify_bag(bag, cfg)
+    assert (
+        f"bag {str(bag)!r}: topic /vbi/axle_front/imu carries a sensor_msgs/msg/Imu definition other than"
+        " ROS 2's" in str(err.value)
+    )
+    assert message in str(err.value)
 
 
 def test_imu_without_odometry_is_buffered_for_ten_seconds_only(

@@ -9,14 +9,17 @@ from __future__ import annotations
 import sqlite3
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.typesys import get_types_from_idl, get_types_from_msg
 
 from ..errors import DataError
 from .assembler import AssembledCrossing, CrossingAssembler
 from .mcap_salvage import MAGIC as MCAP_MAGIC
 from .mcap_salvage import McapSalvage
-from .messages import IMU_TYPE, ODOM_TYPE, topic_name, typestore
+from .messages import IMU_TYPE, ODOM_TYPE, definition_difference, topic_name, typestore
 
 __all__ = ["read_bag_crossings"]
 
@@ -67,6 +70,8 @@ def read_bag_crossings(
             if topic not in found:
                 raise DataError(f"bag {str(path)!r} has no topic {topic} ({want})")
             _check_type(path, topic, found[topic], want)
+        for c in conns:
+            _check_definition(path, c.topic, c.msgtype, *_connection_definition(c))
         source = ((c.topic, bytes(raw)) for c, _, raw in reader.messages(connections=conns))
         yield from _assemble(source, wanted, path, assembler)
     finally:
@@ -83,13 +88,56 @@ def _check_type(path: str | Path, topic: str, got: str, want: str) -> None:
         raise DataError(f"bag {str(path)!r}: topic {topic} holds {got}, expected {want}")
 
 
+def _check_definition(path: str | Path, topic: str, msgtype: str, encoding: str, text: str) -> None:
+    """A topic whose message definition (``encoding`` ``msg`` or ``idl``, as an MCAP schema or a
+    bag's metadata carries it) differs from ROS 2 Jazzy's under the same type name: its
+    messages cannot be decoded as that type, an error naming the topic and the difference. Bags
+    without definitions are taken as they are."""
+    if encoding not in ("msg", "idl") or not text:
+        return
+    try:
+        if encoding == "msg":
+            theirs = get_types_from_msg(text, msgtype)
+        else:
+            sep = "=" * 80 + "\n"
+            parts = (
+                [p.split("\n", 1)[1] for p in text.split(sep)[1:]]
+                if text.startswith(f"{sep}IDL: ")
+                else [text]
+            )
+            theirs = {k: v for part in parts for k, v in get_types_from_idl(part).items()}
+    except Exception as err:  # rosbags' parsers raise several types
+        raise DataError(
+            f"bag {str(path)!r}: topic {topic} carries a {msgtype} definition that cannot be read: {err}"
+        ) from err
+    diff = definition_difference(theirs, msgtype)
+    if diff:
+        raise DataError(
+            f"bag {str(path)!r}: topic {topic} carries a {msgtype} definition other than ROS 2's"
+            f" (Jazzy), its messages cannot be decoded: {diff}"
+        )
+
+
+def _connection_definition(conn: Any) -> tuple[str, str]:
+    """``(encoding, text)`` of a rosbags connection's message definition (encoding ``msg``,
+    ``idl`` or empty)."""
+    fmt = conn.msgdef.format
+    encoding = {MessageDefinitionFormat.MSG: "msg", MessageDefinitionFormat.IDL: "idl"}.get(fmt, "")
+    return encoding, conn.msgdef.data or ""
+
+
 def _salvaged(
     path: str | Path, mcap: Path, wanted: dict[str, str], asm: CrossingAssembler
 ) -> Iterator[AssembledCrossing]:
     salvage = McapSalvage(mcap)
 
     def source() -> Iterator[tuple[str, bytes]]:
+        checked = 0  # channels whose definitions were checked
         for topic, msgtype, _, data in salvage.messages():
+            for name, channel_type, encoding, text in salvage.definitions[checked:]:
+                if name in wanted and channel_type == wanted[name]:
+                    _check_definition(path, name, channel_type, encoding.removeprefix("ros2"), text)
+            checked = len(salvage.definitions)
             if topic in wanted:
                 _check_type(path, topic, msgtype, wanted[topic])
                 yield topic, data

@@ -70,8 +70,11 @@ class McapSalvage:
             raise DataError(f"cannot read {self.path}: {err.strerror}") from err
         if not self._data.startswith(MAGIC):
             raise DataError(f"{self.path} is not an MCAP file (no MCAP magic at its start)")
-        self.schemas: dict[int, str] = {}
+        self.schemas: dict[int, tuple[str, str, str]] = {}  # id → name, encoding, definition
         self.channels: dict[int, tuple[str, str]] = {}
+        #: ``(topic, message type, schema encoding (e.g. ``ros2msg``), message definition)`` of
+        #: each channel read so far, in file order (a channel precedes its messages)
+        self.definitions: list[tuple[str, str, str, str]] = []
         self.messages_read = 0
         self.truncated = True
 
@@ -104,12 +107,16 @@ class McapSalvage:
     def _handle(self, op: int, body: bytes) -> Iterator[tuple[str, str, int, bytes]]:
         if op == _SCHEMA:
             (sid,) = struct.unpack_from("<H", body, 0)
-            name, _ = _string(body, 2)
-            self.schemas[sid] = name
+            name, pos = _string(body, 2)
+            encoding, pos = _string(body, pos)
+            (n,) = struct.unpack_from("<I", body, pos)
+            self.schemas[sid] = (name, encoding, body[pos + 4 : pos + 4 + n].decode(errors="replace"))
         elif op == _CHANNEL:
             cid, sid = struct.unpack_from("<HH", body, 0)
             topic, _ = _string(body, 4)
-            self.channels[cid] = (topic, self.schemas.get(sid, ""))
+            name, encoding, definition = self.schemas.get(sid, ("", "", ""))
+            self.channels[cid] = (topic, name)
+            self.definitions.append((topic, name, encoding, definition))
         elif op == _MESSAGE:
             cid, _, log_time, _ = struct.unpack_from("<HIQQ", body, 0)
             if cid in self.channels:

@@ -9,13 +9,14 @@ message of one frame id has the same CDR layout, so a template is patched at fix
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import cache
 from importlib import resources
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -31,6 +32,7 @@ __all__ = [
     "decode_imu_lenient",
     "decode_odometry",
     "decode_odometry_lenient",
+    "definition_difference",
     "encode_imu",
     "encode_odometry",
     "header_stamp_ns",
@@ -87,6 +89,54 @@ def typestore() -> Typestore:
         text = (resources.files("vbi_core") / "data" / f"{name}.msg").read_text()
         store.register(get_types_from_msg(text, msgtype))
     return store
+
+
+def _field_type(spec: Any) -> str:
+    """A rosbags field type as a ``.msg`` file writes it: ``float64[9]``, ``std_msgs/msg/Header``."""
+    kind, detail = spec
+    if kind == Nodetype.BASE:
+        name, bound = detail
+        return f"{name}<={bound}" if bound else str(name)
+    if kind == Nodetype.NAME:
+        return str(detail)
+    inner, count = detail
+    if kind == Nodetype.ARRAY:
+        return f"{_field_type(inner)}[{count}]"
+    return f"{_field_type(inner)}[<={count}]" if count else f"{_field_type(inner)}[]"
+
+
+def definition_difference(theirs: Mapping[str, Any], msgtype: str) -> str:
+    """How the message definitions ``theirs`` (type name → rosbags field definitions, as a bag's
+    schema parses) describe ``msgtype`` and the types it holds otherwise than
+    :func:`typestore` does, in words; empty when they agree (on the fields, which make the wire
+    format; types ``theirs`` does not define are taken as ours)."""
+    ours = typestore().fielddefs
+    todo, seen = [msgtype], set()
+    while todo:
+        name = todo.pop()
+        seen.add(name)
+        if name not in theirs or name not in ours:
+            continue
+        mine = [(f, _field_type(spec)) for f, spec in ours[name][1]]
+        other = [(f, _field_type(spec)) for f, spec in theirs[name][1]]
+        if mine != other:
+            have, want = dict(other), dict(mine)
+            said = [f"no field {f} ({t})" for f, t in mine if f not in have]
+            said += [f"field {f} ({t}) that {name} has not" for f, t in other if f not in want]
+            said += [f"field {f} is {have[f]}, expected {t}" for f, t in mine if f in have and have[f] != t]
+            fields = ", ".join(f"{t} {f}" for f, t in other)
+            if len(said) > 3:  # another message altogether
+                return f"{name} has the fields {fields}; expected " + ", ".join(f"{t} {f}" for f, t in mine)
+            return (
+                f"{name}: " + ("; ".join(said) or "its fields in another order") + f" (its fields: {fields})"
+            )
+        for _, spec in ours[name][1]:
+            inner: Any = spec
+            while inner[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+                inner = inner[1][0]
+            if inner[0] == Nodetype.NAME and inner[1] not in seen:
+                todo.append(str(inner[1]))
+    return ""
 
 
 def _imu_message(frame_id: str, variance: float) -> Any:
