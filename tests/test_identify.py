@@ -105,6 +105,22 @@ def test_off_grid_damping_is_found_by_the_refinement(fine: bool) -> None:
     assert est.damping_refined == pytest.approx(0.0234, abs=2e-5)
 
 
+def test_off_grid_damping_is_found_by_the_refinement_of_an_objective_without_its_own_minimum() -> None:
+    """The bounded scalar refinement between the paper grid's neighbours gives the estimate of an
+    objective that has no fine minimum of its own (the paper's r_error; the default likelihood's
+    estimate is its own fine minimum, the test above). A 20 m bridge of its own at ξ = 1.87 %,
+    between the grid points 1.8 % and 1.9 %, 17 m/s, noise-free: the simulated truth within 2e-5
+    (a 25th of half the grid step; measured 0.0186992), where the grid gives 1.9 %. Without the
+    refinement the estimate stays on the grid (a mutation once no test caught, issue 22)."""
+    bridge = Bridge(span=20.0, second_moment=0.35, mass_per_length=21000.0, damping_ratio=0.0187)
+    sc = Scenario(bridge=bridge, speed=17.0, approach=10.0)
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc))
+    est = identify_damping(rec, sc.vehicle, sc.bridge, options=IdentificationOptions(objective="r_error"))
+    assert est.status == "ok", est.reason
+    assert est.damping == pytest.approx(0.019, abs=1e-12)
+    assert est.damping_refined == pytest.approx(0.0187, abs=2e-5)
+
+
 def test_profile_estimates_match_the_road_at_the_true_damping_only() -> None:
     """Paper Fig. 8, r = w_v − w_b: at the true damping each wheel's estimate is the simulated
     road under it and the two agree at the same road position; at a wrong damping they do not
