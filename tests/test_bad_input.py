@@ -115,9 +115,10 @@ def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified
 def test_odd_but_valid_data_are_identified(
     case: str, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages
 ) -> None:
-    """Issue 14: an inverted sensor, data in g, a frame id changing length, a second publisher
-    in the approach, a clock restart, a stop before the bridge, centimetre odometry noise: every
-    crossing is identified, and what was corrected is said in the reason."""
+    """Issue 14: an inverted sensor (both, or the front alone: issue 22), data in g, a frame id
+    changing length, a second publisher in the approach, a clock restart, a stop before the
+    bridge, centimetre odometry noise: every crossing is identified, and what was corrected is
+    said in the reason."""
     bag, n = odd_bag(tmp_path / case, case, drive, cfg)
     results = identify_bag(bag, cfg)
     assert [e.status for _, e in results] == ["ok"] * n, [c.problems for c, _ in results]

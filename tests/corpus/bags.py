@@ -270,6 +270,13 @@ def inverted_sensors(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessage
     return [_imu(_imu(d, 0, lambda s, z: z.__imul__(-1.0)), 1, lambda s, z: z.__imul__(-1.0))]
 
 
+def inverted_front_sensor(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """The front sensor alone upside down. A sign correction left out (``z − g`` for ``−z − g``)
+    shows here only: 10 % ``low_confidence`` on the corpus drive, where inverting both axles
+    still gave 3.0 % ``ok`` (issue 22)."""
+    return [_imu(d, 0, lambda s, z: z.__imul__(-1.0))]
+
+
 def data_in_g(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
     """Specific force written in g instead of m/s² (z ≈ 1 at rest)."""
     return [_imu(_imu(d, 0, lambda s, z: z.__itruediv__(G)), 1, lambda s, z: z.__itruediv__(G))]
@@ -350,6 +357,10 @@ def centimetre_odometry_noise(d: DriveMessages, cfg: PipelineConfig) -> list[Dri
 #: must be identified (``ok``, ξ = 3 %), and an intact drive follows
 ODD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], list[DriveMessages]], str]] = {
     "inverted_sensors": (inverted_sensors, "(−g: sensor upside down?); its sign was corrected"),
+    "inverted_front_sensor": (
+        inverted_front_sensor,
+        "front-axle Imu z averages -9.8",  # the note of inverted_sensors, for the front only
+    ),
     "data_in_g": (data_in_g, "(data in g, not m/s²?); converted to m/s² with g = 9.806"),
     "frame_id_changes_length": (frame_id_changes_length, ""),
     "rogue_publisher_before_the_bridge": (rogue_publisher_before_the_bridge, ""),
