@@ -204,6 +204,25 @@ def test_no_source_file_is_over_400_lines() -> None:
     assert not long, long
 
 
+def test_docs_and_docstrings_point_to_no_file_outside_the_repository() -> None:
+    """Docstrings once sent readers to ``/tmp/h11/REPORT.md``, in no repository (issue 22): what
+    they refer to must be in ``docs/``."""
+    files = [
+        *(ROOT / "src").rglob("*.py"),
+        *(ROOT / "benchmarks").rglob("*.py"),
+        *(ROOT / "docs").rglob("*.md"),
+        ROOT / "README.md",
+        ROOT / "ARCHITECTURE.md",
+    ]
+    pointers = [
+        f"{f.relative_to(ROOT)}:{n}: {line.strip()}"
+        for f in files
+        for n, line in enumerate(f.read_text().splitlines(), 1)
+        if "/tmp/" in line
+    ]
+    assert not pointers, pointers
+
+
 def test_the_parameter_docs_are_generated_from_the_table() -> None:
     from vbi_core.parameters import markdown_table
 

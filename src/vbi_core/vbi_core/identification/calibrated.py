@@ -14,7 +14,8 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
 4. Misfit check: ``bridge_rms / sqrt(noise_floor² + (1e-3 · signal_rms)²)`` above
    ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason.
 
-Study and thresholds: ``/tmp/h11/REPORT.md``; measured on this code: ``docs/calibration.md``.
+Method, where its thresholds come from (the session-11 prototype study) and what it measures on
+this code: ``docs/calibration.md``.
 """
 
 from __future__ import annotations

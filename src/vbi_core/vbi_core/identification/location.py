@@ -41,7 +41,7 @@ class DriftProjectedRError:
 
     The affine term is what the paper's linear correction removes (here by least squares); the
     low cosines hold the random walk of doubly integrated noise, which otherwise dominates the
-    mismatch at SNR 20 (study ``/tmp/h11/REPORT.md`` §3.3). Registered as ``"r_error_projected"``.
+    mismatch at SNR 20 (``docs/calibration.md``, "Origin"). Registered as ``"r_error_projected"``.
     """
 
     name = "r_error_projected"
