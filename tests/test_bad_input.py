@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -56,6 +57,41 @@ def test_cli_exits_2_naming_the_bad_configuration(path: Path, capsys: pytest.Cap
     assert _expected(path) in err
 
 
+def _list_config(path: Path, n: int) -> Path:
+    """A parameter file whose ``speed`` is a list of ``n`` numbers (7 bytes each)."""
+    with path.open("w") as f:
+        f.write("/**:\n  ros__parameters:\n    speed: [")
+        f.write("0.125, " * (n - 1) + "0.125]\n")
+    return path
+
+
+def test_a_huge_config_file_is_rejected_by_its_size_before_it_is_parsed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """14 MB, a two-million-element list: once composed node by node for 73 s and 1.6 GB before
+    the alias-bomb bound rejected it."""
+    path = _list_config(tmp_path / "huge.yaml", 2_000_000)
+    size = path.stat().st_size
+    assert size > 14_000_000
+    with pytest.raises(ConfigError) as err:
+        PipelineConfig.from_file(path)
+    assert f"config file {str(path)!r} is too large: {size} bytes, more than the 1048576 bytes" in str(
+        err.value
+    )
+    assert vbi(["simulate", "--config", str(path), "--out", "/dev/null"]) == 2
+    assert "is too large" in capsys.readouterr().err
+
+
+def test_a_config_file_of_more_nodes_than_the_bound_is_rejected_while_it_is_composed(tmp_path: Path) -> None:
+    """30000 list items in 210 kB, under the size bound and without an alias: rejected by the node
+    bound as it is composed (once composed whole, 1.7 s, and then rejected for the list)."""
+    path = _list_config(tmp_path / "long.yaml", 30_000)
+    assert path.stat().st_size < 1_048_576
+    with pytest.raises(ConfigError) as err:
+        PipelineConfig.from_file(path)
+    assert f"config file {str(path)!r} is too large: more than 10000 YAML nodes" in str(err.value)
+
+
 @pytest.mark.parametrize("case", sorted(BAD_DRIVES))
 def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified(
     case: str, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages
@@ -79,9 +115,10 @@ def test_damaged_crossing_is_rejected_with_its_reason_and_the_next_is_identified
 def test_odd_but_valid_data_are_identified(
     case: str, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages
 ) -> None:
-    """Issue 14: an inverted sensor, data in g, a frame id changing length, a second publisher
-    in the approach, a clock restart, a stop before the bridge, centimetre odometry noise: every
-    crossing is identified, and what was corrected is said in the reason."""
+    """Issue 14: an inverted sensor (both, or the front alone: issue 22), data in g, a frame id
+    changing length, a second publisher in the approach, a clock restart, a stop before the
+    bridge, centimetre odometry noise: every crossing is identified, and what was corrected is
+    said in the reason."""
     bag, n = odd_bag(tmp_path / case, case, drive, cfg)
     results = identify_bag(bag, cfg)
     assert [e.status for _, e in results] == ["ok"] * n, [c.problems for c, _ in results]
@@ -172,6 +209,79 @@ def test_wrong_message_type_on_a_topic_is_named(tmp_path: Path, cfg: PipelineCon
         DataError, match=r"topic /vbi/odom holds std_msgs/msg/Float64, expected nav_msgs/msg/Odometry"
     ):
         identify_bag(tmp_path / "wrong", cfg)
+
+
+#: Imu topics whose MCAP schema carries another definition under the name sensor_msgs/msg/Imu:
+#: (definition, what the error must say).
+OTHER_IMU_DEFINITIONS = {
+    "lacking-a-field": (
+        "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
+        "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
+        "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n",
+        "no field orientation_covariance (float64[9])",
+    ),
+    "another-message": (  # geometry_msgs/Vector3Stamped's fields
+        "std_msgs/Header header\ngeometry_msgs/Vector3 vector\n",
+        "sensor_msgs/msg/Imu has the fields std_msgs/msg/Header header, geometry_msgs/msg/Vector3 vector;"
+        " expected std_msgs/msg/Header header, geometry_msgs/msg/Quaternion orientation, float64[9]",
+    ),
+}
+
+
+@pytest.mark.parametrize("both", [False, True], ids=["front-only", "both-axles"])
+@pytest.mark.parametrize("case", sorted(OTHER_IMU_DEFINITIONS))
+def test_an_imu_topic_carrying_another_message_definition_is_named(
+    case: str, both: bool, tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages
+) -> None:
+    """Once rejected only as 'no front-axle samples in the crossing' (its messages undecodable).
+    Front only: two definitions of one type name, which rosbags' AnyReader refuses to open (the
+    MCAP is read record by record); both axles: AnyReader opens it."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from vbi_core.io.messages import IMU_TYPE, typestore
+
+    definition, message = OTHER_IMU_DEFINITIONS[case]
+    ours = typestore()
+    other = get_typestore(Stores.EMPTY)
+    other.register({k: v for k, v in ours.fielddefs.items() if k != IMU_TYPE})
+    other.register(get_types_from_msg(definition, IMU_TYPE))
+    msgdef, _ = other.generate_msgdef(IMU_TYPE, ros_version=2)
+    names = [name for name, _ in other.fielddefs[IMU_TYPE][1]]
+
+    def rewritten(raw: bytes) -> bytes:
+        m: Any = ours.deserialize_cdr(raw, IMU_TYPE)
+        fields: dict[str, Any] = {n: getattr(m, n, m.linear_acceleration) for n in names}
+        return bytes(other.serialize_cdr(other.types[IMU_TYPE](**fields), IMU_TYPE))
+
+    bag = tmp_path / "bag"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        front = w.add_connection(
+            cfg.topic("axle_front/imu"), IMU_TYPE, msgdef=msgdef, rihs01=other.hash_rihs01(IMU_TYPE)
+        )
+        rear = (
+            w.add_connection(
+                cfg.topic("axle_rear/imu"), IMU_TYPE, msgdef=msgdef, rihs01=other.hash_rihs01(IMU_TYPE)
+            )
+            if both
+            else w.add_connection(cfg.topic("axle_rear/imu"), IMU_TYPE, typestore=ours)
+        )
+        odom = w.add_connection(cfg.topic("odom"), TOPICS["odom"], typestore=ours)
+        j = 0
+        for i in range(drive.stamps_ns.size):
+            s = int(drive.stamps_ns[i])
+            w.write(front, s, rewritten(drive.front[i]))
+            w.write(rear, s, rewritten(drive.rear[i]) if both else drive.rear[i])
+            if j < drive.odom_index.size and drive.odom_index[j] == i:
+                w.write(odom, s, drive.odom[j])
+                j += 1
+    with pytest.raises(DataError) as err:
+        identify_bag(bag, cfg)
+    assert (
+        f"bag {str(bag)!r}: topic /vbi/axle_front/imu carries a sensor_msgs/msg/Imu definition other than"
+        " ROS 2's" in str(err.value)
+    )
+    assert message in str(err.value)
 
 
 def test_imu_without_odometry_is_buffered_for_ten_seconds_only(
