@@ -114,6 +114,8 @@ def run(args: tuple[str, str, float, float, int]) -> dict[str, Any]:
         kappa=lk.kappa,
         n_band=lk.n_band,
         kappa_dof=lk.kappa_dof,
+        floor=lk.floor,
+        model_sd=lk.model_sd,
         xs=lk.xi[::4],
     )
     return out
@@ -223,6 +225,8 @@ def fusion_report(res: list[dict[str, Any]], n_draws: int) -> None:
                         kappa=r["kappa"],
                         n_band=r["n_band"],
                         kappa_dof=r["kappa_dof"],
+                        floor=r.get("floor", 1.0),
+                        model_sd=r.get("model_sd", 0.0),
                     )
                     for r in rs
                 ]

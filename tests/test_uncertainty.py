@@ -24,7 +24,7 @@ from vbi_core import (
 )
 from vbi_core.cli import main as vbi
 from vbi_core.identification import DampingEstimate, Fusion, fuse_estimates
-from vbi_core.identification.fusion import FusionOptions, fuse_curves
+from vbi_core.identification.fusion import OUTLIER_LEVEL, FusionOptions, fuse_curves, outlier_threshold
 from vbi_core.identification.noise import estimate_noise_sigma, residual_psd
 from vbi_core.identification.uncertainty import LikelihoodCurve, level_interval, lr_quantile
 from vbi_core.models.vehicle import HalfCar
@@ -339,3 +339,164 @@ def test_vbi_identify_json_has_the_interval_and_the_combined_estimate(
     assert set(comb) >= {"damping", "interval", "n_used", "n_rejected"}
     assert comb["n_used"] == 1
     json.loads(json.dumps(comb), parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+
+
+# -- noise-free crossings, the model-form floor and what enters the fusion (issue 22) ---------------
+#: A bridge of no preset (21 m, its own EJ and mass), ξ 2.7 %, crossed at six speeds, noise-free.
+OWN_BRIDGE = Bridge(span=21.0, second_moment=0.9, mass_per_length=9000.0, damping_ratio=0.027, n_elements=20)
+OWN_SPEEDS = (14.0, 17.0, 20.0, 23.0, 26.0, 29.0)
+
+
+@pytest.fixture(scope="module")
+def noise_free_crossings() -> list[DampingEstimate]:
+    """Six noise-free crossings of :data:`OWN_BRIDGE` by the default chain (calibrated, the record
+    the pipeline keeps: 45 m before, 3.5 m after)."""
+    from vbi_core.identification import identify_calibrated
+
+    out = []
+    for v in OWN_SPEEDS:
+        sc = Scenario(
+            bridge=OWN_BRIDGE, road=RoadSpec(road_class="A", seed=3), speed=v, approach=50.0, run_out=5.0
+        )
+        rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+        out.append(identify_calibrated(rec, sc.vehicle, OWN_BRIDGE))
+    return out
+
+
+def test_noise_free_crossings_fuse_without_outliers_and_near_the_truth(
+    noise_free_crossings: list[DampingEstimate],
+) -> None:
+    """Issue 22: six distinct noise-free crossings (within 0.2 % of the truth) left 3 out as
+    outliers, two copies of one crossing one: each curve's statistic was read at the joint
+    minimum's grid sample instead of at the minimum, and without the model-form floor their
+    ±0.004 % intervals made ±0.01 % differences significant."""
+    xi = OWN_BRIDGE.damping_ratio
+    assert all(e.status == "ok" for e in noise_free_crossings)
+    assert all(abs(e.damping_refined / xi - 1) < 3e-3 for e in noise_free_crossings)  # the premise
+    fused = fuse_estimates(noise_free_crossings)
+    assert fused.n_outliers == 0
+    assert fused.n_used == 6
+    assert fused.ok
+    assert abs(fused.damping / xi - 1) < 1e-3
+    assert fused.interval[0] <= xi <= fused.interval[1]
+    twice = fuse_estimates([noise_free_crossings[0], noise_free_crossings[0]])
+    assert twice.n_outliers == 0
+    assert twice.damping == pytest.approx(noise_free_crossings[0].damping_refined, rel=1e-5)
+
+
+def test_the_stored_curve_is_zero_at_the_crossing_s_minimum(
+    noise_free_crossings: list[DampingEstimate],
+) -> None:
+    """The curve is ``ℓ − ℓ_min`` with the true minimum (between its samples): a cubic spline
+    through the samples around the estimate is ~0 there and nowhere below 0."""
+    import scipy.interpolate
+
+    for e in noise_free_crossings:
+        lk = e.likelihood
+        assert lk is not None
+        k = int(np.argmin(lk.nll))
+        u = np.log(lk.xi[k - 3 : k + 4])
+        spline = scipy.interpolate.CubicSpline(u, lk.nll[k - 3 : k + 4])
+        at_min = float(spline(np.log(e.damping_refined)))
+        assert np.min(lk.nll) >= 0.0
+        assert abs(at_min) <= 1e-3 * float(np.min(lk.nll[[k - 1, k + 1]])) + 1e-9
+
+
+def test_an_interval_carries_the_model_form_floor_alone_and_fused(
+    noise_free_crossings: list[DampingEstimate],
+) -> None:
+    """Issue 22, item 5: a noise-free interval is at least ± z₀.₉₅ σ_m (σ_m = MODEL_TOLERANCE of
+    ξ, in quadrature with the noise's ~1e-5) and holds the truth; the fused one does not shrink
+    below it either (the model error is common to the crossings, not divided by √N)."""
+    from vbi_core.identification.uncertainty import MODEL_TOLERANCE, Z_95
+
+    xi = OWN_BRIDGE.damping_ratio
+    floor = Z_95 * MODEL_TOLERANCE
+    for e in noise_free_crossings:
+        lo, hi = e.interval
+        assert lo <= xi <= hi
+        assert np.log(hi / lo) / 2 >= 0.95 * floor
+        assert e.likelihood is not None
+        assert e.likelihood.model_sd == MODEL_TOLERANCE
+    lo, hi = fuse_estimates(noise_free_crossings).interval
+    assert np.log(hi / lo) / 2 == pytest.approx(floor, rel=0.1)
+
+
+def test_the_model_form_floor_leaves_a_noisy_interval_nearly_unchanged(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    """At SNR 20 the noise's standard error is several % of ξ: adding 0.1 % in quadrature moves
+    the interval's width by well under 1 %."""
+    for e, _, _ in draws[:4]:
+        lk = e.likelihood
+        assert lk is not None
+        assert 1.0 <= lk.floor < 1.01
+
+
+def _mismatched(good: DampingEstimate, xi: float) -> DampingEstimate:
+    """A model_mismatch crossing whose (wide) curve says ``xi``: the outlier test keeps it."""
+    lk = good.likelihood
+    assert lk is not None
+    sd = 0.3  # in ln ξ: as wide as a low-confidence crossing's
+    curve = dataclasses.replace(lk, nll=0.5 * (np.log(lk.xi / xi) / sd) ** 2, dispersion=1.0, kappa=1.0)
+    return dataclasses.replace(good, status="model_mismatch", damping_refined=xi, likelihood=curve)
+
+
+def test_a_model_mismatch_crossing_is_not_fused_live_or_offline(
+    draws: list[tuple[DampingEstimate, DampingEstimate, np.ndarray]],
+) -> None:
+    """Issue 22, item 9: the crossings fused are the ``ok`` and ``low_confidence`` ones; a
+    ``model_mismatch`` one (the models do not explain it, so its curve's width does not hold
+    its error) is left out and counted, in ``fuse_estimates`` (the CLI's ``combined``) and in the
+    live ``Fusion`` alike, even when the outlier test would keep it."""
+    from vbi_core.identification import combine_estimates
+
+    good = [e for e, _, _ in draws[:5]]
+    bad = _mismatched(good[0], 0.045)
+    # the premise: as an ordinary crossing the outlier test keeps it and it pulls the estimate
+    kept = fuse_estimates([*good, dataclasses.replace(bad, status="low_confidence")])
+    assert kept.n_used == 6
+    assert kept.n_outliers == 0
+    alone = fuse_estimates(good)
+    assert kept.damping != pytest.approx(alone.damping, rel=1e-3)
+    offline = fuse_estimates([*good, bad])
+    fusion = Fusion()
+    for e in [*good, bad]:
+        live = fusion.add(e)
+    for f in (offline, live):
+        assert f.n_used == 5
+        assert f.n_mismatch == 1
+        assert f.n_rejected == 1
+        assert f.n_outliers == 0
+        assert f.damping == pytest.approx(alone.damping, rel=1e-12)
+        assert f.interval == pytest.approx(alone.interval, rel=1e-12)
+        assert 0.045 not in f.estimates
+    assert offline.to_dict()["n_model_mismatch"] == 1
+    # only model_mismatch crossings: nothing to fuse, not ok
+    none = fuse_estimates([bad, bad])
+    assert math.isnan(none.damping)
+    assert not none.ok
+    assert none.n_rejected == 2
+    assert none.n_mismatch == 2
+    # the median fallback (no curves) leaves them out and counts them the same way
+    med = combine_estimates([dataclasses.replace(e, likelihood=None) for e in [*good, bad]])
+    assert med.n_mismatch == 1
+    assert med.n_rejected == 1
+
+
+def test_copies_of_a_sharp_curve_are_not_outliers_of_each_other() -> None:
+    """A sharp curve (no model-form floor) whose minimum lies between its samples: the samples
+    next to it are far above the minimum. Each copy's statistic is read at the joint minimum
+    (where it is 0), not at the nearest sample (where it exceeded the outlier threshold)."""
+    xs = np.geomspace(0.002, 0.1, 2000)
+    u0 = 0.5 * (np.log(xs[1000]) + np.log(xs[1001]))  # halfway between two samples
+    sd = 1e-4  # in ln ξ: 20× finer than the grid (~2e-3)
+    curve = LikelihoodCurve(
+        xi=xs, nll=0.5 * ((np.log(xs) - u0) / sd) ** 2, dispersion=1.0, kappa=1.0, n_band=9
+    )
+    # the premise: the samples next to the minimum are "significant" on their own
+    assert 2 * np.min(curve.nll) > 3 * outlier_threshold(OUTLIER_LEVEL, 2)
+    for n in (2, 5):
+        fused = fuse_curves([curve] * n)
+        assert fused.outliers == ()
+        assert math.log(fused.damping) == pytest.approx(u0, abs=1e-6)

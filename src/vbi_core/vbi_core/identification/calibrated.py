@@ -50,6 +50,7 @@ from .options import PAPER_GRID, IdentificationOptions
 from .record import AxleRecord
 from .response import BridgeResponse
 from .stiffness import Stage, refit_bridge_stiffness
+from .uncertainty import MODEL_TOLERANCE
 
 __all__ = [
     "CALIBRATABLE",
@@ -62,8 +63,6 @@ __all__ = [
 ]
 
 Float = np.float64
-#: Relative accuracy credited to the bridge model in the misfit floor.
-MODEL_TOLERANCE = 1e-3
 _NAMES = {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "inertia", "distance_factor": "distance"}
 
 
@@ -291,8 +290,11 @@ def _identify_calibrated(
         if fitted and fit is not None and isinstance(model, HalfCar) and math.isfinite(est.std):
             # the calibration's uncertainty in ξ's interval (:mod:`.calibration_uncertainty`)
             var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, est.damping_refined)
-            if var > 0.0 and est.std > 0.0:
-                objective.inflation = 1.0 + var / est.std**2  # type: ignore[attr-defined]
+            # against the noise's own standard error, before the model-form floor (which the
+            # likelihood adds again, in quadrature, after the calibration's widening)
+            std = getattr(objective, "noise_std", est.std)
+            if var > 0.0 and std > 0.0:
+                objective.inflation = 1.0 + var / std**2  # type: ignore[attr-defined]
                 est = _estimate(objective, inv, response, final_opts)
         xi = est.damping_refined
         rms = math.sqrt(projected(xi) / projected.front.size) if math.isfinite(xi) else math.nan

@@ -13,6 +13,17 @@ keeping at least half; F(1, ν) replaces χ²₁ when ``κ_j`` is estimated from
 interval is the profile-likelihood set of ``L`` with the threshold scaled by the
 information-weighted sandwich factor ``κ̄ = Σ κ_j ℓ_j''/Σ ℓ_j''`` and the Birge ratio
 ``max(1, Σ_j 2 Δℓ_j/(c_j κ_j) / (N − 1))`` (heterogeneity beyond the noise; Birge 1932).
+
+The model-form floor (issue 22, :mod:`.uncertainty`): each crossing's curve enters flattened by
+its ``floor`` ``g_j`` (``ℓ_j/(c_j g_j)``: its variance plus ``σ_m²``), so crossings whose
+differences are within the model's accuracy are neither outliers of each other nor weighted
+by a noise-free sharpness; the statistic ``Δℓ_j`` is read at the refined joint minimum against
+the crossing's own true minimum (its curve is zero there), not at the nearest grid sample.
+The model error of one vehicle and bridge is common to their crossings, so the joint interval
+gets ``σ_m²`` back in full: its variance is widened by ``(1 − Σw_j²/(Σw_j)²) σ_m²`` (``w_j`` the
+flattened curves' information; the sum alone would have shrunk ``σ_m²`` to ``σ_m²/N``), so
+that it never narrows below ``± z₀.₉₅ σ_m`` of ξ. Which crossings enter: :func:`fuse_estimates`
+(``ok`` and ``low_confidence``; ``model_mismatch`` and ``rejected`` are left out and counted).
 Measured: ``benchmarks/validate_uncertainty.py`` (README, "Noise and uncertainty").
 
 Offline, :func:`fuse_estimates` takes the estimates of a bag; live, a :class:`Fusion` is fed
@@ -32,11 +43,22 @@ from numpy.typing import NDArray
 from ..errors import ConfigError
 from .combine import CombinedEstimate, combine_estimates
 from .estimate import DampingEstimate
-from .uncertainty import LikelihoodCurve, curve_minimum, level_interval, lr_quantile, standard_error
+from .uncertainty import Z_95, LikelihoodCurve, curve_minimum, level_interval, lr_quantile, standard_error
 
-__all__ = ["OUTLIER_LEVEL", "Fusion", "FusionOptions", "fuse_curves", "fuse_estimates", "outlier_threshold"]
+__all__ = [
+    "FUSED_STATUSES",
+    "OUTLIER_LEVEL",
+    "Fusion",
+    "FusionOptions",
+    "fuse_curves",
+    "fuse_estimates",
+    "outlier_threshold",
+]
 
 Float = np.float64
+
+#: The statuses of the crossings that enter the fusion (:func:`fuse_estimates`).
+FUSED_STATUSES: frozenset[str] = frozenset({"ok", "low_confidence"})
 
 #: Family-wise level of the outlier test: the chance that a fusion of crossings that all agree
 #: with the noise model leaves one out.
@@ -91,7 +113,25 @@ class FusedCurves:
 def _on_grid(curve: LikelihoodCurve, xs: NDArray[Float]) -> NDArray[Float]:
     if curve.xi.shape == xs.shape and np.allclose(curve.xi, xs):
         return curve.nll
-    return np.asarray(np.interp(np.log(xs), np.log(curve.xi), curve.nll), dtype=Float)
+    # a cubic spline in ln ξ: a sharp minimum between the samples survives it, not a linear one
+    spline = scipy.interpolate.CubicSpline(np.log(curve.xi), curve.nll, extrapolate=False)
+    out = spline(np.log(xs))
+    edge = np.interp(np.log(xs), np.log(curve.xi), curve.nll)
+    return np.asarray(np.maximum(np.where(np.isfinite(out), out, edge), 0.0), dtype=Float)
+
+
+def _local(xs: NDArray[Float], rows: NDArray[Float], k: int) -> tuple[float, NDArray[Float]]:
+    """The refined minimum of ``rows.sum(axis=0)`` near sample ``k`` (a cubic spline in ``ln ξ``
+    over ±3 samples, 1201 points, parabola-refined) and each row's value there."""
+    a, b = max(k - 3, 0), min(k + 4, xs.size)
+    if b - a < 3:
+        return float(xs[k]), rows[:, k]
+    u = np.log(xs[a:b])
+    spline = scipy.interpolate.CubicSpline(u, rows[:, a:b], axis=1)
+    fine = np.linspace(u[0], u[-1], 1201)
+    tot = spline(fine).sum(axis=0)
+    _, xi, _ = curve_minimum(np.exp(fine), tot)
+    return xi, np.asarray(spline(np.log(xi)), dtype=Float)
 
 
 def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | None = None) -> FusedCurves:
@@ -100,7 +140,8 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     Parameters
     ----------
     curves : sequence of LikelihoodCurve
-        At least one; curves on other grids are interpolated onto the first's (in ``ln ξ``).
+        At least one; curves on other grids are interpolated onto the first's (a cubic spline
+        in ``ln ξ``).
     options : FusionOptions, optional
 
     Returns
@@ -111,7 +152,8 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     if not curves:
         raise ValueError("fuse_curves needs at least one curve")
     xs = curves[0].xi
-    cur = np.array([_on_grid(c, xs) / c.scale for c in curves])
+    # each crossing's log-likelihood with its model-form floor (flattened: ``floor``)
+    cur = np.array([_on_grid(c, xs) / (c.scale * c.floor) for c in curves])
     kap = np.array([c.kappa for c in curves])
     keep = list(range(len(curves)))
     outliers: list[int] = []
@@ -122,8 +164,10 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     )
     while True:
         tot = cur[keep].sum(axis=0)
-        k, xi, _ = curve_minimum(xs, tot)
-        stats = 2.0 * cur[keep, k] / kap[keep]
+        k = int(np.argmin(tot))
+        # each crossing at the refined joint minimum, against its own (true) minimum, 0
+        xi, at = _local(xs, cur[keep], k)
+        stats = 2.0 * np.maximum(at, 0.0) / kap[keep]
         worst = int(np.argmax(stats / limits[keep]))
         if stats[worst] > limits[keep][worst] and len(keep) - 1 >= min_keep:
             outliers.append(keep.pop(worst))
@@ -138,19 +182,33 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     scale = kappa * (max(1.0, birge) if opts.heterogeneity else 1.0)
     # κ̄ pools the used crossings' draws: the F quantile with their summed degrees of freedom
     thr = 0.5 * lr_quantile(sum(curves[j].kappa_dof for j in keep)) * scale
+    lower, upper, closed = _joint_interval(xs, tot, k, thr)
+    # the model-form error is common to the crossings: the flattened curves' sum counts its
+    # variance σ_m² as if it shrank with their number; added back (1 − Σw²/(Σw)²) σ_m², w the
+    # curves' information (exact for quadratic curves in ln ξ)
+    sd_m = max(curves[j].model_sd for j in keep)
+    s = math.log(upper / lower) / (2.0 * Z_95) if upper > lower > 0 else 0.0
+    if sd_m > 0.0 and s > 0.0 and n > 1 and np.sum(curv) > 0:
+        common = (1.0 - float(np.sum(curv**2) / np.sum(curv) ** 2)) * sd_m**2
+        if common > 0.0:
+            lower, upper, closed = _joint_interval(xs, tot, k, thr * (1.0 + common / s**2))
+    return FusedCurves(xi, (lower, upper), closed, tuple(keep), tuple(sorted(outliers)), birge)
+
+
+def _joint_interval(xs: NDArray[Float], tot: NDArray[Float], k: int, thr: float) -> tuple[float, float, bool]:
+    """The level set ``tot − min ≤ thr`` around sample ``k`` (its true minimum a spline's)."""
     if 3 <= k <= xs.size - 4 and tot[k - 2] - tot[k] > thr and tot[k + 2] - tot[k] > thr:
-        # a narrow joint interval (many crossings, coarse stored curves): a spline in ln ξ
+        # a narrow joint interval (many crossings, sharp curves): a spline in ln ξ
         u = np.log(xs[k - 3 : k + 4])
         spline = scipy.interpolate.CubicSpline(u, tot[k - 3 : k + 4])
         fine = np.linspace(u[0], u[-1], 1201)
         vals = spline(fine)
         xf = np.exp(fine)
-        kf, xi, v_min = curve_minimum(xf, vals)
+        kf, _, v_min = curve_minimum(xf, vals)
         lower, upper, _ = level_interval(xf, vals, kf, v_min, thr)
-        closed = True
-    else:
-        lower, upper, closed = level_interval(xs, tot, k, float(tot[k]), thr)
-    return FusedCurves(xi, (lower, upper), closed, tuple(keep), tuple(sorted(outliers)), birge)
+        return lower, upper, True
+    _, _, v_min = curve_minimum(xs, tot)
+    return level_interval(xs, tot, k, min(v_min, float(tot[k])), thr)
 
 
 def fuse_estimates(
@@ -158,21 +216,30 @@ def fuse_estimates(
 ) -> CombinedEstimate:
     """One joint estimate of several crossings of one bridge.
 
-    Crossings with a likelihood curve (the ``"whittle"`` objective) and status other than
-    ``rejected`` are fused by :func:`fuse_curves` (``low_confidence`` ones too: a wide interval
-    still carries information); without any curve this falls back to the median of the ``ok``
-    estimates (:func:`~vbi_core.identification.combine.combine_estimates`).
+    **What enters** (issue 22): the crossings with a likelihood curve (the ``"whittle"``
+    objective) and status ``ok`` or ``low_confidence``. A ``low_confidence`` crossing's curve
+    is an honest, only wide (or open, or flat) description of its data given the models: it
+    still carries information, at its own small weight. A ``model_mismatch`` crossing's curve
+    is not: the misfit check found the models do not explain its bridge section, so its curve
+    describes the data under a wrong model and its width does not hold that error; the outlier
+    test would leave it out only when it disagrees with the others beyond their widths (not a
+    wide one, not a majority of them). It is left out and counted, as ``rejected`` ones (no
+    curve) are. Without any usable curve this falls back to the median of the ``ok`` estimates
+    (:func:`~vbi_core.identification.combine.combine_estimates`, which leaves both out too). The
+    live :class:`Fusion` (the identifier node's ``bridge_estimate``) and the offline
+    ``combined`` of ``vbi identify`` both come from here.
 
     Returns
     -------
     CombinedEstimate
         ``method="likelihood"``: ``damping`` the joint minimum, ``interval`` its 90 % interval,
         ``std`` the half-width / 1.645, ``n_used`` the crossings fused, ``n_outliers`` those
-        left out, ``n_rejected`` the rejected ones plus the outliers, ``estimates`` the
+        left out by the outlier test, ``n_mismatch`` the ``model_mismatch`` ones, ``n_rejected``
+        the rejected and ``model_mismatch`` ones and the outliers, ``estimates`` the
         fused crossings' own estimates, ``spread``/``mean`` over them.
     """
     opts = options or FusionOptions()
-    idx = [i for i, e in enumerate(estimates) if e.likelihood is not None and e.status != "rejected"]
+    idx = [i for i, e in enumerate(estimates) if e.likelihood is not None and e.status in FUSED_STATUSES]
     if not idx:
         return combine_estimates(estimates)
     curves = [estimates[i].likelihood for i in idx]
@@ -182,6 +249,7 @@ def fuse_estimates(
     med = float(np.median(vals))
     lo, hi = fused.interval
     ok = bool(fused.closed and (hi - lo) / fused.damping <= opts.ok_width)
+    n_mismatch = sum(e.status == "model_mismatch" for e in estimates)
     return CombinedEstimate(
         damping=fused.damping,
         spread=float(1.4826 * np.median(np.abs(vals - med))),
@@ -189,10 +257,11 @@ def fuse_estimates(
         std=standard_error(lo, hi),
         n_used=len(used),
         n_low_confidence=sum(e.status == "low_confidence" for e in used),
-        n_rejected=sum(e.status == "rejected" for e in estimates) + len(fused.outliers),
+        n_rejected=n_mismatch + sum(e.status == "rejected" for e in estimates) + len(fused.outliers),
         estimates=tuple(float(v) for v in vals),
         interval=(lo, hi),
         n_outliers=len(fused.outliers),
+        n_mismatch=n_mismatch,
         method="likelihood",
         ok=ok,
     )

@@ -17,7 +17,9 @@ interval (bins are correlated by the taper). ``d(ξ)`` is computed on ``options.
 on ``n_fine`` points with a parabolic refinement.
 
 On noise-free data σ̂ is tiny but the minimum does not depend on the scale of ``Ŝ``; the
-interval then comes from the over-dispersion ``c = ℓ_min/n_band``, i.e. from the model misfit.
+interval then comes from the over-dispersion ``c = ℓ_min/n_band``, i.e. from the model misfit,
+and is widened to carry the model-form floor (:data:`~.uncertainty.MODEL_TOLERANCE` of ξ in
+quadrature; :mod:`.uncertainty`, ``docs/intervals.md``).
 
 Measured (``benchmarks/validate_uncertainty.py``, honest data, session 18): mean absolute error of
 a single class-A, SNR-20 crossing 16.4 / 2.78 / 0.79 % (15 / 25 / 35 m; 42 runs each) against
@@ -41,7 +43,15 @@ from .noise import estimate_noise_sigma, residual_psd
 from .objectives import RError, register_objective
 from .record import AxleRecord
 from .response import BridgeResponse
-from .uncertainty import LikelihoodCurve, curve_minimum, level_interval, lr_quantile, standard_error
+from .uncertainty import (
+    MODEL_TOLERANCE,
+    Z_95,
+    LikelihoodCurve,
+    curve_minimum,
+    level_interval,
+    lr_quantile,
+    standard_error,
+)
 
 __all__ = ["CrossingUncertainty", "WhittleLikelihood", "bridge_window"]
 
@@ -149,6 +159,9 @@ class WhittleLikelihood:
         #: is widened for uncertainty outside the noise model (the calibration's,
         #: :mod:`.calibration_uncertainty`).
         self.inflation = 1.0
+        #: Standard error [-] of the last :meth:`uncertainty` before the model-form floor (the
+        #: noise's, widened by ``inflation``).
+        self.noise_std = math.nan
 
     # -- the spectrum of D² d ------------------------------------------------------------------
     def _tapered_fft(self, d: NDArray[Float]) -> NDArray[Complex]:
@@ -234,30 +247,53 @@ class WhittleLikelihood:
         return float(np.sum(score**2) / den) if den > 0 else 1.0
 
     def uncertainty(self) -> CrossingUncertainty:
-        """The minimum on the fine grid and its 90 % profile-likelihood interval (threshold
-        ``½ q c κ``, ``q`` the F(1, n_bootstrap) 90 % quantile: :func:`~.uncertainty.lr_quantile`)."""
+        """The minimum of ℓ and its 90 % profile-likelihood interval (threshold ``½ q c κ``, ``q``
+        the F(1, n_bootstrap) 90 % quantile: :func:`~.uncertainty.lr_quantile`), flattened by the
+        model-form floor (:data:`~.uncertainty.MODEL_TOLERANCE`, module docstring of
+        :mod:`.uncertainty`).
+
+        The minimum is found on a zoomed grid around the fine grid's (2001 points over ±3 fine
+        steps) and the stored curve is ``ℓ − ℓ_min`` with that minimum: zero at the estimate,
+        whatever the fine grid's spacing (issue 22: the curve of a sharp noise-free minimum was
+        stored relative to a lower, zoomed minimum than its own samples', and fusion read the
+        offset as disagreement)."""
         xs, vals = self.xi_fine, self.nll_fine
-        k, xi_hat, f_min = curve_minimum(xs, vals)
+        n = xs.size
+        k = int(np.argmin(vals))
+        a, b = max(k - 3, 0), min(k + 3, n - 1)
+        zx = np.geomspace(xs[a], xs[b], 2001)
+        zv = self.nll(zx)
+        kz, xi_hat, f_min = curve_minimum(zx, zv)
+        f_min = min(f_min, float(zv.min()), float(vals.min()))
         disp = f_min / self.n_band
         kappa = self.sandwich_factor(xi_hat)
         dof = self.kappa_dof
-        thr = 0.5 * lr_quantile(dof) * max(1.0, disp) * kappa * self.inflation
-        n = xs.size
-        if 3 <= k <= n - 4 and vals[k - 3] - f_min > thr and vals[k + 3] - f_min > thr:
-            # an interval within a few fine steps (a sharp minimum, e.g. noise-free data): zoom in
-            xs = np.geomspace(xs[k - 3], xs[k + 3], 2001)
-            vals = self.nll(xs)
-            k, xi_hat, f_min = curve_minimum(xs, vals)
-            lower, upper, closed = level_interval(xs, vals, k, f_min, thr)
-            closed = True  # the outer grid rises beyond both ends
-        else:
-            lower, upper, closed = level_interval(xs, vals, k, f_min, thr)
-        xs, vals = self.xi_fine, self.nll_fine
-        f_min = min(f_min, float(vals.min()))
-        if self.inflation != 1.0:
-            disp = max(1.0, disp) * self.inflation
+        base = 0.5 * lr_quantile(dof) * max(1.0, disp) * kappa * self.inflation
+
+        def level_set(thr: float) -> tuple[float, float, bool]:
+            if a == k - 3 and b == k + 3 and zv[0] - f_min > thr and zv[-1] - f_min > thr:
+                # the interval within a few fine steps (a sharp minimum, e.g. noise-free data)
+                lower, upper, _ = level_interval(zx, zv, kz, f_min, thr)
+                return lower, upper, True  # the outer grid rises beyond both ends
+            return level_interval(xs, vals, k, f_min, thr)
+
+        lower, upper, closed = level_set(base)
+        self.noise_std = standard_error(lower, upper)
+        # the interval's standard error in ln ξ (a zero-width one counted as 1e-6 of the floor)
+        s = math.log(upper / lower) / (2.0 * Z_95) if upper > lower > 0 else 0.0
+        floor = 1.0 + (MODEL_TOLERANCE / max(s, 1e-6 * MODEL_TOLERANCE)) ** 2
+        if floor > 1.0 + 1e-12:
+            lower, upper, closed = level_set(base * floor)
+        scale = max(1.0, disp) * self.inflation if self.inflation != 1.0 else disp
         curve = LikelihoodCurve(
-            xi=xs, nll=vals - f_min, dispersion=disp, kappa=kappa, n_band=self.n_band, kappa_dof=dof
+            xi=xs,
+            nll=np.maximum(vals - f_min, 0.0),
+            dispersion=scale,
+            kappa=kappa,
+            n_band=self.n_band,
+            kappa_dof=dof,
+            floor=floor,
+            model_sd=MODEL_TOLERANCE,
         )
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)

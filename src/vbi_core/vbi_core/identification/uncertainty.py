@@ -13,6 +13,21 @@ correlated frequency bins (Chandler & Bate 2007, Biometrika 94(1)), estimated by
 is a squared Student t: the quantile is F(1, ν)'s (3.05) instead of χ²₁'s (2.71)
 (:func:`lr_quantile`; with χ²₁, 210 SNR-20 crossings per span covered the truth in 86 / 84 / 87 %,
 with F 88 / 86 / 91 %). The standard error is the interval's half-width / z₀.₉₅.
+
+**The model-form floor** (issue 22). The likelihood describes the noise given the models; the
+models themselves are credited a relative accuracy :data:`MODEL_TOLERANCE` (1e-3), the same that
+the misfit check of :mod:`.calibrated` allows the bridge model. On noise-free data the noise
+part of the interval is ~1e-5 of ξ, far below the error that another discretisation or another
+integrator makes (~1e-4 of ξ), and 35 % of 54 such intervals excluded the truth
+(``docs/intervals.md``; none with the floor). So ξ is
+credited no better than a relative standard error ``σ_m`` = :data:`MODEL_TOLERANCE`: the
+curve is flattened by ``g = 1 + σ_m²/s²`` (``s`` the noise interval's standard error in ``ln ξ``),
+which for a quadratic ℓ in ``ln ξ`` adds ``σ_m²`` to the variance (in quadrature) and makes the
+90 % interval at least ``± z₀.₉₅ σ_m`` (± 0.16 % of ξ). At SNR 10-50 ``s`` is 1-30 % of ξ and the
+floor changes the interval by < 0.5 %. The curve keeps ``g`` (:attr:`LikelihoodCurve.floor`) and
+``σ_m`` (:attr:`LikelihoodCurve.model_sd`): the fusion of crossings uses the flattened curves to
+weigh and test them, and adds ``σ_m`` once, not divided by √N, to the joint interval (the model
+error of one vehicle and bridge is common to their crossings; :mod:`.fusion`).
 """
 
 from __future__ import annotations
@@ -24,7 +39,15 @@ import numpy as np
 import scipy.stats
 from numpy.typing import NDArray
 
-__all__ = ["CHI2_90", "Z_95", "LikelihoodCurve", "curve_minimum", "level_interval", "lr_quantile"]
+__all__ = [
+    "CHI2_90",
+    "MODEL_TOLERANCE",
+    "Z_95",
+    "LikelihoodCurve",
+    "curve_minimum",
+    "level_interval",
+    "lr_quantile",
+]
 
 Float = np.float64
 
@@ -32,6 +55,9 @@ Float = np.float64
 CHI2_90: float = float(scipy.stats.chi2.ppf(0.90, 1))
 #: Standard normal 95 % quantile (half-width of a 90 % interval in standard errors).
 Z_95: float = float(scipy.stats.norm.ppf(0.95))
+#: Relative accuracy credited to the models: of the bridge displacement in the misfit check
+#: (:mod:`.calibrated`), and of ξ in every interval (the model-form floor, module docstring).
+MODEL_TOLERANCE: float = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +69,8 @@ class LikelihoodCurve:
     xi : ndarray, shape (n,)
         Damping ratios [-], log-spaced.
     nll : ndarray, shape (n,)
-        ``ℓ(ξ) − ℓ_min`` [-] (Whittle units: one per frequency bin under the noise model).
+        ``ℓ(ξ) − ℓ_min`` [-] (Whittle units: one per frequency bin under the noise model), with
+        ``ℓ_min`` the true minimum (between the samples): zero at the crossing's estimate.
     dispersion : float
         ``ℓ_min / n_band`` (≈ 1 when the noise model explains the residual).
     kappa : float
@@ -53,6 +80,12 @@ class LikelihoodCurve:
     kappa_dof : float
         Degrees of freedom of ``kappa``'s estimate (the bootstrap draws it came from; ``inf``:
         known), for :func:`lr_quantile`.
+    floor : float
+        Factor ``g ≥ 1`` by which the model-form floor flattens the curve: ``nll / (scale · g)``
+        is the log-likelihood whose interval carries the floor (module docstring; 1: none).
+    model_sd : float
+        The relative model-form standard error ``σ_m`` [-] behind ``floor`` (0: none); the
+        fusion adds it once to the joint interval.
     """
 
     xi: NDArray[Float] = field(repr=False)
@@ -61,6 +94,8 @@ class LikelihoodCurve:
     kappa: float
     n_band: int
     kappa_dof: float = math.inf
+    floor: float = 1.0
+    model_sd: float = 0.0
 
     @property
     def scale(self) -> float:

@@ -150,7 +150,10 @@ class CaseResult:
         """The stored likelihood curve (on :data:`CURVE_GRID`), for fusion; None without one."""
         if not self.curve:
             return None
-        disp, kappa, n_band, dof = (*self.curve_stats, 0.0)[:4]
+        # (dispersion, κ, bins, κ's dof, model-form flattening, its sd); older results: 3-4
+        disp, kappa, n_band, dof, floor, model_sd = (*self.curve_stats, 0.0, 1.0, 0.0)[:6]
+        if len(self.curve_stats) == 4:
+            floor, model_sd = 1.0, 0.0
         return LikelihoodCurve(
             xi=np.array(CURVE_GRID),
             nll=np.array(self.curve),
@@ -158,6 +161,8 @@ class CaseResult:
             kappa=kappa,
             n_band=int(n_band),
             kappa_dof=float(dof) if dof > 0 else math.inf,  # 0: known (JSON has no inf)
+            floor=float(floor),
+            model_sd=float(model_sd),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -241,7 +246,8 @@ def run_case(case: Case) -> CaseResult:
     if lk is not None:
         on = np.interp(np.log(CURVE_GRID), np.log(lk.xi), lk.nll)
         curve = tuple(float(f"{v:.7g}") for v in on)
-        stats = (lk.dispersion, lk.kappa, lk.n_band, lk.kappa_dof if math.isfinite(lk.kappa_dof) else 0.0)
+        dof = lk.kappa_dof if math.isfinite(lk.kappa_dof) else 0.0
+        stats = (lk.dispersion, lk.kappa, lk.n_band, dof, lk.floor, lk.model_sd)
     return CaseResult(
         case=case,
         damping_grid=est.damping,

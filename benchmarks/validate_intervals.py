@@ -1,0 +1,160 @@
+"""Coverage of the default chain's 90 % interval on honest data, noise-free included (issue 22).
+
+    nice -n 10 .venv/bin/python benchmarks/validate_intervals.py [--spans 15m 25m 35m]
+        [--speeds 12 21 29] [--perturbations none k1+3 c1+20 distance+1 entrance+1 timing+20]
+        [--snrs 0 50 20 10] [--seeds 2] [--workers 1] [--out FILE.json]
+
+Honest data as the model-error study makes them (:mod:`vbi_core.studies.model_error`): the drive
+simulated with 2× the elements and Δt/2 and decimated, the true vehicle perturbed (the identifier
+gets the configured one, body mass and CG from the weighed axle loads), the odometry distorted,
+ξ = 3 %, class A, road seed 1. Each span × speed × perturbation is simulated once, noise-free;
+noise σ = std(true on-bridge acceleration)/SNR per axle is added afterwards (seeds
+``1000 s + 10 v + SNR``, s = 0 … seeds − 1; SNR 0 = noise-free: one run). ``identify_calibrated``
+(100 Hz low-pass when noisy) on the record the pipeline keeps (45 m before, 3.5 m after).
+Prints per SNR and span: runs, coverage of the 90 % interval (all runs, and the ``ok`` ones),
+``ok`` share, ``ok`` runs more than 10 % off, mean absolute error, median relative width.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import json
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vbi_core import AxleRecord, IdentificationOptions, simulate_crossing
+from vbi_core.identification import identify_calibrated
+from vbi_core.models.bridge import Bridge
+from vbi_core.studies.model_error import ModelErrorCase, _odometry, _truth, feasible
+
+PERTURBATIONS = ("none", "k1+3", "c1+20", "distance+1", "entrance+1", "timing+20")
+#: The perturbations that move the wheels against the bridge (found by the position search).
+POSITION = ("entrance", "timing")
+
+
+def _runs(job: tuple[str, float, str, tuple[float, ...], int]) -> list[dict[str, Any]]:
+    from threadpoolctl import threadpool_limits
+
+    span, speed, pert, snrs, n_seeds = job
+    case = ModelErrorCase(span=span, speed=speed, perturbation=pert, refinement=2)
+    sc, vehicle, bridge = _truth(case)
+    fine = sc.replace(
+        bridge=dataclasses.replace(sc.bridge, n_elements=2 * sc.bridge.n_elements),
+        sampling_rate=2 * sc.sampling_rate,
+        snr=0.0,
+    )
+    out = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        cr = simulate_crossing(fine)
+        rec, _ = AxleRecord.from_crossing(cr, approach=45.0, run_out=3.5, decimate=2)
+        rec = _odometry(case, rec)
+        on = cr.acceleration[cr.window][::2]
+        for snr in snrs:
+            for s in range(n_seeds if snr > 0 else 1):
+                seed = 1000 * s + round(10 * speed) + int(snr)
+                acc = rec.acceleration
+                if snr > 0:
+                    rng = np.random.default_rng(seed)
+                    acc = acc + rng.standard_normal(acc.shape) * (np.std(on, axis=0) / snr)
+                noisy = dataclasses.replace(rec, acceleration=acc)
+                opts = IdentificationOptions(lowpass=100.0 if snr > 0 else 0.0, gravity=sc.gravity)
+                t0 = time.perf_counter()
+                e = identify_calibrated(noisy, vehicle, bridge, options=opts)
+                out.append(
+                    {
+                        "span": span,
+                        "speed": speed,
+                        "perturbation": pert,
+                        "snr": snr,
+                        "seed": seed,
+                        "xi": e.damping_refined,
+                        "interval": list(e.interval),
+                        "status": e.status,
+                        "position_offset": e.calibration.position_offset,
+                        "truth": case.damping,
+                        "seconds": time.perf_counter() - t0,
+                    }
+                )
+    return out
+
+
+def _table(res: list[dict[str, Any]]) -> list[str]:
+    lines = [
+        "| SNR | span | runs | coverage | `ok` | coverage of `ok` | `ok` and > 10 % off | mean abs. error "
+        "| median rel. width |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def covered(r: dict[str, Any]) -> bool:
+        lo, hi = r["interval"]
+        return bool(lo <= r["truth"] <= hi)
+
+    def err(r: dict[str, Any]) -> float:
+        return 100 * abs(r["xi"] / r["truth"] - 1) if math.isfinite(r["xi"]) else math.inf
+
+    spans = sorted({r["span"] for r in res}, key=lambda s: float(s.rstrip("m")))
+    for snr in sorted({r["snr"] for r in res}, key=lambda v: v if v > 0 else math.inf, reverse=True):
+        for span in [*spans, "all"]:
+            sel = [r for r in res if r["snr"] == snr and (span == "all" or r["span"] == span)]
+            if not sel:
+                continue
+            ok = [r for r in sel if r["status"] == "ok"]
+            cov_ok = f"{100 * np.mean([covered(r) for r in ok]):.0f} %" if ok else "-"
+            width = np.median([(r["interval"][1] - r["interval"][0]) / r["xi"] for r in sel])
+            lines.append(
+                f"| {'∞' if snr == 0 else f'{snr:g}'} | {span} | {len(sel)} | "
+                f"{100 * np.mean([covered(r) for r in sel]):.1f} % | {len(ok)} | {cov_ok} | "
+                f"{sum(err(r) > 10 for r in ok)} | {np.mean([min(err(r), 100.0) for r in sel]):.3f} % | "
+                f"{100 * width:.3f} % |"
+            )
+    return lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"])
+    ap.add_argument("--speeds", nargs="+", type=float, default=[12.0, 21.0, 29.0])
+    ap.add_argument("--perturbations", nargs="+", default=list(PERTURBATIONS))
+    ap.add_argument("--snrs", nargs="+", type=float, default=[0.0, 50.0, 20.0, 10.0])
+    ap.add_argument("--seeds", type=int, default=2, help="noise seeds per crossing and SNR")
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--out", type=Path)
+    ap.add_argument("--load", type=Path, help="print the tables of a previous --out instead of running")
+    args = ap.parse_args()
+    if args.load:
+        _report(json.loads(args.load.read_text()))
+        return
+    jobs = [
+        (span, v, p, tuple(args.snrs), args.seeds)
+        for span, v, p in itertools.product(args.spans, args.speeds, args.perturbations)
+        if feasible(ModelErrorCase(speed=v, perturbation=p), Bridge.preset(span).span)
+    ]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        res = [r for rs in pool.map(_runs, jobs) for r in rs]
+    print(f"{len(res)} runs ({len(jobs)} simulated crossings) in {time.perf_counter() - t0:.0f} s")
+    if args.out:
+        args.out.write_text(json.dumps(res, indent=1))
+    _report(res)
+
+
+def _report(res: list[dict[str, Any]]) -> None:
+    print("\n## All runs\n")
+    print("\n".join(_table(res)))
+    position = [r for r in res if r["perturbation"].startswith(POSITION)]
+    if position and len(position) < len(res):
+        print("\n## Without the position errors (entrance, timing)\n")
+        print("\n".join(_table([r for r in res if not r["perturbation"].startswith(POSITION)])))
+        print("\n## The position errors alone (entrance, timing)\n")
+        print("\n".join(_table(position)))
+
+
+if __name__ == "__main__":
+    main()
