@@ -128,6 +128,7 @@ SLOW: dict[str, Any] = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0}
 #: how many samples of each axle it has taken, twice a second.
 ECHO = """
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from sensor_msgs.msg import Imu
 from vbi_ros.qos import SENSOR_QOS
@@ -143,9 +144,15 @@ node.create_subscription(Imu, "axle_rear/imu", counter(1), SENSOR_QOS, raw=True)
 print("listening", flush=True)
 ex = EventsExecutor()
 ex.add_node(node)
-while True:
-    ex.spin_once(timeout_sec=0.5)
-    print("received", *got, flush=True)
+try:
+    while True:
+        ex.spin_once(timeout_sec=0.5)
+        print("received", *got, flush=True)
+except (KeyboardInterrupt, ExternalShutdownException):  # SIGINT: leave nothing behind
+    pass
+finally:
+    node.destroy_node()
+    rclpy.try_shutdown()
 """
 
 
@@ -162,26 +169,27 @@ def _drive(ros_env: dict[str, str], log: Path, *, subscribers: int, start_stamp:
 
 
 def _paced(log: Path) -> tuple[int, float, float, float]:
-    """(samples per axle, wall time [s], data time [s], longest publish call [s]) of the
-    simulator's crossing, from its log."""
-    out = r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*longest publish ([\d.]+) ms"
+    """(samples per axle, wall time [s], data time [s], time held in publish calls over 0.1 s
+    [s]) of the simulator's crossing, from its log."""
+    out = r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*held ([\d.]+) s"
     m = wait_for_line(log, out, 1)
     assert m is not None, log.read_text()
     pub = wait_for_line(log, r"published (\d+) samples per axle", 1)
     assert pub is not None, log.read_text()
     assert int(pub.group(1)) == int(m.group(1)), log.read_text()
-    return int(m.group(1)), float(m.group(2)), float(m.group(3)), float(m.group(4)) * 1e-3
+    return int(m.group(1)), float(m.group(2)), float(m.group(3)), float(m.group(4))
 
 
 def _kept_pace(log: Path) -> int:
     """The simulator's crossing went out, never held by a dead reader: with Fast DDS's
     shared-memory transport a reader killed holding its port's mutex blocked each publish call
     (~1 s) until its lease ran out, 25-130 s in all. A busy machine slows the whole pace (to
-    0.3x on 2 cores running 6 other jobs) but never holds one call for a second, so the bounds
-    are a publish call of 1 s and ten times the data's duration; the pace itself is measured by
+    0.3x on 2 cores running 6 other jobs) but seldom holds a call for 0.1 s, and a reader
+    (re)joining holds the writer once for up to 0.7 s: so the bounds are 3 s held in calls over
+    0.1 s and ten times the data's duration; the pace itself is measured by
     ``benchmarks/fault_pipeline.py``. Returns the samples per axle it published."""
     n, wall, data, held = _paced(log)
-    assert held < 1.0, log.read_text()
+    assert held < 3.0, log.read_text()
     assert wall < 10.0 * data, log.read_text()
     return n
 

@@ -47,6 +47,8 @@ CHUNK = 256  # samples published between yields when as fast as possible
 #: The next crossing is simulated while the vehicle is on the bridge (the streams pausing) only
 #: when the first took less than this [s]: well under the identifier's 3 s idle close.
 ON_BRIDGE_PREPARE_S = 1.0
+#: A sample's publish calls longer than this [s] count as the writer being held (by a reader).
+HELD_CALL_S = 0.1
 
 
 class SimNode(PublishingNode):
@@ -221,7 +223,7 @@ class SimNode(PublishingNode):
         i = 0
         nxt = None
         error: VbiError | None = None
-        started, preparing, held = time.monotonic(), 0.0, 0.0
+        started, preparing, longest, held = time.monotonic(), 0.0, 0.0, 0.0
         while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
@@ -236,7 +238,9 @@ class SimNode(PublishingNode):
                 t_call = time.monotonic()
                 self.pub_front.publish(msgs.front[s])
                 self.pub_rear.publish(msgs.rear[s])
-                held = max(held, time.monotonic() - t_call)
+                call = time.monotonic() - t_call
+                longest = max(longest, call)
+                held += call if call > HELD_CALL_S else 0.0
                 while j < len(odom_idx) and odom_idx[j] <= s:
                     self.pub_odom.publish(msgs.odom[j])
                     self.pub_mid.publish(msgs.midspan[j])
@@ -262,24 +266,27 @@ class SimNode(PublishingNode):
             time.sleep(0.005 if rtf > 0 else 0.0005)
         if i == n:
             wall = time.monotonic() - started - preparing
-            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, held, rtf)
+            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, longest, held, rtf)
         if error is not None:
             raise error
         if prepare is not None and not self.stopping():
             nxt = prepare()
         return nxt
 
-    def _log_pace(self, n: int, data_s: float, wall_s: float, held_s: float, rtf: float) -> None:
+    def _log_pace(
+        self, n: int, data_s: float, wall_s: float, longest_s: float, held_s: float, rtf: float
+    ) -> None:
         """Log how long a crossing's ``n`` samples (``data_s`` of data) took to go out, the
-        next crossing's simulation excluded (at ``rtf`` > 0 the pace kept, else the speed), and
-        the longest a sample's publish calls held the thread (``held_s``: a reader that blocks
-        its writer shows here, a busy machine in the pace)."""
+        next crossing's simulation excluded (at ``rtf`` > 0 the pace kept, else the speed), the
+        longest publish call of a sample and the time spent in calls longer than
+        :data:`HELD_CALL_S` (``held_s``): a reader that blocks its writer shows there, a busy
+        machine in the pace."""
         self.last_publish_s = wall_s
         pace = f"{data_s / wall_s:.2f}x real time" if wall_s > 0 else "at once"
         self.get_logger().info(
             f"crossing {self.crossing}/{self.cfg.crossings} out: {n} samples in {wall_s:.2f} s "
             f"for {data_s:.2f} s of data ({pace}, real_time_factor {rtf:g}; longest publish "
-            f"{1e3 * held_s:.1f} ms)"
+            f"{1e3 * longest_s:.1f} ms, held {held_s:.2f} s)"
         )
 
 

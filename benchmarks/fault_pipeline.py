@@ -1,0 +1,209 @@
+"""Benchmark: readers of the live pipeline killed (SIGKILL) mid-crossing and restarted.
+
+    .venv/bin/python benchmarks/fault_pipeline.py [--cycles 10] [--victims identifier recorder subscriber]
+        [--load]
+
+The identifier, the recorder and a third reliable subscriber of both axle streams (the
+``ECHO`` script of ``tests/test_faults.py``) run as separate processes with the bringup's Fast
+DDS profiles and LOCALHOST discovery, as the tests run them. Each cycle drives two crossings of
+the 35 m bridge at 10 m/s (5.4 s of data each) at real time, each by its own simulator process
+that starts once every reader has matched: in the first the victim is SIGKILLed when the front
+axle enters the bridge and started again at once; the second is the next complete crossing.
+Per victim the table gives the simulator's publishing time over the data's duration (both
+drives; median and max), the time the simulator was held in publish calls longer than 0.1 s, the time from the restart to the
+victim listening (its ready line), what the surviving readers lost (samples published minus
+taken: the identifier's crossings not ``ok``, the subscriber's counts, the recorder's bags),
+the next crossings the restarted identifier identified ``ok``, and the Fast DDS files in
+``/dev/shm`` before and after (files, MB). ``--load`` keeps one core busy meanwhile.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from rosutil import reap, spawn, wait_for_line
+from test_faults import ECHO, SLOW, _bag, _paced
+
+READY = {"identifier": "watching", "recorder": "recording", "subscriber": "listening"}
+
+
+def _shm() -> tuple[int, float]:
+    """Fast DDS files in /dev/shm: (count, MB)."""
+    files = [p for p in Path("/dev/shm").glob("*fastrtps*")]
+    return len(files), sum(p.stat().st_size for p in files if p.exists()) / 1e6
+
+
+def _busy() -> None:
+    while True:
+        pass
+
+
+class Readers:
+    """The three readers, each restartable."""
+
+    def __init__(self, env: dict[str, str], work: Path) -> None:
+        self.env, self.work = env, work
+        self.procs: dict[str, subprocess.Popen[bytes]] = {}
+        self.logs: dict[str, list[Path]] = {k: [] for k in READY}
+        self.bags: list[Path] = []
+
+    def start(self, name: str) -> float:
+        """Start ``name``; seconds until its ready line."""
+        log = self.work / f"{name}{len(self.logs[name])}.log"
+        self.logs[name].append(log)
+        t0 = time.monotonic()
+        if name == "identifier":
+            p = spawn("vbi_identify_node.node", SLOW, self.env, log)
+        elif name == "recorder":
+            bag = self.work / f"bag{len(self.bags)}"
+            self.bags.append(bag)
+            p = spawn("vbi_tools.recorder", {"bag": str(bag)}, self.env, log)
+        else:
+            p = subprocess.Popen(
+                [sys.executable, "-c", ECHO],
+                env={**os.environ, **self.env},
+                stdout=log.open("wb"),
+                stderr=subprocess.STDOUT,
+            )
+        self.procs[name] = p
+        if wait_for_line(log, READY[name], 60) is None:
+            raise RuntimeError(f"{name} did not start: {log.read_text(errors='replace')[-500:]}")
+        return time.monotonic() - t0
+
+    def stop(self) -> None:
+        for p in self.procs.values():
+            p.send_signal(signal.SIGINT)
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                reap(p)
+
+
+def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dict[str, Any]:
+    readers = Readers(env, work)
+    for name in READY:
+        readers.start(name)
+    paces, held, restart_s, published, next_ok = [], [], [], 0, 0
+    stamp = 0.0
+    try:
+        for c in range(cycles):
+            for drive in ("killed", "next"):
+                log = work / f"sim{c}{drive}.log"
+                params = {**SLOW, "crossings": 1, "real_time_factor": 1.0, "exit_when_done": True}
+                params.update(startup_wait=60.0, subscribers=3, start_stamp=stamp)
+                sim = spawn("vbi_sim_node.node", params, env, log)
+                stamp += 100.0
+                if drive == "killed":
+                    if wait_for_line(log, "front axle on the bridge", 60) is None:
+                        raise RuntimeError(log.read_text())
+                    readers.procs[victim].kill()
+                    readers.procs[victim].wait(timeout=10)
+                    restart_s.append(readers.start(victim))
+                if sim.wait(timeout=120) != 0:
+                    raise RuntimeError(log.read_text())
+                n, wall, data, h = _paced(log)
+                published += n
+                paces.append(wall / data)
+                held.append(h)
+            if victim == "identifier":  # the next crossing, after the restart
+                rx = r"crossing \d+: (\w+), xi = "
+                found = None
+                end = time.monotonic() + 30
+                while time.monotonic() < end and found is None:
+                    found = [m.group(1) for m in re.finditer(rx, readers.logs["identifier"][-1].read_text())]
+                    found = found if found and found[-1] != "rejected" else None
+                    time.sleep(0.1)
+                next_ok += bool(found and found[-1] == "ok")
+        # the survivors' losses, once the last crossing is identified
+        time.sleep(2.0)
+    finally:
+        readers.stop()
+    lost: dict[str, int] = {}
+    if victim != "identifier":
+        statuses = re.findall(r"crossing \d+: (\w+), xi = ", readers.logs["identifier"][0].read_text())
+        lost["identifier (crossings not ok)"] = 2 * cycles - statuses.count("ok")
+    if victim != "subscriber":
+        counts = re.findall(r"received (\d+) (\d+)", readers.logs["subscriber"][0].read_text())
+        lost["subscriber"] = published - min(int(x) for x in counts[-1]) if counts else published
+    if victim != "recorder":
+        topics = _bag(readers.bags[0])
+        lost["recorder"] = published - min(
+            len(topics["/vbi/axle_front/imu"]), len(topics["/vbi/axle_rear/imu"])
+        )
+    return {
+        "victim": victim,
+        "cycles": cycles,
+        "pace": paces,
+        "held": held,
+        "restart": restart_s,
+        "lost": lost,
+        "next_ok": next_ok if victim == "identifier" else None,
+        "published": published,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cycles", type=int, default=10)
+    ap.add_argument("--victims", nargs="+", default=list(READY), choices=list(READY))
+    ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
+    args = ap.parse_args()
+    from vbi_bringup.fastdds import use_profiles
+
+    busy = multiprocessing.Process(target=_busy, daemon=True) if args.load else None
+    if busy is not None:
+        busy.start()
+    rows = []
+    try:
+        for victim in args.victims:
+            with tempfile.TemporaryDirectory() as tmp:
+                env = {
+                    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                    "ROS_DOMAIN_ID": str(150 + os.getpid() % 50),
+                    "ROS_LOG_DIR": str(Path(tmp) / "log"),
+                }
+                profiles: dict[str, str] = {}
+                use_profiles(profiles)
+                env.update(profiles)
+                before = _shm()
+                row = run_victim(victim, args.cycles, env, Path(tmp))
+                row["shm"] = (before, _shm())
+                rows.append(row)
+    finally:
+        if busy is not None:
+            busy.terminate()
+    print(
+        f"\n{'one core busy' if args.load else 'idle'}; 35 m bridge at 10 m/s, 5.4 s of data per drive, real time\n"
+    )
+    print(
+        "| victim | kills | publish time / data (median / max) | held in publish calls > 0.1 s [s] (max) | restart to ready [s] "
+        "(median / max) | lost by the survivors | next crossing ok | /dev/shm before → after |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        (f0, b0), (f1, b1) = r["shm"]
+        lost = ", ".join(f"{k}: {v}" for k, v in r["lost"].items())
+        nxt = f"{r['next_ok']}/{r['cycles']}" if r["next_ok"] is not None else "—"
+        print(
+            f"| {r['victim']} | {r['cycles']} | {np.median(r['pace']):.3f} / {max(r['pace']):.3f} | "
+            f"{max(r['held']):.2f} | {np.median(r['restart']):.2f} / {max(r['restart']):.2f} | {lost} | {nxt} | "
+            f"{f0} files {b0:.1f} MB → {f1} files {b1:.1f} MB |"
+        )
+
+
+if __name__ == "__main__":
+    main()
