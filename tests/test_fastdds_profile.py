@@ -108,7 +108,7 @@ def test_a_gap_is_asked_for_well_within_the_writer_history_and_the_data_never_ta
     well before the sample leaves the writer's KEEP_LAST history (2 s of one axle stream). The
     data goes by UDPv4 only (a reader killed while holding its shared-memory port's mutex blocks
     every writer sending to it: tests/test_faults.py), whose socket buffer holds half a second
-    of both axle streams' payload; no shared-memory transport of ours."""
+    of both axle streams' payload (the built-in transports; the OS default under LOCALHOST)."""
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import Imu
 
@@ -122,18 +122,74 @@ def test_a_gap_is_asked_for_well_within_the_writer_history_and_the_data_never_ta
     assert _seconds(heartbeat) <= SENSOR_QOS.depth / rate / 10
     (participant,) = root.findall("dds:profiles/dds:participant", NS)
     assert participant.get("is_default_profile") == "true"
-    assert (
-        participant.findtext("dds:rtps/dds:useBuiltinTransports", namespaces=NS) == "false"
-    )  # these replace them
-    used = [e.text for e in participant.findall("dds:rtps/dds:userTransports/dds:transport_id", NS)]
-    path = "dds:profiles/dds:transport_descriptors/dds:transport_descriptor"
-    descriptors = {d.findtext("dds:transport_id", namespaces=NS): d for d in root.findall(path, NS)}
-    assert {descriptors[t].findtext("dds:type", namespaces=NS) for t in used} == {"UDPv4"}
-    assert not [d for d in descriptors.values() if d.findtext("dds:type", namespaces=NS) == "SHM"]
+    # Fast DDS's (or rmw_fastrtps's) transports: a UDPv4 one of ours would be a second one under
+    # LOCALHOST discovery, and every datagram would go out twice
+    assert root.find("dds:profiles/dds:transport_descriptors", NS) is None
+    assert participant.find("dds:rtps/dds:userTransports", NS) is None
+    assert participant.findtext("dds:rtps/dds:useBuiltinTransports", namespaces=NS) in (None, "true")
     # every endpoint announces UDPv4 locators only: no writer sends it data by shared memory
     locators = participant.findall("dds:rtps/dds:defaultUnicastLocatorList/dds:locator", NS)
     assert locators
     assert all([child.tag for child in loc] == [f"{{{NS['dds']}}}udpv4"] for loc in locators)
-    (udp,) = (descriptors[t] for t in used)
     imu = len(serialize_message(Imu())) + 64  # + the RTPS header and DATA submessage
-    assert int(udp.findtext("dds:receiveBufferSize", namespaces=NS) or "") >= 2 * rate * 0.5 * imu
+    listen = int(participant.findtext("dds:rtps/dds:listenSocketBufferSize", namespaces=NS) or "")
+    assert listen >= 2 * rate * 0.5 * imu
+
+
+PAIR = """
+import sys, time
+import rclpy
+from rclpy.experimental import EventsExecutor
+from sensor_msgs.msg import Imu
+from vbi_ros.qos import SENSOR_QOS
+rclpy.init()
+node = rclpy.create_node(sys.argv[1])
+if sys.argv[1] == "sub":
+    got = []
+    node.create_subscription(Imu, "pair/imu", got.append, SENSOR_QOS, raw=True)
+    ex = EventsExecutor()
+    ex.add_node(node)
+    print("listening", flush=True)
+    end = time.monotonic() + 60
+    while len(got) < int(sys.argv[2]) and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.1)
+    print("got", len(got), flush=True)
+else:
+    from rclpy.serialization import serialize_message
+    pub = node.create_publisher(Imu, "pair/imu", SENSOR_QOS)
+    while pub.get_subscription_count() < 1:
+        time.sleep(0.01)
+    def udp_out():
+        rows = [line.split() for line in open("/proc/net/snmp") if line.startswith("Udp:")]
+        return int(rows[1][rows[0].index("OutDatagrams")])
+    data, n = serialize_message(Imu()), int(sys.argv[2])
+    before = udp_out()
+    for _ in range(n):
+        pub.publish(data)
+    print("datagrams per sample", (udp_out() - before) / n, flush=True)
+    pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
+"""
+
+
+def test_a_sample_to_another_process_is_one_udp_datagram_never_shared_memory(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """With LOCALHOST discovery (rmw_fastrtps adds its shared-memory and UDPv4 transports):
+    0 datagrams would be shared memory, 2 a second UDPv4 transport sending everything again."""
+    n = 5000
+    env = {**os.environ, **ros_env, "FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILES)}
+    log = (tmp_path / "sub.log").open("wb")
+    sub = subprocess.Popen(
+        [sys.executable, "-c", PAIR, "sub", str(n)], env=env, stdout=log, stderr=subprocess.STDOUT
+    )
+    try:
+        pub = subprocess.run(
+            [sys.executable, "-c", PAIR, "pub", str(n)], env=env, capture_output=True, text=True, timeout=60
+        )
+        assert sub.wait(timeout=60) == 0
+    finally:
+        if sub.poll() is None:
+            sub.kill()
+    assert f"got {n}" in (tmp_path / "sub.log").read_text()
+    ratio = float(pub.stdout.split("datagrams per sample")[1])
+    assert 0.9 < ratio < 1.5, pub.stdout + pub.stderr  # heartbeats and discovery add a little

@@ -9,40 +9,34 @@
   against qos.py). With RMW_FASTRTPS_USE_QOS_FROM_XML unset (the default), history, reliability
   and durability stay the code's QoS.
 
-  Three more settings keep every RELIABLE stream whole and its pace kept, on a busy machine and
-  when a node dies:
+  Three more settings keep every RELIABLE stream whole, and its pace kept when a node dies:
   - user data goes by UDPv4 only (defaultUnicastLocatorList: a UDPv4 locator on every
-    interface; no shared-memory transport of ours), never by Fast DDS's shared-memory
-    transport. A reader SIGKILLed while its receive thread held its shared-memory port's
-    mutex leaves that mutex locked for good: every writer sending to it then blocked in
-    SharedMemManager::Port::regenerate_port on each sample until the dead participant's lease
-    ran out, and the simulator at real time stalled for 25-130 s (session 21: 2 of 4 kills
-    with the shared-memory profile; a restarted reader took over the dead one's port and heard
-    nothing). A UDP datagram to a dead reader's port is dropped by the kernel: nobody waits.
-    With ROS_AUTOMATIC_DISCOVERY_RANGE LOCALHOST rmw_fastrtps still appends a default
-    shared-memory transport (its 512 KB segment per process; vbi_ros.shm removes the ones dead
-    processes left), but no endpoint announces a shared-memory locator, so no data takes it;
-  - a 8 MB socket receive buffer (Fast DDS's default is the OS's, 208 KB on Debian: 10-20 ms of
-    the two axle streams). Linux caps it at net.core.rmem_max (Fast DDS then warns and uses the
-    cap): raise that (sysctl net.core.rmem_max=8388608) on a vehicle computer. What a
-    descheduled reader still loses is asked for again on the next heartbeat:
+    interface), never by Fast DDS's shared-memory transport. A reader SIGKILLed while its
+    receive thread held its shared-memory port's mutex leaves that mutex locked for good:
+    every writer sending to it then blocked in SharedMemManager::Port::regenerate_port on each
+    sample until the dead participant's lease ran out, and the simulator at real time stalled
+    for 13-129 s (session 21: 2 of 4 kills); a restarted reader took over the dead one's port
+    and heard nothing. A UDP datagram to a dead reader's port is dropped by the kernel: nobody
+    waits. The transports stay Fast DDS's built-in ones, or rmw_fastrtps's with
+    ROS_AUTOMATIC_DISCOVERY_RANGE LOCALHOST (a shared-memory and a UDPv4 one; a UDPv4
+    transport of this file's would be a second one there, and Fast DDS sends every datagram
+    by each: 2.0 datagrams per sample measured). Their shared-memory transport still maps a
+    512 KB segment per process, which no endpoint announces; vbi_ros.shm removes the ones
+    dead processes left;
+  - a listening socket buffer of 8 MB for the built-in transports (Linux caps it at
+    net.core.rmem_max: raise that with sysctl on a vehicle computer); with LOCALHOST discovery
+    rmw_fastrtps's transport keeps the OS default (208 KB on Debian, 10-20 ms of the two
+    axle streams), and what a descheduled reader loses is asked for again on the next
+    heartbeat:
   - a writer heartbeat every 0.1 s instead of 3 s: a reader asks for what it missed only on a
     heartbeat, and a KEEP_LAST history of 16384 samples holds only 2 s of one stream, so with
-    the default every gap was lost for good before it could be asked for (session 20: with the
-    shared-memory transport each setting alone still lost samples, both together none in 18
-    runs; the UDPv4 measurements are in README.md).
+    the default every gap was lost for good before it could be asked for.
+  The measurements (losses under load, pace, kills) are in README.md.
 
   Use: FASTRTPS_DEFAULT_PROFILES_FILE=<this file> (the launch file and vbi_demo set it).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <profiles>
-        <transport_descriptors>
-            <transport_descriptor>
-                <transport_id>vbi_udp</transport_id>
-                <type>UDPv4</type>
-                <receiveBufferSize>8388608</receiveBufferSize>
-            </transport_descriptor>
-        </transport_descriptors>
         <participant profile_name="vbi_default_participant" is_default_profile="true">
             <rtps>
                 <defaultUnicastLocatorList>
@@ -50,10 +44,7 @@
                         <udpv4/>
                     </locator>
                 </defaultUnicastLocatorList>
-                <userTransports>
-                    <transport_id>vbi_udp</transport_id>
-                </userTransports>
-                <useBuiltinTransports>false</useBuiltinTransports>
+                <listenSocketBufferSize>8388608</listenSocketBufferSize>
             </rtps>
         </participant>
         <data_writer profile_name="vbi_default_data_writer" is_default_profile="true">
