@@ -108,7 +108,7 @@ def _trimmed(record: AxleRecord, lo: float, hi: float) -> AxleRecord:
     a = max(int(np.searchsorted(x, lo)) - 1, 0)
     b = min(int(np.searchsorted(x, hi)) + 1, x.size)
     return AxleRecord(
-        record.acceleration[a:b], x[a:b], record.sampling_rate, record.t0 + a / record.sampling_rate
+        record.acceleration[a:b], x[a:b], record.sampling_rate, record.time_at(a / record.sampling_rate)
     )
 
 
@@ -337,13 +337,13 @@ def _identify_calibrated(
             "do not explain the data"
         )
     # enter/exit times in the record's own (odometry) frame
-    t = record.time
+    t = record.elapsed
     xb = f_x * record.position + delta
     return dataclasses.replace(
         est,
         status=status,
         reason="; ".join(reasons),
         calibration=cal,
-        enter_time=float(np.interp(0.0, xb, t)),
-        exit_time=float(np.interp(bridge.span + model.wheelbase, xb, t)),
+        enter_time=record.time_at(float(np.interp(0.0, xb, t))),
+        exit_time=record.time_at(float(np.interp(bridge.span + model.wheelbase, xb, t))),
     )

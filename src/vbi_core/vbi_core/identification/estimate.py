@@ -244,7 +244,8 @@ def _estimate(
     if reasons:
         status = "low_confidence"
     xf = inv.x[:, 0]
-    t = inv.record.time
+    rec = inv.record
+    t = rec.elapsed
     est = DampingEstimate(
         damping=xi_grid,
         damping_refined=xi_ref,
@@ -256,8 +257,8 @@ def _estimate(
         status=status,
         reason="; ".join(reasons),
         speed=inv.record.speed,
-        enter_time=float(np.interp(0.0, xf, t)),
-        exit_time=float(np.interp(inv.span + inv.vehicle.wheelbase, xf, t)),
+        enter_time=rec.time_at(float(np.interp(0.0, xf, t))),
+        exit_time=rec.time_at(float(np.interp(inv.span + inv.vehicle.wheelbase, xf, t))),
     )
     if unc is None:
         return est

@@ -135,7 +135,7 @@ class ProfileInversion:
         delta = _interp(ends, xf, front) - _interp(ends, xr, rear)  # (..., 2)
         d0, d1 = delta[..., :1], delta[..., 1:]
         out = w_v.copy()
-        t = self.record.time
+        t = self.record.elapsed  # from the record's start: the columns 1, t, t_rear well scaled
         t1_ends, t2_ends = self._support_times()
         approach = self._approach_samples()
         if self.steady or approach.size < 16:
@@ -155,9 +155,10 @@ class ProfileInversion:
         return out
 
     def _support_times(self) -> tuple[NDArray[Float], NDArray[Float]]:
-        """When the front and the rear wheel are at the entrance and the exit support, (2,) each [s]."""
+        """When the front and the rear wheel are at the entrance and the exit support, (2,) each
+        [s after the record's first sample]."""
         xf, xr = self.x[:, 0], self.x[:, 1]
-        t = self.record.time
+        t = self.record.elapsed
         ends = np.array([0.0, self.span])
         return np.interp(ends, xf, t), np.interp(ends, xr, t)
 
@@ -173,8 +174,7 @@ class ProfileInversion:
         """Front samples before the bridge whose position the rear wheel also covers, after the
         wheel-displacement ODE has settled (the vehicle's ``settling_time`` from the start)."""
         xf, xr = self.x[:, 0], self.x[:, 1]
-        t = self.record.time
-        settled = t >= t[0] + self.vehicle.settling_time
+        settled = self.record.elapsed >= self.vehicle.settling_time
         first = xr[np.argmax(settled)]
         return np.flatnonzero((xf >= first) & (xf <= 0.0))
 

@@ -289,13 +289,13 @@ def bridge_window(inv: ProfileInversion) -> tuple[AxleRecord, int]:
         return rec, 0
     (t_in, _), (_, t_out) = inv._support_times()
     lead = inv.vehicle.settling_time + _NOISE_LEAD
-    t = rec.time
+    t = rec.elapsed
     start = int(np.searchsorted(t, t_in - lead))
     stop = int(np.searchsorted(t, t_out + _NOISE_LEAD)) + 1
     if start <= 0 and stop >= t.size:
         return rec, 0
     window = AxleRecord(
-        rec.acceleration[start:stop], rec.position[start:stop], rec.sampling_rate, float(t[start])
+        rec.acceleration[start:stop], rec.position[start:stop], rec.sampling_rate, rec.time_at(t[start])
     )
     return window, start
 

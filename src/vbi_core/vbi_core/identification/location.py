@@ -52,7 +52,7 @@ class DriftProjectedRError:
         self.base = base = RError(inv, response)
         self.inv, self.response = inv, response
         self.front = base.front
-        self.q = drift_basis(inv.record.time[base.front], cutoff)
+        self.q = drift_basis(inv.record.elapsed[base.front], cutoff)
 
     def with_response(self, response: BridgeResponse) -> DriftProjectedRError:
         """The same objective for another response at the same positions, e.g.
@@ -130,7 +130,7 @@ class ShiftedCrossing:
         self.unit_xi = response._unit_xi[:nd]
         self.front = base.front
         self.s_rear = np.interp(inv.x[base.front, 0], inv.x[:, 1], self.k)
-        self.q = drift_basis(inv.record.time[base.front], cutoff)
+        self.q = drift_basis(inv.record.elapsed[base.front], cutoff)
         self.signals = np.hstack([inv.w_v, inv.contact_force])
         self._cache: dict[float, tuple[NDArray[Float], NDArray[Float], NDArray[Float]]] = {}
 

@@ -237,7 +237,7 @@ def smooth_record(record: AxleRecord, *, knot_spacing: float = ODOMETRY_KNOT_SPA
     """
     if knot_spacing == 0.0:
         return record
-    t = record.time - record.t0
+    t = record.elapsed
     tn, xn = odometry_nodes(t, record.position)
     x = smooth_positions(tn, xn, t, knot_spacing=knot_spacing)
     if x is None:
@@ -251,9 +251,10 @@ def noisy_odometry(record: AxleRecord, *, sigma: float, rate: float, seed: int) 
     interpolated linearly onto the Imu stamps; cut at the last odometry sample."""
     rng = np.random.default_rng(seed)
     step = round(record.sampling_rate / rate)
-    t_odom = record.time[::step]
-    x_odom = np.interp(t_odom, record.time, record.position) + rng.normal(0.0, sigma, t_odom.size)
+    t = record.elapsed
+    t_odom = t[::step]
+    x_odom = np.interp(t_odom, t, record.position) + rng.normal(0.0, sigma, t_odom.size)
     x_odom = np.maximum.accumulate(x_odom + np.arange(t_odom.size) * 1e-9)
     n = step * (t_odom.size - 1)
-    x = np.interp(record.time[:n], t_odom, x_odom)
+    x = np.interp(t[:n], t_odom, x_odom)
     return AxleRecord(record.acceleration[:n], x, record.sampling_rate, record.t0)

@@ -29,7 +29,9 @@ class AxleRecord:
     sampling_rate : float
         [Hz].
     t0 : float
-        Time of the first sample [s].
+        Time of the first sample [s], e.g. an epoch stamp (~1.8e9 s): only reported (the
+        estimate's ``enter_time``/``exit_time``); every numerical step uses :attr:`elapsed`, so
+        the answer does not depend on the epoch of the stamps.
     """
 
     acceleration: NDArray[Float]
@@ -67,8 +69,18 @@ class AxleRecord:
 
     @property
     def time(self) -> NDArray[Float]:
-        """Sample times [s]."""
-        return self.t0 + np.arange(self.n_samples, dtype=np.float64) / self.sampling_rate
+        """Sample times ``t0 + elapsed`` [s]: for reporting only (at an epoch of 1.8e9 s a float
+        resolves 0.24 µs, and least squares in such times are ill-conditioned)."""
+        return self.t0 + self.elapsed
+
+    @property
+    def elapsed(self) -> NDArray[Float]:
+        """Time since the first sample [s]: what every numerical step uses."""
+        return np.arange(self.n_samples, dtype=np.float64) / self.sampling_rate
+
+    def time_at(self, elapsed: float) -> float:
+        """The absolute time [s] of a time ``elapsed`` [s] after the first sample."""
+        return float(self.t0 + elapsed)
 
     @property
     def speed(self) -> float:

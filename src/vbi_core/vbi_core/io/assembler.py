@@ -234,8 +234,10 @@ class CrossingAssembler:
             rs, rv = self._rear.take(p.epoch)
             if self.approach > 0.0:  # the approach road, as much of it as odometry and Imu have
                 far = np.flatnonzero(x[: e + 1] <= enter_x - self.approach)
-                t_far = float(t[far[-1]]) if far.size else float(t[0])
-                first = max([float(t[0])] + [float(s[0]) for s in (fs, rs) if s.size])
+                # stamps as integers: a float of an epoch stamp (~1.8e18 ns) is 256 ns coarse,
+                # and the first sample would be in or out of the window by the epoch's rounding
+                t_far = int(t[far[-1]]) if far.size else int(t[0])
+                first = max([int(t[0])] + [int(s[0]) for s in (fs, rs) if s.size])
                 t0 = min(t0, max(t_far, first))
             before = np.flatnonzero(t[: e + 1] <= t0)
             if not before.size:
