@@ -72,6 +72,12 @@ def test_an_acceleration_that_would_stop_the_vehicle_is_rejected() -> None:
         _drive(-6.0, approach=10.0)
 
 
+def test_a_braking_drive_that_stops_after_the_bridge_is_rejected() -> None:
+    # 12 m/s braking at 2 m/s² stops 36 m on: the 35 m bridge plus wheelbase and run-out is longer
+    with pytest.raises(ConfigError, match=r"12 m/s at the bridge, 0 m/s at one end"):
+        Scenario(bridge=Bridge.preset("35m"), speed=12.0, acceleration=-2.0)
+
+
 def test_linear_correction_of_stacked_records_is_each_record_s_when_braking() -> None:
     """The approach-road least squares of the linear correction, for several records at once."""
     sc = _drive(-2.0, span="15m")

@@ -120,7 +120,8 @@ class Scenario:
         check("max_iterations", self.max_iterations)
         check("theta", self.theta)
         if self.acceleration != 0.0:
-            lowest = min(self.speed_at(-self.approach), self.speed_at(self.end_distance))
+            ends = (self.speed_at(-self.approach), self.speed_at(self.end_distance))
+            lowest = 0.0 if any(np.isnan(ends)) else min(ends)  # NaN: the vehicle stops (min skips it)
             if not lowest >= 0.5 * self.speed:
                 raise ConfigError(
                     f"acceleration {self.acceleration:g} m/s^2 changes the speed too much over the drive: "
