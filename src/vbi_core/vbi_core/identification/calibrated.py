@@ -8,8 +8,8 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
    odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads).
 2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
    against the bridge (entrance error plus ``v τ`` of an odometry lag) found with ξ on the bridge
-   section (:class:`~.location.ShiftedCrossing`): a scan at 1 m steps, then ``least_squares``
-   in ``(ξ, δ)``.
+   section (:func:`~.location.locate_bridge`): a scan at 1.5 m steps with ξ minimised at each
+   step, then ``least_squares`` in ``(ξ, δ)``.
 3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error``.
 4. Misfit check: ``bridge_rms / sqrt(noise_floor² + (1e-3 · signal_rms)²)`` above
    ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason.
@@ -23,8 +23,6 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.optimize
-from numpy.typing import NDArray
 
 from .._blas import one_blas_thread
 from ..models.bridge import Bridge
@@ -42,7 +40,7 @@ from .calibration_result import VehicleCalibration, calibrated_inputs
 from .calibration_uncertainty import calibration_variance, wald_critical, wald_statistic
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
-from .location import DriftProjectedRError, ShiftedCrossing
+from .location import DriftProjectedRError, locate_bridge
 from .noise import estimate_noise_sigma
 from .objectives import Objective, make_objective
 from .odometry import smooth_record
@@ -110,45 +108,6 @@ def _trimmed(record: AxleRecord, lo: float, hi: float) -> AxleRecord:
     return AxleRecord(
         record.acceleration[a:b], x[a:b], record.sampling_rate, record.time_at(a / record.sampling_rate)
     )
-
-
-def _locate(
-    record: AxleRecord,
-    vehicle: VehicleModel,
-    bridge: Bridge,
-    opts: IdentificationOptions,
-    max_offset: float,
-    cutoff: float,
-    step: float,
-) -> tuple[float, int]:
-    """The offset ``δ`` [m] of the wheels against the bridge, and the residual evaluations."""
-    inv = ProfileInversion(record, vehicle, bridge.span, None, opts)
-    shifted = ShiftedCrossing(inv, BridgeResponse(inv, bridge, opts), max_offset, cutoff)
-    lo, hi = shifted.limits
-    if hi - lo < 1e-3:
-        return 0.0, 0
-    grid = opts.grid
-    xi0 = float(np.clip(0.03, grid[0], grid[-1]))
-    scan = np.unique(
-        np.concatenate([np.arange(0.0, lo - 1e-9, -step), np.arange(0.0, hi + 1e-9, step), [lo, hi]])
-    )
-    e_scan = [shifted.error(xi0, float(d)) for d in scan]
-    d0 = float(scan[int(np.argmin(e_scan))])
-
-    def fun(p: NDArray[Float]) -> NDArray[Float]:
-        return shifted.residual(float(p[0]), float(p[1]))
-
-    res = scipy.optimize.least_squares(
-        fun,
-        np.array([xi0, float(np.clip(d0, lo + 1e-6, hi - 1e-6))]),
-        bounds=([grid[0], lo], [grid[-1], hi]),
-        x_scale=np.array([0.01, 0.1]),
-        diff_step=np.array([1e-4, 1e-5]),
-        xtol=1e-5,
-        ftol=1e-8,
-        max_nfev=12,
-    )
-    return float(res.x[1]), scan.size + 3 * int(res.nfev)
 
 
 def identify_calibrated(
@@ -266,7 +225,9 @@ def _identify_calibrated(
         """The wheels located against bridge model ``b``, steps 1-4 and the projected r_error."""
         d = 0.0
         if search is not None:
-            d, _ = _locate(search, model, b, opts, copts.max_offset, copts.drift_cutoff, copts.scan_step)
+            d, _ = locate_bridge(
+                search, model, b, opts, copts.max_offset, copts.drift_cutoff, copts.scan_step
+            )
         final = AxleRecord(located.acceleration, located.position + d, located.sampling_rate, located.t0)
         inv = ProfileInversion(final, model, b.span, None, opts)
         response = BridgeResponse(inv, b, opts)

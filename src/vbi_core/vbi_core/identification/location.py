@@ -4,7 +4,9 @@ A configured entrance off by ``ε`` and an odometry lagging the accelerometers b
 invisible on the approach road; on the bridge they shift the wheels against the bridge model.
 At constant speed both are one offset ``δ = −ε + v τ``: bridge coordinate = record position + δ.
 It is found with ξ by minimising the drift-projected mismatch (:class:`DriftProjectedRError`)
-over ``(ξ, δ)``.
+over ``(ξ, δ)`` (:func:`locate_bridge`): a scan of ``δ`` with ξ minimised at each scanned offset
+(held at one assumed ξ, the scan picked a wrong offset when the true ξ was far from it: issue 22),
+then ``least_squares`` in ``(ξ, δ)`` from the best.
 
 Shifting the wheels by ``δ`` is, against a fixed bridge geometry, delaying the vehicle-derived
 signals (``w_v``, ``R``) by ``s_k = δ / Δx_k`` samples (``Δx_k`` the local distance per sample,
@@ -16,17 +18,24 @@ once (:class:`ShiftedCrossing`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import scipy.optimize
 import scipy.signal
 from numpy.typing import NDArray
 
 from ..errors import DataError
+from ..models.bridge import Bridge
+from ..models.vehicle_model import VehicleModel
 from .inversion import ProfileInversion
 from .objectives import RError, register_objective
+from .options import IdentificationOptions
 from .projection import cubic_at, drift_basis
+from .record import AxleRecord
 from .response import BridgeResponse, wheel_loads
 
-__all__ = ["BRIDGE_CUTOFF", "DriftProjectedRError", "ShiftedCrossing"]
+__all__ = ["BRIDGE_CUTOFF", "DriftProjectedRError", "ShiftedCrossing", "locate_bridge"]
 
 Float = np.float64
 #: Drift-projection cut-off of the bridge mismatch [Hz]: below the bridges' first frequency
@@ -172,3 +181,98 @@ def check_shift_room(shifted: ShiftedCrossing, needed: float) -> None:
     """Raise when the record leaves no room at all to search the position."""
     if shifted.limits[1] - shifted.limits[0] < min(needed, 0.1):
         raise DataError("the record leaves no road around the crossing to search the bridge position")
+
+
+def locate_bridge(
+    record: AxleRecord,
+    vehicle: VehicleModel,
+    bridge: Bridge,
+    opts: IdentificationOptions,
+    max_offset: float,
+    cutoff: float,
+    step: float,
+) -> tuple[float, int]:
+    """The offset ``δ`` [m] of the wheels against the bridge, and the residual evaluations.
+
+    A scan of ``δ`` at ``step`` spacing with ξ profiled out at each scanned ``δ``
+    (:func:`_profile_scan`: the mismatch minimised over ξ, not evaluated at one assumed ξ, whose
+    error picks a wrong ``δ`` when the true ξ is far from it: issue 22), then ``least_squares``
+    in ``(ξ, δ)`` from the best scanned pair.
+    """
+    inv = ProfileInversion(record, vehicle, bridge.span, None, opts)
+    shifted = ShiftedCrossing(inv, BridgeResponse(inv, bridge, opts), max_offset, cutoff)
+    lo, hi = shifted.limits
+    if hi - lo < 1e-3:
+        return 0.0, 0
+    xi_lo, xi_hi = _xi_bounds(opts)
+    scan = np.unique(
+        np.concatenate([np.arange(0.0, lo - 1e-9, -step), np.arange(0.0, hi + 1e-9, step), [lo, hi]])
+    )
+    d0, xi0, n_profile = _profile_scan(shifted, scan, xi_lo, xi_hi)
+
+    def fun(p: NDArray[Float]) -> NDArray[Float]:
+        return shifted.residual(float(p[0]), float(p[1]))
+
+    res = scipy.optimize.least_squares(
+        fun,
+        np.array([float(np.clip(xi0, xi_lo, xi_hi)), float(np.clip(d0, lo + 1e-6, hi - 1e-6))]),
+        bounds=([xi_lo, lo], [xi_hi, hi]),
+        x_scale=np.array([0.01, 0.1]),
+        diff_step=np.array([1e-4, 1e-5]),
+        xtol=1e-5,
+        ftol=1e-8,
+        max_nfev=12,
+    )
+    return float(res.x[1]), n_profile + 3 * int(res.nfev)
+
+
+#: Damping ratios at which the position scan evaluates the mismatch at each offset (log-spaced
+#: over the search bounds), before the bounded refinement around the smallest.
+_PROFILE_POINTS = 5
+#: Tolerance of that refinement in ``ln ξ`` (5 % in ξ: enough to rank the offsets).
+_PROFILE_XATOL = 0.05
+#: Offsets whose smallest coarse mismatch is within this factor of the best one are refined
+#: (a coarse value is the profile's upper bound; a 33 m bridge at ξ 8 %, SNR 20: 2.1× above the
+#: refined one at the true offset, the wrong offsets 3-14× above).
+_PROFILE_RANGE = 4.0
+
+
+def _xi_bounds(opts: IdentificationOptions) -> tuple[float, float]:
+    """The damping ratios the position search may take: the grid's, widened to the likelihood's
+    grid (0.2-10 %) when that is the objective (the final ξ search covers it)."""
+    lo, hi = opts.grid[0], opts.grid[-1]
+    if opts.objective != "r_error":
+        lo, hi = min(lo, opts.likelihood.grid[0]), max(hi, opts.likelihood.grid[-1])
+    return float(lo), float(hi)
+
+
+def _profile_scan(
+    shifted: ShiftedCrossing, scan: NDArray[Float], lo: float, hi: float
+) -> tuple[float, float, int]:
+    """The scanned offset whose mismatch minimised over ξ in ``[lo, hi]`` is smallest: returns
+    ``(δ [m], its ξ, evaluations)``.
+
+    At every offset the mismatch on :data:`_PROFILE_POINTS` log-spaced ξ; at the offsets whose
+    smallest value is within :data:`_PROFILE_RANGE` of the best, bounded Brent in ``ln ξ`` between
+    the neighbours of that smallest value."""
+    u = np.linspace(math.log(lo), math.log(hi), _PROFILE_POINTS)
+    coarse = np.array([[shifted.error(math.exp(float(x)), float(d)) for x in u] for d in scan])
+    n_eval = coarse.size
+    best = (math.inf, 0.0, 0.0)
+    floor = float(coarse.min())
+    for i, d in enumerate(scan):
+        k = int(np.argmin(coarse[i]))
+        if coarse[i, k] > _PROFILE_RANGE * floor:
+            continue
+        dd = float(d)
+        res = scipy.optimize.minimize_scalar(
+            lambda x, dd=dd: shifted.error(math.exp(float(x)), dd),
+            bounds=(float(u[max(k - 1, 0)]), float(u[min(k + 1, u.size - 1)])),
+            method="bounded",
+            options={"xatol": _PROFILE_XATOL},
+        )
+        n_eval += int(res.nfev)
+        e, x = (float(res.fun), float(res.x)) if float(res.fun) < coarse[i, k] else (coarse[i, k], u[k])
+        if e < best[0]:
+            best = (e, dd, math.exp(float(x)))
+    return best[1], best[2], n_eval
