@@ -103,7 +103,8 @@ def test_driving_on_after_the_bridge_keeps_the_buffers_flat(
     crossings = _feed_without_finish(asm, drive)
     fs = cfg.scenario.sampling_rate
     t_end = int(drive.stamps_ns[-1])
-    x_end = cfg.bridge_start + cfg.scenario.bridge.span + cfg.scenario.vehicle.wheelbase + 1.0
+    sc = cfg.scenario
+    x_end = cfg.bridge_start + sc.bridge.span + sc.vehicle.wheelbase + sc.run_out  # where the drive ends
     held = []
     step = 0.05
     n = round(step * fs)

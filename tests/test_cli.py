@@ -49,9 +49,9 @@ def test_simulate_refuses_with_a_clear_error(
 
 
 def test_a_simulation_that_cannot_fit_in_memory_is_refused_before_allocating() -> None:
-    """``--speed 0.1`` (inside the documented range): 1190 s of data, about 31 GB."""
+    """``--speed 0.1`` (inside the documented range): 1220 s of data (4 m run-out), about 32 GB."""
     sc = PipelineConfig.from_file(None, {"speed": 0.1}).scenario
-    with pytest.raises(ConfigError, match=r"needs about 31.2 GB \(9.75e\+06 samples: 1190 s at 8192 Hz"):
+    with pytest.raises(ConfigError, match=r"needs about 32 GB \(9.99e\+06 samples: 1220 s at 8192 Hz"):
         sc.check_simulation_size(limit=4e9)
     PipelineConfig.from_file(None, {}).scenario.check_simulation_size(limit=4e9)  # the default fits
 

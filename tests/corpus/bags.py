@@ -186,7 +186,7 @@ BAD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], DriveMessa
     "duplicate_stamps": (duplicate_stamps, "1 duplicate stamp(s)"),
     "out_of_order_stamps": (out_of_order_stamps, "out-of-order stamps"),
     "misaligned_axles": (misaligned_axles, "axle streams do not line up"),
-    "rear_stream_missing": (rear_stream_missing_on_the_bridge, "rear axle: 6635 samples, expected 11518"),
+    "rear_stream_missing": (rear_stream_missing_on_the_bridge, "rear axle: 6635 samples, expected 12370"),
     "zero_speed": (zero_speed_on_the_bridge, "odometry x stands still at 19 step(s) (zero speed)"),
     "negative_speed": (negative_speed_on_the_bridge, "odometry x goes backwards by 0.5 m (negative speed)"),
     "ends_on_the_bridge": (ends_on_the_bridge, "ended before the rear axle left the bridge"),

@@ -187,7 +187,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         crossing,
         pre_roll=pre_roll,
         approach=cfg.record_approach if calibrate else 0.0,
-        run_out=cfg.calibration_options().max_offset + 0.5 if calibrate else 0.0,
+        run_out=cfg.calibration_options().search_room if calibrate else 0.0,
     )
     ic = state0 if args.known_ic else None
     t0 = time.perf_counter()

@@ -68,7 +68,10 @@ class Scenario:
     approach : float
         Front-axle distance before the bridge at the start [m] (≥ the wheelbase).
     run_out : float
-        Distance driven after the rear axle leaves the bridge [m].
+        Distance driven after the rear axle leaves the bridge [m]; default 4 m, more than the
+        3.5 m the identifier keeps after the bridge for the bridge-position search of ±3 m
+        (:attr:`~vbi_core.identification.CalibrationOptions.search_room`), so that a simulated
+        crossing closes with that room.
     sampling_rate : float
         Integration and sampling rate [Hz].
     snr : float
@@ -94,7 +97,7 @@ class Scenario:
     speed: float = 20.0
     acceleration: float = 0.0
     approach: float = 100.0
-    run_out: float = 1.0
+    run_out: float = 4.0
     sampling_rate: float = 8192.0
     snr: float = 0.0
     noise_seed: int = 0

@@ -125,8 +125,8 @@ def identify_calibrated(
     record : AxleRecord
         Positions 0 at the configured entrance, from ``min_approach_length + max_offset`` (+ the
         suspension's settling distance) before it (less: the configured vehicle, calibration
-        status ``nominal``) until the rear axle has left the bridge (``max_offset`` more lets
-        the position search look that far; less narrows it).
+        status ``nominal``) until the rear axle has left the bridge (``calibration.search_room``,
+        3.5 m, more lets the position search look ``max_offset`` far; less narrows it).
     vehicle : VehicleModel
         Configured vehicle; the approach calibration is for the ``half_car`` model (others:
         status ``nominal`` with the reason), body mass and CG from its weighed axle loads.
@@ -211,7 +211,7 @@ def _identify_calibrated(
     speed = float(np.max(np.gradient(scaled.position)) * scaled.sampling_rate)
     # the approach road too: with a varying speed the linear correction is fixed on it
     margin = copts.max_offset + model.settling_time * speed + max(copts.approach_length, 1.0)
-    end = bridge.span + model.wheelbase + copts.max_offset + 1.0
+    end = bridge.span + model.wheelbase + max(copts.search_room, copts.max_offset) + 0.5
     located = _trimmed(scaled, -margin, end)
     search: AxleRecord | None = None
     if "position" not in copts.fixed and copts.max_offset > 0.0:  # on a shorter approach: faster

@@ -12,7 +12,13 @@ from .calibration import DEFAULT_FIT
 from .location import BRIDGE_CUTOFF
 from .odometry import ODOMETRY_KNOT_SPACING
 
-__all__ = ["CALIBRATABLE", "CALIBRATION_SIGNIFICANCE", "MISMATCH_THRESHOLD", "CalibrationOptions"]
+__all__ = [
+    "CALIBRATABLE",
+    "CALIBRATION_SIGNIFICANCE",
+    "MISMATCH_THRESHOLD",
+    "SEARCH_MARGIN",
+    "CalibrationOptions",
+]
 
 #: Names that ``CalibrationOptions.fixed`` accepts: the fitted factors and ``"position"``.
 CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "position", "bridge_stiffness")
@@ -25,6 +31,9 @@ MISMATCH_THRESHOLD = 1.5
 #: without the test the calibration's scatter (C ±2 % at SNR 20) made the true-vehicle estimates
 #: 2-4× worse (docs/calibration.md).
 CALIBRATION_SIGNIFICANCE = 0.01
+#: Road kept beyond the largest position offset searched [m]: the search's 0.05 m, the
+#: interpolation stencil (a few samples) and the distance factor's scaling of the positions.
+SEARCH_MARGIN = 0.5
 
 
 @dataclass(frozen=True)
@@ -47,7 +56,9 @@ class CalibrationOptions:
         configured bridge does not explain the data, :mod:`.stiffness`).
     max_offset : float
         Largest position error of the wheels against the bridge searched [m] (an entrance error of
-        ±2 m plus ±50 ms at 30 m/s); also the road kept free before the entrance.
+        ±2 m plus ±50 ms at 30 m/s); also the road kept free before the entrance. A record needs
+        :attr:`search_room` after the rear axle leaves the bridge for the full search (less
+        narrows it on that side).
     drift_cutoff : float
         Drift-projection cut-off of the approach and the bridge mismatch [Hz].
     mismatch_threshold : float
@@ -84,6 +95,16 @@ class CalibrationOptions:
     scan_step: float = 1.5
     odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
     significance: float = CALIBRATION_SIGNIFICANCE
+
+    @property
+    def search_room(self) -> float:
+        """Road the bridge-position search needs after the rear axle leaves the bridge [m]:
+        ``max_offset`` plus :data:`SEARCH_MARGIN` (0 when the position is not searched). What
+        the pipeline keeps after the bridge (:meth:`~vbi_core.pipeline.config.PipelineConfig.assembler`)
+        follows from it."""
+        if "position" in self.fixed or self.max_offset <= 0.0:
+            return 0.0
+        return self.max_offset + SEARCH_MARGIN
 
     def __post_init__(self) -> None:
         fixed = tuple(self.fixed)

@@ -170,12 +170,14 @@ class PipelineConfig:
         )
 
     def _post(self) -> float:
-        """Road kept after the rear axle leaves the bridge [m]: room for the bridge-position search
-        (3.5 m), but no more than the configured drive goes on (``run_out``), so that the last
-        crossing of a drive closes."""
+        """Road kept after the rear axle leaves the bridge [m]: the bridge-position search's room
+        (:attr:`CalibrationOptions.search_room`, 3.5 m by default), whatever the simulator's
+        ``run_out`` (the simulated drive goes on 4 m by default, so its crossing closes on it;
+        a drive that ends sooner closes when its data stop or the next drive starts, ``min_post``
+        past the bridge, with a narrower search)."""
         if not self.calibrate:
             return 0.5
-        return max(0.5, min(CalibrationOptions().max_offset + 0.5, self.scenario.run_out - 0.1))
+        return max(0.5, self.calibration_options().search_room)
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PipelineConfig:
