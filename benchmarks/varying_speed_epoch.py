@@ -11,7 +11,10 @@ entrance). The approach road is 100 m, or less when the speed at its start would
 0.55 of the bridge speed (accelerating slowly: then the record has less than the calibration's
 30 m and the configured vehicle is used, status ``nominal``); drives on which the vehicle would
 fall below half its bridge speed after the bridge are skipped. Goal: within 1 % and ``ok``.
-``--compare-zero`` also identifies the drive stamped from 0 and prints the difference.
+``--compare-zero`` also identifies the drive stamped from 0 and prints the difference;
+``--lowpass 0`` identifies without the pipeline's 100 Hz low-pass (noise-free data need none: at
+a varying speed the low-pass in time treats the two wheels' road content differently, their speeds
+differing by ``a × wheelbase / v``, which at +2 m/s² on 15 m shows as a misfit of 1.5 and 1.2 %).
 """
 
 from __future__ import annotations
@@ -65,9 +68,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--damping", type=float, default=0.028)
     ap.add_argument("--compare-zero", action="store_true", help="also identify the drive stamped from 0")
+    ap.add_argument("--lowpass", type=float, default=None, help="low-pass [Hz] (default the pipeline's)")
     args = ap.parse_args()
     xi = args.damping
-    print(f"noise-free, ξ {100 * xi:g} %, bags stamped from {EPOCH_NS * 1e-9:.4g} s, default chain")
+    lp = "the pipeline's low-pass" if args.lowpass is None else f"low-pass {args.lowpass:g} Hz"
+    print(f"noise-free, ξ {100 * xi:g} %, bags stamped from {EPOCH_NS * 1e-9:.4g} s, default chain, {lp}")
     cols = "| bridge | v [m/s] | a [m/s²] | approach [m] | ξ̂ [%] | error [%] | status | misfit | δ [m] | calibration |"
     if args.compare_zero:
         cols += " ξ̂ from 0 s − ξ̂ [%] |"
@@ -82,6 +87,8 @@ def main() -> None:
                 for acc in (-2.0, -1.0, -0.5, 0.5, 1.0, 2.0):
                     approach = _approach(speed, acc)
                     params = {**bridge, "bridge.damping_ratio": xi, "speed": speed, "acceleration": acc}
+                    if args.lowpass is not None:
+                        params["lowpass"] = args.lowpass
                     try:
                         cfg = PipelineConfig.from_params({**params, "approach": approach})
                     except ConfigError:

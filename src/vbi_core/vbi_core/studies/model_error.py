@@ -192,7 +192,7 @@ def _odometry(case: ModelErrorCase, record: AxleRecord) -> AxleRecord:
     elif kind == "entrance":
         x = x + size
     elif kind == "timing":  # the odometry lags by τ: x_rec(t) = x_true(t − τ)
-        t = record.time
+        t = record.elapsed  # from the record's start (any epoch)
         tau = size * 1e-3
         v0, v1 = np.gradient(x)[[0, -1]] * record.sampling_rate
         x = np.interp(t - tau, t, x, left=np.nan, right=np.nan)
