@@ -6,7 +6,7 @@
 The identifier, the recorder and a third reliable subscriber of both axle streams (the
 ``ECHO`` script of ``tests/test_faults.py``) run as separate processes with the bringup's Fast
 DDS profiles and LOCALHOST discovery, as the tests run them. Each cycle drives two crossings of
-the 35 m bridge at 10 m/s (5.4 s of data each) at real time, each by its own simulator process
+the 35 m bridge at 10 m/s (5.7 s of data each) at real time, each by its own simulator process
 that starts once every reader has matched: in the first the victim is SIGKILLed when the front
 axle enters the bridge and started again at once; the second is the next complete crossing.
 Per victim the table gives the simulator's publishing time over the data's duration (both
@@ -187,7 +187,7 @@ def main() -> None:
         if busy is not None:
             busy.terminate()
     print(
-        f"\n{'one core busy' if args.load else 'idle'}; 35 m bridge at 10 m/s, 5.4 s of data per drive, real time\n"
+        f"\n{'one core busy' if args.load else 'idle'}; 35 m bridge at 10 m/s, 5.7 s of data per drive, real time\n"
     )
     print(
         "| victim | kills | publish time / data (median / max) | held in publish calls > 0.1 s [s] (max) | restart to ready [s] "

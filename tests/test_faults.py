@@ -49,7 +49,7 @@ def _estimates(path: Path) -> list[Any]:
 def _stop_recorder_mid_stream(
     ros_env: dict[str, str], tmp_path: Path, stop: Callable[[subprocess.Popen[bytes]], int | None]
 ) -> tuple[Path, int | None]:
-    """Record a 3.9 s drive, stop the recorder with ``stop`` once the front axle is on the bridge
+    """Record a 3.7 s drive, stop the recorder with ``stop`` once the front axle is on the bridge
     (2.4 s into it); (bag, its exit code)."""
     bag = tmp_path / "bag"
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
@@ -62,7 +62,7 @@ def _stop_recorder_mid_stream(
             tmp_path / "sim.log",
         )
         assert wait_for_line(tmp_path / "sim.log", r"front axle on the bridge", timeout=60)
-        rc = stop(rec)  # mid-stream: 2.4 s of the drive's 3.9 s are out
+        rc = stop(rec)  # mid-stream: 2.4 s of the drive's 3.7 s are out
     finally:
         reap(rec, sim)
     return bag, rc
@@ -122,7 +122,7 @@ def test_recorder_killed_mid_stream_leaves_a_bag_readable_up_to_its_last_chunk(
     assert all(e.status == "rejected" for _, e in results)  # the crossing itself was cut short
 
 
-#: A slow crossing of the 35 m bridge at 10 m/s: 5.4 s of data (15 m approach, 3 m wheelbase, 1 m run-out).
+#: A slow crossing of the 35 m bridge at 10 m/s: 5.7 s of data (15 m approach, 3 m wheelbase, 4 m run-out).
 SLOW: dict[str, Any] = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0}
 #: A reliable reader of both axle streams besides the pipeline's: it says when it listens and
 #: how many samples of each axle it has taken, twice a second.
@@ -489,7 +489,7 @@ def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(c
     from vbi_identify_node.node import IdentifyNode
     from vbi_sim_node.node import SimNode
 
-    burst = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0, "crossings": 1}
+    burst = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0, "crossings": 1, "run_out": 1.0}
     ident = IdentifyNode(
         context=context, parameter_overrides=[Parameter(k, value=v) for k, v in burst.items()]
     )
