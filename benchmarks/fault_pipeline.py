@@ -9,8 +9,8 @@ DDS profiles and LOCALHOST discovery, as the tests run them. Each cycle drives t
 the 35 m bridge at 10 m/s (5.7 s of data each) at real time, each by its own simulator process
 that starts once every reader has matched: in the first the victim is SIGKILLed when the front
 axle enters the bridge and started again at once; the second is the next complete crossing.
-Per victim the table gives the simulator's publishing time over the data's duration (both
-drives; median and max), the time the simulator was held in publish calls longer than 0.1 s, the time from the restart to the
+Per victim the table gives the simulator's publishing time over the data's duration (the
+drive with the kill and the restart, and the next one; median and max), the time the simulator was held in publish calls longer than 0.1 s, the time from the restart to the
 victim listening (its ready line), what the surviving readers lost (samples published minus
 taken: the identifier's crossings not ``ok``, the subscriber's counts, the recorder's bags),
 the next crossings the restarted identifier identified ``ok``, and the Fast DDS files in
@@ -97,7 +97,8 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
     readers = Readers(env, work)
     for name in READY:
         readers.start(name)
-    paces, held, restart_s, published, next_ok = [], [], [], 0, 0
+    paces: dict[str, list[float]] = {"killed": [], "next": []}
+    held, restart_s, published, next_ok = [], [], 0, 0
     stamp = 0.0
     try:
         for c in range(cycles):
@@ -117,7 +118,7 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                     raise RuntimeError(log.read_text())
                 n, wall, data, h = _paced(log)
                 published += n
-                paces.append(wall / data)
+                paces[drive].append(wall / data)
                 held.append(h)
             if victim == "identifier":  # the next crossing, after the restart
                 rx = r"crossing \d+: (\w+), xi = "
@@ -190,16 +191,17 @@ def main() -> None:
         f"\n{'one core busy' if args.load else 'idle'}; 35 m bridge at 10 m/s, 5.7 s of data per drive, real time\n"
     )
     print(
-        "| victim | kills | publish time / data (median / max) | held in publish calls > 0.1 s [s] (max) | restart to ready [s] "
+        "| victim | kills | publish time / data, drive with the kill (median / max) | the next drive (median / max) | held in publish calls > 0.1 s [s] (max) | restart to ready [s] "
         "(median / max) | lost by the survivors | next crossing ok | /dev/shm before → after |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         (f0, b0), (f1, b1) = r["shm"]
         lost = ", ".join(f"{k}: {v}" for k, v in r["lost"].items())
         nxt = f"{r['next_ok']}/{r['cycles']}" if r["next_ok"] is not None else "—"
         print(
-            f"| {r['victim']} | {r['cycles']} | {np.median(r['pace']):.3f} / {max(r['pace']):.3f} | "
+            f"| {r['victim']} | {r['cycles']} | {np.median(r['pace']['killed']):.3f} / {max(r['pace']['killed']):.3f} | "
+            f"{np.median(r['pace']['next']):.3f} / {max(r['pace']['next']):.3f} | "
             f"{max(r['held']):.2f} | {np.median(r['restart']):.2f} / {max(r['restart']):.2f} | {lost} | {nxt} | "
             f"{f0} files {b0:.1f} MB → {f1} files {b1:.1f} MB |"
         )
