@@ -10,7 +10,7 @@ the 35 m bridge at 10 m/s (5.7 s of data each) at real time, each by its own sim
 that starts once every reader has matched: in the first the victim is SIGKILLed when the front
 axle enters the bridge and started again at once; the second is the next complete crossing.
 Per victim the table gives the simulator's publishing time over the data's duration (the
-drive with the kill and the restart, and the next one; median and max), the time the simulator was held in publish calls longer than 0.1 s, the time from the restart to the
+drive with the kill and the restart, and the next one; median and max), the simulator's publish calls that stalled over 1.5 s (a dead reader on shared memory), the time from the restart to the
 victim listening (its ready line), what the surviving readers lost (samples published minus
 taken: the identifier's crossings not ``ok``, the subscriber's counts, the recorder's bags),
 the next crossings the restarted identifier identified ``ok``, and the Fast DDS files in
@@ -98,7 +98,9 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
     for name in READY:
         readers.start(name)
     paces: dict[str, list[float]] = {"killed": [], "next": []}
-    held, restart_s, published, next_ok = [], [], 0, 0
+    held: list[int] = []
+    restart_s: list[float] = []
+    published, next_ok = 0, 0
     stamp = 0.0
     try:
         for c in range(cycles):
@@ -116,7 +118,7 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                     restart_s.append(readers.start(victim))
                 if sim.wait(timeout=120) != 0:
                     raise RuntimeError(log.read_text())
-                n, wall, data, h = _paced(log)
+                n, wall, data, h = _paced(log)  # h: publish calls stalled over 1.5 s
                 published += n
                 paces[drive].append(wall / data)
                 held.append(h)
@@ -129,8 +131,15 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                     found = found if found and found[-1] != "rejected" else None
                     time.sleep(0.1)
                 next_ok += bool(found and found[-1] == "ok")
-        # the survivors' losses, once the last crossing is identified
-        time.sleep(2.0)
+        # the survivors' losses, once the last crossing is identified (or 30 s)
+        rx = r"crossing \d+: \w+, xi = "
+        end = time.monotonic() + 30
+        while time.monotonic() < end:
+            if len(re.findall(rx, readers.logs["identifier"][-1].read_text())) >= (
+                1 if victim == "identifier" else 2 * cycles
+            ):
+                break
+            time.sleep(0.1)
     finally:
         readers.stop()
     lost: dict[str, int] = {}
@@ -191,7 +200,7 @@ def main() -> None:
         f"\n{'one core busy' if args.load else 'idle'}; 35 m bridge at 10 m/s, 5.7 s of data per drive, real time\n"
     )
     print(
-        "| victim | kills | publish time / data, drive with the kill (median / max) | the next drive (median / max) | held in publish calls > 0.1 s [s] (max) | restart to ready [s] "
+        "| victim | kills | publish time / data, drive with the kill (median / max) | the next drive (median / max) | publish calls stalled > 1.5 s | restart to ready [s] "
         "(median / max) | lost by the survivors | next crossing ok | /dev/shm before → after |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
@@ -202,7 +211,7 @@ def main() -> None:
         print(
             f"| {r['victim']} | {r['cycles']} | {np.median(r['pace']['killed']):.3f} / {max(r['pace']['killed']):.3f} | "
             f"{np.median(r['pace']['next']):.3f} / {max(r['pace']['next']):.3f} | "
-            f"{max(r['held']):.2f} | {np.median(r['restart']):.2f} / {max(r['restart']):.2f} | {lost} | {nxt} | "
+            f"{sum(r['held'])} | {np.median(r['restart']):.2f} / {max(r['restart']):.2f} | {lost} | {nxt} | "
             f"{f0} files {b0:.1f} MB → {f1} files {b1:.1f} MB |"
         )
 

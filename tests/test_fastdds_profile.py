@@ -103,14 +103,13 @@ def _seconds(duration: ET.Element) -> float:
     return int(sec or "") + int(nanosec or "") * 1e-9
 
 
-def test_a_gap_is_asked_for_well_within_the_writer_history_and_the_data_never_takes_shared_memory() -> None:
+def test_a_gap_is_asked_for_well_within_the_writer_history_and_every_endpoint_announces_udp_only() -> None:
     """A reliable reader asks for a lost sample on the writer's next heartbeat: it must come
     well before the sample leaves the writer's KEEP_LAST history (2 s of one axle stream). The
     data goes by UDPv4 only (a reader killed while holding its shared-memory port's mutex blocks
-    every writer sending to it: tests/test_faults.py), whose socket buffer holds half a second
-    of both axle streams' payload (the built-in transports; the OS default under LOCALHOST)."""
-    from rclpy.serialization import serialize_message
-    from sensor_msgs.msg import Imu
+    every writer sending to it: tests/test_faults.py); the transports stay Fast DDS's (or
+    rmw_fastrtps's) with the OS's socket buffers. That the data then takes one datagram per
+    sample is measured by the next test."""
 
     from vbi_core.pipeline.config import PipelineConfig
     from vbi_ros.qos import SENSOR_QOS
@@ -131,9 +130,8 @@ def test_a_gap_is_asked_for_well_within_the_writer_history_and_the_data_never_ta
     locators = participant.findall("dds:rtps/dds:defaultUnicastLocatorList/dds:locator", NS)
     assert locators
     assert all([child.tag for child in loc] == [f"{{{NS['dds']}}}udpv4"] for loc in locators)
-    imu = len(serialize_message(Imu())) + 64  # + the RTPS header and DATA submessage
-    listen = int(participant.findtext("dds:rtps/dds:listenSocketBufferSize", namespaces=NS) or "")
-    assert listen >= 2 * rate * 0.5 * imu
+    # no socket buffer size: under SUBNET it would also size the shared-memory segment (2x)
+    assert participant.find("dds:rtps/dds:listenSocketBufferSize", NS) is None
 
 
 PAIR = """
@@ -192,4 +190,5 @@ def test_a_sample_to_another_process_is_one_udp_datagram_never_shared_memory(
             sub.kill()
     assert f"got {n}" in (tmp_path / "sub.log").read_text()
     ratio = float(pub.stdout.split("datagrams per sample")[1])
-    assert 0.9 < ratio < 1.5, pub.stdout + pub.stderr  # heartbeats and discovery add a little
+    # 0 (shared memory), 1 or 2 (a second UDPv4 transport); heartbeats and other traffic add a little
+    assert 0.9 < ratio < 1.9, pub.stdout + pub.stderr

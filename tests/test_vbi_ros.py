@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -209,9 +210,10 @@ def test_only_the_shared_memory_files_of_dead_processes_are_removed(tmp_path: Pa
 
     from vbi_ros.shm import dead_files, remove_dead_files
 
-    def make(*names: str, size: int = 4096) -> None:
+    def make(*names: str, size: int = 4096, age: float = 60.0) -> None:
         for name in names:
             (tmp_path / name).write_bytes(b"\0" * size)
+            os.utime(tmp_path / name, (time.time() - age, time.time() - age))
 
     alive, dead = "fastrtps_0123456789abcdef", "fastrtps_fedcba9876543210"
     make(alive, f"{alive}_el", dead, f"{dead}_el")
@@ -219,6 +221,8 @@ def test_only_the_shared_memory_files_of_dead_processes_are_removed(tmp_path: Pa
     make("fastrtps_port7002", "fastrtps_port7002_sl")  # a living reader's
     make("fastrtps_port7004", "sem.fastrtps_port7004_mutex")  # a living writer maps it, no lock
     make("lttng-ust-wait-6", "unrelated_el")  # not Fast DDS's
+    young = "fastrtps_00000000000000ff"
+    make(young, f"{young}_el", age=0.0)  # being created now: its owner may not have locked it yet
     held = [open(tmp_path / f"{alive}_el", "rb"), open(tmp_path / "fastrtps_port7002_sl", "rb")]  # noqa: SIM115
     fcntl.flock(held[0], fcntl.LOCK_EX)
     fcntl.flock(held[1], fcntl.LOCK_SH)
@@ -234,7 +238,7 @@ def test_only_the_shared_memory_files_of_dead_processes_are_removed(tmp_path: Pa
         assert remove_dead_files(tmp_path).files == 0  # nothing left to remove; the living kept
         assert {p.name for p in tmp_path.iterdir()} == {
             alive, f"{alive}_el", "fastrtps_port7002", "fastrtps_port7002_sl", "fastrtps_port7004",
-            "sem.fastrtps_port7004_mutex", "lttng-ust-wait-6", "unrelated_el",
+            "sem.fastrtps_port7004_mutex", "lttng-ust-wait-6", "unrelated_el", young, f"{young}_el",
         }  # fmt: skip
     finally:
         mapping.close()
@@ -243,6 +247,12 @@ def test_only_the_shared_memory_files_of_dead_processes_are_removed(tmp_path: Pa
             f.close()
     # once their owners are gone, they are dead too (the writer's port: once nobody maps it)
     assert {p.name for p in dead_files(tmp_path)} >= {alive, "fastrtps_port7002", "fastrtps_port7004"}
+    fifo = tmp_path / "fastrtps_port7010_el"
+    os.mkfifo(fifo)
+    os.utime(fifo, (time.time() - 60, time.time() - 60))
+    make("fastrtps_port7010")
+    # a FIFO is no lock file (and never opened blocking)
+    assert "fastrtps_port7010" not in {p.name for p in dead_files(tmp_path)}
 
 
 def test_shared_memory_clean_up_is_a_no_op_without_the_directory(tmp_path: Path) -> None:

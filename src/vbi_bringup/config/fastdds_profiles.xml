@@ -9,7 +9,7 @@
   against qos.py). With RMW_FASTRTPS_USE_QOS_FROM_XML unset (the default), history, reliability
   and durability stay the code's QoS.
 
-  Three more settings keep every RELIABLE stream whole, and its pace kept when a node dies:
+  Two more settings keep every RELIABLE stream whole, and its pace kept when a node dies:
   - user data goes by UDPv4 only (defaultUnicastLocatorList: a UDPv4 locator on every
     interface), never by Fast DDS's shared-memory transport. A reader SIGKILLed while its
     receive thread held its shared-memory port's mutex leaves that mutex locked for good:
@@ -23,11 +23,10 @@
     by each: 2.0 datagrams per sample measured). Their shared-memory transport still maps a
     512 KB segment per process, which no endpoint announces; vbi_ros.shm removes the ones
     dead processes left;
-  - a listening socket buffer of 8 MB for the built-in transports (Linux caps it at
-    net.core.rmem_max: raise that with sysctl on a vehicle computer); with LOCALHOST discovery
-    rmw_fastrtps's transport keeps the OS default (208 KB on Debian, 10-20 ms of the two
-    axle streams), and what a descheduled reader loses is asked for again on the next
-    heartbeat:
+  - the sockets keep the OS's buffer sizes (208 KB on Debian, 10-20 ms of the two axle
+    streams): what a descheduled reader loses is asked for again on the next heartbeat. (A
+    listenSocketBufferSize here would also size the built-in shared-memory segment, to twice
+    it, under SUBNET discovery; raise net.core.rmem_default on a vehicle computer instead.)
   - a writer heartbeat every 0.1 s instead of 3 s: a reader asks for what it missed only on a
     heartbeat, and a KEEP_LAST history of 16384 samples holds only 2 s of one stream, so with
     the default every gap was lost for good before it could be asked for.
@@ -44,7 +43,6 @@
                         <udpv4/>
                     </locator>
                 </defaultUnicastLocatorList>
-                <listenSocketBufferSize>8388608</listenSocketBufferSize>
             </rtps>
         </participant>
         <data_writer profile_name="vbi_default_data_writer" is_default_profile="true">

@@ -11,7 +11,8 @@ exclusive ``flock`` on its ``_el`` file as long as it lives, a port's readers a 
 ``_el`` / ``_sl`` file: a file whose lock can be taken has no living owner (the test Fast DDS's
 own ``fastdds shm clean`` makes). Writers map a port without a lock, so a port is also in use
 while any process maps it (``/proc/<pid>/maps``; a process this one may not inspect, another
-user's, is taken to map none: run the nodes of one vehicle as one user).
+user's, is taken to map none: run the nodes of one vehicle as one user). A file younger than
+:data:`MIN_AGE_S`, or mapped by a living process, is never removed.
 
 :func:`remove_dead_files` runs in every vbi node before its participant is created
 (:func:`vbi_ros.entry.run_node`): it never touches a file a living process owns or maps.
@@ -19,10 +20,11 @@ user's, is taken to map none: run the nodes of one vehicle as one user).
 
 from __future__ import annotations
 
-import errno
 import fcntl
 import os
 import re
+import stat
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +35,8 @@ __all__ = ["SHM_DIR", "Removed", "dead_files", "mapped_files", "remove_dead_file
 SHM_DIR = Path("/dev/shm")
 _SEGMENT_LOCK = re.compile(r"^(fastrtps_[0-9a-f]{16})_el$")
 _PORT = re.compile(r"^fastrtps_port\d+$")
+#: Files younger than this [s] are left alone: a process may be creating them.
+MIN_AGE_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -47,22 +51,31 @@ class Removed:
 
 
 def _unlocked(lock: Path) -> bool:
-    """Whether ``lock`` exists and nobody holds a ``flock`` on it (its owner is dead)."""
+    """Whether ``lock`` is a regular file nobody holds a ``flock`` on (its owner is dead)."""
     try:
-        fd = os.open(lock, os.O_RDONLY)
+        fd = os.open(lock, os.O_RDONLY | os.O_NONBLOCK | os.O_NOFOLLOW)
     except OSError:
         return False
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as err:
-        if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
             return False
-        raise
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:  # held (EWOULDBLOCK), or not lockable: leave it
+        return False
     else:
         fcntl.flock(fd, fcntl.LOCK_UN)
         return True
     finally:
         os.close(fd)
+
+
+def _settled(path: Path, now: float) -> bool:
+    """Whether ``path`` is older than :data:`MIN_AGE_S` (not one a process is creating now:
+    Fast DDS opens a lock file before it takes the lock)."""
+    try:
+        return now - path.stat().st_mtime > MIN_AGE_S
+    except OSError:
+        return False
 
 
 def mapped_files(directory: Path = SHM_DIR) -> set[str]:
@@ -71,9 +84,9 @@ def mapped_files(directory: Path = SHM_DIR) -> set[str]:
     names: set[str] = set()
     prefix = f"{directory}/"
     for proc in Path("/proc").glob("[0-9]*"):
-        try:
-            maps = (proc / "maps").read_text(errors="replace")
+        try:  # the fds first: a process between mmap and close is seen in one of them
             fds = list((proc / "fd").iterdir())
+            maps = (proc / "maps").read_text(errors="replace")
         except OSError:  # exited meanwhile, or another user's process
             continue
         paths = [line.split(maxsplit=5)[-1] for line in maps.splitlines() if prefix in line]
@@ -92,15 +105,20 @@ def dead_files(directory: Path = SHM_DIR) -> list[Path]:
         names = {p.name for p in directory.iterdir()}
     except OSError:  # no /dev/shm (not Linux)
         return []
-    in_use = mapped_files(directory)
+    in_use, now = mapped_files(directory), time.time()
     dead: list[Path] = []
     for name in sorted(names):
         segment = _SEGMENT_LOCK.match(name)
-        if segment and _unlocked(directory / name):
-            dead += [directory / segment[1], directory / name]
+        if segment:
+            files = [directory / segment[1], directory / name]
+            settled = all(_settled(f, now) for f in files if f.name in names)
+            if settled and not {f.name for f in files} & in_use and _unlocked(directory / name):
+                dead += files
         elif _PORT.match(name):
             locks = [directory / f"{name}{s}" for s in ("_el", "_sl") if f"{name}{s}" in names]
-            if name in in_use or not all(_unlocked(lock) for lock in locks):
+            if name in in_use or not _settled(directory / name, now):
+                continue
+            if not all(_settled(lock, now) and _unlocked(lock) for lock in locks):
                 continue
             mutex = f"sem.{name}_mutex"
             dead += [directory / name, *locks, *([directory / mutex] if mutex in names else [])]
@@ -118,7 +136,8 @@ def _removed(paths: list[Path]) -> Iterator[int]:
 
 
 def remove_dead_files(directory: Path = SHM_DIR) -> Removed:
-    """Remove the Fast DDS shared-memory files of dead processes from ``directory``.
+    """Remove the Fast DDS shared-memory files of dead processes from ``directory``; never
+    raises (a node must start whatever ``/dev/shm`` holds): a failure removes nothing.
 
     Examples
     --------
@@ -126,5 +145,8 @@ def remove_dead_files(directory: Path = SHM_DIR) -> Removed:
     >>> print(f"removed {removed}")  # doctest: +SKIP
     removed 4 file(s), 35.1 MB
     """
-    sizes = list(_removed(dead_files(directory)))
+    try:
+        sizes = list(_removed(dead_files(directory)))
+    except Exception:  # a clean-up must never keep a node from starting
+        return Removed(files=0, bytes=0)
     return Removed(files=len(sizes), bytes=sum(sizes))

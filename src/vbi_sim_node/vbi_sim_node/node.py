@@ -49,6 +49,9 @@ CHUNK = 256  # samples published between yields when as fast as possible
 ON_BRIDGE_PREPARE_S = 1.0
 #: A sample's publish calls longer than this [s] count as the writer being held (by a reader).
 HELD_CALL_S = 0.1
+#: A sample's publish calls longer than this [s] are stalls: a writer blocked by a dead reader
+#: (Fast DDS's shared-memory port mutex times out after 2 x 1 s); a reader joining holds it < 1 s.
+STALL_S = 1.5
 
 
 class SimNode(PublishingNode):
@@ -223,7 +226,7 @@ class SimNode(PublishingNode):
         i = 0
         nxt = None
         error: VbiError | None = None
-        started, preparing, longest, held = time.monotonic(), 0.0, 0.0, 0.0
+        started, preparing, longest, held, stalls = time.monotonic(), 0.0, 0.0, 0.0, 0
         while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
@@ -241,6 +244,7 @@ class SimNode(PublishingNode):
                 call = time.monotonic() - t_call
                 longest = max(longest, call)
                 held += call if call > HELD_CALL_S else 0.0
+                stalls += call > STALL_S
                 while j < len(odom_idx) and odom_idx[j] <= s:
                     self.pub_odom.publish(msgs.odom[j])
                     self.pub_mid.publish(msgs.midspan[j])
@@ -266,7 +270,7 @@ class SimNode(PublishingNode):
             time.sleep(0.005 if rtf > 0 else 0.0005)
         if i == n:
             wall = time.monotonic() - started - preparing
-            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, longest, held, rtf)
+            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, (longest, held, stalls), rtf)
         if error is not None:
             raise error
         if prepare is not None and not self.stopping():
@@ -274,19 +278,20 @@ class SimNode(PublishingNode):
         return nxt
 
     def _log_pace(
-        self, n: int, data_s: float, wall_s: float, longest_s: float, held_s: float, rtf: float
+        self, n: int, data_s: float, wall_s: float, calls: tuple[float, float, int], rtf: float
     ) -> None:
         """Log how long a crossing's ``n`` samples (``data_s`` of data) took to go out, the
-        next crossing's simulation excluded (at ``rtf`` > 0 the pace kept, else the speed), the
-        longest publish call of a sample and the time spent in calls longer than
-        :data:`HELD_CALL_S` (``held_s``): a reader that blocks its writer shows there, a busy
-        machine in the pace."""
+        next crossing's simulation excluded (at ``rtf`` > 0 the pace kept, else the speed), and
+        its publish calls: the longest, the time spent in calls over :data:`HELD_CALL_S` and the
+        calls over :data:`STALL_S` (a reader that blocks its writer shows there, a busy machine
+        in the pace)."""
+        longest, held, stalls = calls
         self.last_publish_s = wall_s
         pace = f"{data_s / wall_s:.2f}x real time" if wall_s > 0 else "at once"
         self.get_logger().info(
             f"crossing {self.crossing}/{self.cfg.crossings} out: {n} samples in {wall_s:.2f} s "
             f"for {data_s:.2f} s of data ({pace}, real_time_factor {rtf:g}; longest publish "
-            f"{1e3 * longest_s:.1f} ms, held {held_s:.2f} s)"
+            f"{1e3 * longest:.1f} ms, held {held:.2f} s, {stalls} stalled)"
         )
 
 

@@ -146,6 +146,8 @@ class RecorderNode(Node):
                     return
                 if self.failure is not None:
                     self.lost += 1
+                    if self._cut is not None and not self._caught_up.done():
+                        self._caught_up.set_result(True)
                     return
                 if stream:
                     stamp = header_stamp_ns(data)
@@ -165,12 +167,16 @@ class RecorderNode(Node):
         comes after is counted as lost (the node keeps running, its diagnostics say why)."""
         while (item := self._queue.get()) is not None and not self._abandon.is_set():
             if self.failure is not None:
-                self.lost += 1
+                with self._lock:
+                    self.lost += 1
                 continue
             try:
                 self.bag.write(*item)
-            except OSError as err:
-                self.failure, self.lost = _failure(err), self.lost + 1
+            except Exception as err:  # a full disk (OSError) above all; the node keeps running
+                with self._lock:
+                    self.failure, self.lost = _failure(err), self.lost + 1
+                    if self._cut is not None and not self._caught_up.done():
+                        self._caught_up.set_result(True)  # nothing more to wait for at a stop
                 written = sum(self.bag.counts.values())
                 self.get_logger().error(
                     f"writing to {self.path} failed: {self.failure}; recording stopped, the bag keeps "
@@ -202,7 +208,7 @@ class RecorderNode(Node):
         (both axles alike), then close the bag."""
         with self._lock:
             self._cut = max(self._last_stamp.values(), default=None)
-            if self._cut is None or self._drained():
+            if self._cut is None or self.failure is not None or self._drained():
                 self._caught_up.set_result(True)
         timeout = float(self.get_parameter("drain_timeout").value)
         executor.spin_until_future_complete(self._caught_up, timeout_sec=timeout)
@@ -246,11 +252,13 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
-def _failure(err: OSError) -> str:
+def _failure(err: Exception) -> str:
     """What a failed write says to the operator."""
-    if err.errno == errno.ENOSPC:
+    if isinstance(err, OSError) and err.errno == errno.ENOSPC:
         return f"the disk is full ({err.strerror})"
-    return f"{err.strerror or err}" + (f" ({errno.errorcode.get(err.errno, err.errno)})" if err.errno else "")
+    if isinstance(err, OSError) and err.errno:
+        return f"{err.strerror or err} ({errno.errorcode.get(err.errno, err.errno)})"
+    return f"{type(err).__name__}: {err}"
 
 
 def main(args: list[str] | None = None) -> None:
