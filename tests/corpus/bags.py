@@ -359,7 +359,7 @@ ODD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], list[Drive
     "inverted_sensors": (inverted_sensors, "(−g: sensor upside down?); its sign was corrected"),
     "inverted_front_sensor": (
         inverted_front_sensor,
-        "front-axle Imu z averages -",  # the note of inverted_sensors (≈ −g), for the front only
+        "front-axle Imu z averages -9.",  # the note of inverted_sensors (≈ −g), for the front only
     ),
     "data_in_g": (data_in_g, "(data in g, not m/s²?); converted to m/s² with g = 9.806"),
     "frame_id_changes_length": (frame_id_changes_length, ""),
