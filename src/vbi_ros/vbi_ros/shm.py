@@ -70,8 +70,8 @@ def _unlocked(lock: Path) -> bool:
 
 
 def _settled(path: Path, now: float) -> bool:
-    """Whether ``path`` is older than :data:`MIN_AGE_S` (not one a process is creating now:
-    Fast DDS opens a lock file before it takes the lock)."""
+    """Whether ``path`` was last modified more than :data:`MIN_AGE_S` ago (not a lock file a
+    process is creating now: Fast DDS opens a lock file before it takes the lock)."""
     try:
         return now - path.stat().st_mtime > MIN_AGE_S
     except OSError:
@@ -110,8 +110,9 @@ def dead_files(directory: Path = SHM_DIR) -> list[Path]:
     for name in sorted(names):
         segment = _SEGMENT_LOCK.match(name)
         if segment:
+            # the lock file's age (a segment's own mtime moves with its writes, up to its owner's death)
             files = [directory / segment[1], directory / name]
-            settled = all(_settled(f, now) for f in files if f.name in names)
+            settled = _settled(directory / name, now)
             if settled and not {f.name for f in files} & in_use and _unlocked(directory / name):
                 dead += files
         elif _PORT.match(name):
