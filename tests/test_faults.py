@@ -408,11 +408,15 @@ def test_live_identifier_rejects_damaged_crossings_and_goes_on(context: Any, tmp
 def test_a_node_started_with_a_bad_parameter_exits_2_naming_it(
     ros_env: dict[str, str], tmp_path: Path, module: str, param: str, message: str
 ) -> None:
-    import subprocess
+    _exits_2_naming(module, param.split(), ros_env, message)
+
+
+def _exits_2_naming(module: str, params: list[str], ros_env: dict[str, str], message: str) -> None:
+    """``python -m module --ros-args -p …`` exits 2 at start-up with ``message``, no traceback."""
     import sys
 
     res = subprocess.run(
-        [sys.executable, "-m", module, "--ros-args", *(a for p in param.split() for a in ("-p", p))],
+        [sys.executable, "-m", module, "--ros-args", *(a for p in params for a in ("-p", p))],
         env={**os.environ, **ros_env},
         capture_output=True,
         text=True,
@@ -451,20 +455,9 @@ def _odom_bag(path: Path, *, t0_ns: int, n: int, dt_ns: int) -> None:
 def test_the_player_refuses_to_start_when_it_would_play_nothing(
     ros_env: dict[str, str], tmp_path: Path, param: str, message: str
 ) -> None:
-    import sys
-
     bag = tmp_path / "bag"
     _odom_bag(bag, t0_ns=1_800_000_000 * 10**9, n=100, dt_ns=10**7)
-    res = subprocess.run(
-        [sys.executable, "-m", "vbi_tools.player", "--ros-args", "-p", f"bag:={bag}", "-p", param],
-        env={**os.environ, **ros_env},
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert res.returncode == 2, res.stderr
-    assert message in res.stderr
-    assert "Traceback" not in res.stderr
+    _exits_2_naming("vbi_tools.player", [f"bag:={bag}", param], ros_env, message)
 
 
 def test_discovery_stays_on_localhost_unless_configured(monkeypatch: pytest.MonkeyPatch) -> None:
