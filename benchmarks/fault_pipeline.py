@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from rosutil import reap, spawn, wait_for_line
+from rosutil import reap, spawn, spawn_script, wait_for_line
 from test_faults import ECHO, SLOW, _bag, _paced
 
 READY = {"identifier": "watching", "recorder": "recording", "subscriber": "listening"}
@@ -72,12 +72,7 @@ class Readers:
             self.bags.append(bag)
             p = spawn("vbi_tools.recorder", {"bag": str(bag)}, self.env, log)
         else:
-            p = subprocess.Popen(
-                [sys.executable, "-c", ECHO],
-                env={**os.environ, **self.env},
-                stdout=log.open("wb"),
-                stderr=subprocess.STDOUT,
-            )
+            p = spawn_script(ECHO, self.env, log)
         self.procs[name] = p
         if wait_for_line(log, READY[name], 60) is None:
             raise RuntimeError(f"{name} did not start: {log.read_text(errors='replace')[-500:]}")

@@ -21,6 +21,16 @@ def spawn(
     return subprocess.Popen(args, env={**os.environ, **env}, stdout=log.open("wb"), stderr=subprocess.STDOUT)
 
 
+def spawn_script(code: str, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
+    """``python -c code`` with ``env`` added, output to ``log``."""
+    return subprocess.Popen(
+        [sys.executable, "-c", code],
+        env={**os.environ, **env},
+        stdout=log.open("wb"),
+        stderr=subprocess.STDOUT,
+    )
+
+
 def reap(*procs: subprocess.Popen[bytes] | None) -> None:
     """Never leave a node behind: kill what still runs."""
     for p in procs:

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import rclpy  # a hard dependency: a broken install fails here, never skips
 from corpus.bags import dropped_samples, nan_values, shifted, write_bag
-from rosutil import reap, spawn, wait_for_line
+from rosutil import reap, spawn, spawn_script, wait_for_line
 
 from vbi_core import simulate_crossing
 from vbi_core.io.drive import drive_messages
@@ -261,17 +261,10 @@ def test_a_reader_killed_mid_crossing_neither_stalls_the_streams_nor_costs_the_o
     """The recorder or a third reliable subscriber of the axle streams is SIGKILLed with the
     front axle on the bridge: the simulator keeps its pace, the identifier identifies the
     crossing `ok` and the surviving reader has every sample."""
-    import sys
-
     bag = tmp_path / "bag"
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     ident = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident.log")
-    echo = subprocess.Popen(
-        [sys.executable, "-c", ECHO],
-        env={**os.environ, **ros_env},
-        stdout=(tmp_path / "echo.log").open("wb"),
-        stderr=subprocess.STDOUT,
-    )
+    echo = spawn_script(ECHO, ros_env, tmp_path / "echo.log")
     sim = None
     try:
         for log, line in (("rec.log", "recording"), ("ident.log", "watching"), ("echo.log", "listening")):

@@ -103,8 +103,6 @@ class SimNode(PublishingNode):
         self.pub_truth = self.create_publisher(Float64, "truth/damping", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.published = 0
-        #: Wall time [s] the last complete crossing took to go out (its next one's simulation excluded).
-        self.last_publish_s = float("nan")
         self.crossing = 0
         self.state = "waiting for subscribers"
         self.data_time_ns = 0
@@ -185,7 +183,7 @@ class SimNode(PublishingNode):
                 # and at the crossing's end it would take the identification's CPU
                 t_next = int(msgs.stamps_ns[-1]) + 1_000_000_000
                 prepare = (lambda k=k, t=t_next: self._prepare(k + 1, t)) if k + 1 < cfg.crossings else None
-                nxt = self._publish(msgs, entrance, prepare if on_bridge else None, prepare)
+                nxt = self._publish(msgs, entrance, prepare, prepare_on_bridge=on_bridge)
             if self.stopping():
                 self.state = "stopped"
                 return
@@ -209,13 +207,14 @@ class SimNode(PublishingNode):
         self,
         msgs: Any,
         entrance: int,
-        on_bridge: Callable[[], tuple[Any, Any, int]] | None,
         prepare: Callable[[], tuple[Any, Any, int]] | None,
+        *,
+        prepare_on_bridge: bool,
     ) -> tuple[Any, Any, int] | None:
         """Publish one crossing's messages; once sample ``entrance`` (the front axle at the
-        bridge's entrance) is out, log it and call ``on_bridge`` (the next crossing), the pace
-        re-anchored after it (no burst to catch up); else ``prepare`` at the end. Returns what
-        it returned; its error is raised once this crossing is out."""
+        bridge's entrance) is out, log it and, with ``prepare_on_bridge``, call ``prepare`` (the
+        next crossing), the pace re-anchored after it (no burst to catch up); else call it at
+        the end. Returns what it returned; its error is raised once this crossing is out."""
         rtf = self.cfg.real_time_factor
         stamps = msgs.stamps_ns
         n = stamps.size
@@ -257,13 +256,13 @@ class SimNode(PublishingNode):
                     f"crossing {self.crossing}/{self.cfg.crossings}: front axle on the bridge "
                     f"(data time {self.data_time_ns * 1e-9:.3f} s)"
                 )
-            if on_bridge is not None and entrance < 0:
+            if prepare is not None and prepare_on_bridge and entrance < 0:
                 t_prepare = time.monotonic()
                 try:
-                    nxt = on_bridge()
+                    nxt = prepare()
                 except VbiError as err:  # this crossing goes out whole first
                     error = err
-                on_bridge = prepare = None
+                prepare = None
                 preparing = time.monotonic() - t_prepare
                 wall0, sim0 = time.monotonic(), int(stamps[min(i, n - 1)])
             # let the other threads of this process (an executor taking the messages) run
@@ -286,7 +285,6 @@ class SimNode(PublishingNode):
         calls over :data:`STALL_S` (a reader that blocks its writer shows there, a busy machine
         in the pace)."""
         longest, held, stalls = calls
-        self.last_publish_s = wall_s
         pace = f"{data_s / wall_s:.2f}x real time" if wall_s > 0 else "at once"
         self.get_logger().info(
             f"crossing {self.crossing}/{self.cfg.crossings} out: {n} samples in {wall_s:.2f} s "

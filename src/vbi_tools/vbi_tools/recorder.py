@@ -146,8 +146,7 @@ class RecorderNode(Node):
                     return
                 if self.failure is not None:
                     self.lost += 1
-                    if self._cut is not None and not self._caught_up.done():
-                        self._caught_up.set_result(True)
+                    self._nothing_to_drain()
                     return
                 if stream:
                     stamp = header_stamp_ns(data)
@@ -175,8 +174,7 @@ class RecorderNode(Node):
             except Exception as err:  # a full disk (OSError) above all; the node keeps running
                 with self._lock:
                     self.failure, self.lost = _failure(err), self.lost + 1
-                    if self._cut is not None and not self._caught_up.done():
-                        self._caught_up.set_result(True)  # nothing more to wait for at a stop
+                    self._nothing_to_drain()
                 written = sum(self.bag.counts.values())
                 self.get_logger().error(
                     f"writing to {self.path} failed: {self.failure}; recording stopped, the bag keeps "
@@ -184,6 +182,11 @@ class RecorderNode(Node):
                 )
         if self.lost:
             self.get_logger().error(f"{self.lost} message(s) could not be written to {self.path}")
+
+    def _nothing_to_drain(self) -> None:
+        """Writing has failed: a stop waits for no more of the streams (with ``_lock`` held)."""
+        if self._cut is not None and not self._caught_up.done():
+            self._caught_up.set_result(True)
 
     def _drained(self) -> bool:
         return not self._caught_up.done() and all(
