@@ -155,7 +155,7 @@ LAYERS = {
     "identification": 4,
     "io": 5,
     "pipeline": 6,
-    "studies": 7, "cli": 7,
+    "studies": 7, "cli": 7, "monitoring": 7,
     "__init__": 8,
 }  # fmt: skip
 

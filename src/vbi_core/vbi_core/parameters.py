@@ -318,6 +318,12 @@ _TABLE: tuple[Parameter, ...] = (
     ),
     _p("storage", "bag storage plugin", kind="str", choices=("mcap", "sqlite3")),
     _p("seed_step", "road/noise seed increment per crossing", kind="int", minimum=0, maximum=1000000),
+    _p(
+        "bridge_catalog",
+        "bridge catalog file (YAML or CSV: id, entrance [m], the bridge.* keys; docs/monitoring.md): "
+        "every catalogued bridge a drive crosses is cut and identified (empty: the one configured bridge)",
+        kind="str",
+    ),
 )
 
 #: The table, by name.

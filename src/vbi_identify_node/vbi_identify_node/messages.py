@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
@@ -16,7 +17,15 @@ from vbi_core.pipeline.config import PipelineConfig
 from vbi_interfaces.msg import BridgeEstimate, DampingEstimate
 from vbi_ros.time import time_from_ns, time_from_seconds
 
-__all__ = ["BRIDGE_FRAME", "bridge_id", "bridge_message", "crossing_end", "profile_paths", "to_message"]
+__all__ = [
+    "BRIDGE_FRAME",
+    "bridge_id",
+    "bridge_message",
+    "crossing_end",
+    "profile_paths",
+    "publish_profiles",
+    "to_message",
+]
 
 #: Frame of the estimate and the road profiles: x = 0 at the bridge's entrance support.
 BRIDGE_FRAME = "bridge"
@@ -31,8 +40,8 @@ STATUS = {
 
 
 def bridge_id(cfg: PipelineConfig) -> str:
-    """The configured bridge's name, e.g. ``bridge_15m``."""
-    return f"bridge_{cfg.scenario.bridge.span:g}m"
+    """The configured bridge's name, e.g. ``bridge_15m`` (without a catalog)."""
+    return cfg.default_bridge_id
 
 
 def crossing_end(est: Estimate, crossing: AssembledCrossing | None) -> Time:
@@ -91,7 +100,11 @@ def profile_paths(
         return None
     sc = cfg.scenario
     prof = estimated_profiles(
-        crossing.record, sc.vehicle, sc.bridge, est.damping_refined, options=cfg.identification_options()
+        crossing.record,
+        sc.vehicle,
+        cfg.bridge_for(crossing.bridge_id),
+        est.damping_refined,
+        options=cfg.identification_options(),
     )
     times = crossing.record.time
     step = max(1, -(-times.size // PROFILE_POSES))
@@ -111,6 +124,21 @@ def profile_paths(
             path.poses.append(pose)
         out.append(path)
     return out[0], out[1]
+
+
+def publish_profiles(
+    pubs: tuple[Any, Any], crossing: AssembledCrossing, est: Estimate, cfg: PipelineConfig, logger: Any
+) -> None:
+    """Publish the road profiles of :func:`profile_paths` on the front and rear publishers; a
+    failure is logged (the estimate is out; a plot must not stop the node)."""
+    try:
+        paths = profile_paths(crossing, est, cfg)
+    except Exception as err:
+        logger.error(f"road profiles failed: {err!r}")
+        return
+    if paths is not None:
+        for pub, path in zip(pubs, paths, strict=True):
+            pub.publish(path)
 
 
 def bridge_message(comb: CombinedEstimate, bridge: str, stamp: Time) -> BridgeEstimate:

@@ -17,18 +17,19 @@ CAP_SYS_NICE or root, else a warning), and published latched:
 - ``road_profile/front``, ``road_profile/rear`` (nav_msgs/Path, frame ``bridge``: x the road
   position [m], z the estimated road elevation [m]) at the identified damping (paper Figs. 7–8).
 
-An incomplete crossing (gaps, axles out of line, no odometry) is published as
-``STATUS_REJECTED`` with the reason; the node keeps running. Services (std_srvs/Trigger):
-``~/reset`` drops the buffers and the fused estimate, ``~/flush`` closes the open crossing and
-identifies it now if the rear axle has left the bridge (else it answers what is missing). A
-1 Hz status goes to ``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the quality thresholds
-``ok_width``, ``mismatch_threshold``) may be changed at run time: the next crossing and the
-fused estimate use them; every other pipeline parameter is read-only.
+With ``bridge_catalog`` every catalogued bridge is cut and identified (``bridge_id`` its id, one
+fused estimate each); ``store`` writes every estimate to an estimate store (issue 26). An
+incomplete crossing (gaps, axles out of line, no odometry) is published as ``STATUS_REJECTED``
+with the reason; the node keeps running. Services (std_srvs/Trigger): ``~/reset`` drops the
+buffers and the fused estimates, ``~/flush`` closes the open crossing and identifies it now if
+the rear axle has left the bridge (else it answers what is missing). A 1 Hz status goes to
+``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the quality thresholds ``ok_width``,
+``mismatch_threshold``) may be changed at run time: the next crossing and the fused estimate use
+them; every other pipeline parameter is read-only.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import re
 import threading
@@ -47,7 +48,7 @@ from std_srvs.srv import Trigger
 
 from vbi_core import VbiError
 from vbi_core.identification import DampingEstimate as Estimate
-from vbi_core.identification.fusion import Fusion, FusionOptions
+from vbi_core.identification.fusion import Fusion
 from vbi_core.io.assembler import AssembledCrossing
 from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.config import PipelineConfig
@@ -57,9 +58,11 @@ from vbi_ros.diagnostics import ERROR, OK, WARN, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
 from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
 from vbi_ros.qos import LATCHED_QOS, ODOM_QOS, SENSOR_QOS
+from vbi_ros.store import StoreWriter
 from vbi_ros.type_watch import TypeWatch
 
-from .messages import bridge_id, bridge_message, profile_paths, to_message
+from .bridges import BridgeFusions, watching
+from .messages import bridge_id, bridge_message, publish_profiles, to_message
 
 #: Seconds without any message after which an open crossing is closed (as incomplete if it is).
 IDLE_CLOSE_S = 3.0
@@ -101,7 +104,7 @@ class IdentifyNode(Node):
         )
         self.cfg = cfg = declare_pipeline_parameters(self, runtime=RUNTIME, apply=self._apply)
         self.bridge = bridge_id(cfg)
-        self.assembler = cfg.assembler()
+        self.assembler = cfg.route_assembler()
         self._lock = threading.Lock()
         self._front: list[bytes] = []
         self._rear: list[bytes] = []
@@ -115,8 +118,9 @@ class IdentifyNode(Node):
         self._idle_closed = True
         self._generation = 0
         self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
-        #: The fused bridge estimate: fused when a crossing is added, cleared by ``~/reset``.
-        self.fusion = Fusion(options=FusionOptions(ok_width=cfg.ok_width))
+        #: The fused estimate of each bridge: fused when a crossing is added, cleared by ``~/reset``.
+        self.fusions = BridgeFusions(cfg)
+        self.store = StoreWriter(self)
         self._fusion_lock = threading.Lock()
         self.latencies: list[float] = []
         self.last: tuple[int, str, str] | None = None
@@ -144,14 +148,16 @@ class IdentifyNode(Node):
         self.heartbeat = Heartbeat(self, self._status)
         topics = [self.resolve_topic_name(t) for t in ("axle_front/imu", "axle_rear/imu", "odom")]
         self.type_watch = TypeWatch(self, dict(zip(topics, (IMU_TYPE, IMU_TYPE, ODOM_TYPE), strict=True)))
-        self.get_logger().info(
-            f"watching {cfg.scenario.bridge.span:g} m bridge at odom x = {cfg.bridge_start:g} m "
-            f"on {', '.join(topics)}"
-        )
+        self.get_logger().info(f"watching {watching(cfg)} on {', '.join(topics)}")
         # listening first (a restarted node must hear the next crossing), then the warm-up on the
         # identification thread, while the messages wait in the subscriptions' queues; a failure
         # stays in its future (the first crossing pays)
         self._pool.submit(warm_up, cfg)
+
+    @property
+    def fusion(self) -> Fusion:
+        """The fused estimate of the bridge crossed last."""
+        return self.fusions.last
 
     def _set_priority(self) -> None:
         """The identification thread's initializer: its nice value (``identification_nice``)."""
@@ -169,7 +175,7 @@ class IdentifyNode(Node):
         for ``ok_width``) uses it."""
         self.cfg = cfg
         with self._fusion_lock:
-            self.fusion.set_options(dataclasses.replace(self.fusion.options, ok_width=cfg.ok_width))
+            self.fusions.set_ok_width(cfg.ok_width)
         now = ", ".join(f"{name} = {getattr(cfg, name):g}" for name in RUNTIME)
         self.get_logger().info(f"now {now}")
 
@@ -250,7 +256,7 @@ class IdentifyNode(Node):
             crossings = self.assembler.poll()
         except Exception as err:  # a bug must not stop the node: report, reset, go on
             self.get_logger().error(f"crossing detection failed, buffers reset: {err!r}")
-            self.assembler = self.cfg.assembler()
+            self.assembler = self.cfg.route_assembler()
             return
         self._submit(crossings, time.monotonic())
 
@@ -290,14 +296,7 @@ class IdentifyNode(Node):
             self._started = None
         self._publish(est, crossing, t_ready, generation, time.thread_time() - cpu0)
         if est.status != "rejected" and self.get_parameter("publish_profiles").value:
-            try:
-                paths = profile_paths(crossing, est, cfg)
-            except Exception as err:  # the estimate is out; a plot must not stop the node
-                self.get_logger().error(f"road profiles failed: {err!r}")
-                paths = None
-            if paths is not None:
-                for pub, path in zip(self.pub_profiles, paths, strict=True):
-                    pub.publish(path)
+            publish_profiles(self.pub_profiles, crossing, est, cfg, self.get_logger())
 
     def _publish(
         self,
@@ -307,10 +306,12 @@ class IdentifyNode(Node):
         generation: int = 0,
         cpu: float = 0.0,
     ) -> None:
-        msg = to_message(est, crossing, self.bridge)
+        bridge = self.cfg.bridge_name(crossing.bridge_id) if crossing is not None else self.bridge
+        msg = to_message(est, crossing, bridge)
         self.pub.publish(msg)
         latency = time.monotonic() - t_ready
         if crossing is not None:
+            self.store.write(est, bridge=bridge, index=crossing.index, end_ns=crossing.end_ns)
             self.estimates.append((crossing, est))
         self.missing_samples += sum(int(m) for m in _MISSING.findall(est.reason))
         index = crossing.index if crossing else -1
@@ -319,17 +320,19 @@ class IdentifyNode(Node):
         self.last_cpu = cpu
         with self._fusion_lock:
             if generation == self._generation:
-                self.fusion.add(est)
-                self._publish_fused(msg.header.stamp)
+                self._publish_fused(msg.header.stamp, self.fusions.add(bridge, est))
         self.heartbeat.publish()
         self.get_logger().info(
             f"crossing {index if crossing else '-'}: {est.status}, xi = "
             f"{100 * est.damping_refined:.3f} % {('(' + est.reason + ')') if est.reason else ''}"
         )
 
-    def _publish_fused(self, stamp: Time) -> None:
-        """Publish the fused estimate (the cached one; with the fusion lock held)."""
-        self.pub_bridge.publish(bridge_message(self.fusion.current(), self.bridge, stamp))
+    def _publish_fused(self, stamp: Time, bridge: str | None = None) -> None:
+        """Publish the fused estimate of ``bridge`` (default: every bridge; the cached one; with
+        the fusion lock held)."""
+        for bid, fusion in self.fusions.by_bridge.items():
+            if bridge is None or bid == bridge:
+                self.pub_bridge.publish(bridge_message(fusion.current(), bid, stamp))
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """``~/reset``: drop the buffered streams, any open crossing and the fused estimate."""
@@ -337,10 +340,9 @@ class IdentifyNode(Node):
             self._front, self._rear, self._odom = [], [], []
         with self._fusion_lock:
             self._generation += 1
-            dropped = len(self.fusion)
-            self.fusion.reset()
+            dropped = self.fusions.reset()
             self._publish_fused(Time())
-        self.assembler = self.cfg.assembler()
+        self.assembler = self.cfg.route_assembler()
         self._idle_closed = True
         self.last = None
         response.success = True
@@ -380,6 +382,7 @@ class IdentifyNode(Node):
 
     def destroy_node(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=False)
+        self.store.close()
         super().destroy_node()
 
 

@@ -56,6 +56,24 @@ def _identify_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         type=float,
         help="road before the bridge kept for the calibration [m] (default 45)",
     )
+    p.add_argument(
+        "--bridge-catalog",
+        type=Path,
+        metavar="FILE",
+        help="bags: bridge catalog (YAML or CSV; = the config key bridge_catalog): every catalogued "
+        "bridge a drive crosses is identified",
+    )
+    p.add_argument(
+        "--store",
+        type=Path,
+        metavar="FILE",
+        help="bags: write every estimate to this SQLite estimate store (one row per crossing)",
+    )
+    p.add_argument(
+        "--vehicle",
+        default=None,
+        help="bags, --store: the vehicle's name in the store (default: the namespace)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("more", nargs="*", type=Path, help="further bags (their crossings are fused with FILE's)")
     p.add_argument("--table", type=Path, help="bags: write the per-crossing table (CSV) here")
@@ -78,12 +96,14 @@ def _with_calibration_args(cfg: PipelineConfig, args: argparse.Namespace) -> Pip
 
 def _cmd_identify_bag(args: argparse.Namespace) -> int:
     from ..pipeline.config import PipelineConfig
-    from ..studies.bags import combined_text, identify_bags, write_crossing_table
+    from ..studies.bags import combined_text, fuse_by_bridge, identify_bags, write_crossing_table
     from ..studies.runner import Backend
 
     if args.known_ic:
         raise ConfigError("--known-ic needs the true initial state, which a bag does not hold (only .npz)")
     cfg = PipelineConfig.from_file(args.config)
+    if args.bridge_catalog is not None:
+        cfg = dataclasses.replace(cfg, bridge_catalog=str(args.bridge_catalog))
     if args.lowpass is not None:
         cfg = dataclasses.replace(cfg, lowpass=args.lowpass)
     if args.pre_roll is not None:
@@ -120,6 +140,12 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     if args.table is not None:
         write_crossing_table(bags, args.table)
+    by_bridge = fuse_by_bridge(bags, cfg)
+    if args.store is not None:
+        from ..monitoring.store import EstimateStore, records_from_bags
+
+        with EstimateStore(args.store) as store:
+            store.add_many(records_from_bags(bags, vehicle=args.vehicle or cfg.namespace))
     if args.json:
         print(
             _json(
@@ -130,6 +156,7 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
                         {
                             "bag": b.case.bag,
                             "index": b.case.crossing.index,
+                            "bridge_id": b.bridge_id,
                             "samples": b.case.crossing.samples,
                             "problems": list(b.case.crossing.problems),
                             "estimate": b.estimate.to_dict(),
@@ -138,6 +165,7 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
                         for b, srf in zip(bags, surfaces, strict=True)
                     ],
                     "combined": combined.to_dict(),
+                    "bridges": {bid: c.to_dict() for bid, c in by_bridge.items()},
                     "elapsed_s": elapsed,
                 }
             )
@@ -153,12 +181,17 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         c, e = b.case.crossing, b.estimate
         extra = f" ({e.reason})" if e.reason else ""
         xi = 100 * e.damping_refined
-        print(f"crossing {c.index:<3} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
+        where = f" {b.bridge_id}" if cfg.catalog() is not None else ""
+        print(f"crossing {c.index:<3}{where} {c.samples:>7} samples  {e.status:<15} xi = {xi:.3f} %{extra}")
         _print_calibration(e.calibration)
         if srf is not None:
             _print_surface(srf)
-    if bags:
+    if bags and cfg.catalog() is None:
         print(combined_text(combined))
+    elif bags:
+        for bid, comb in by_bridge.items():
+            print(f"bridge      {bid}")
+            print(combined_text(comb))
     print(f"identified  in {elapsed:.3f} s")
     return 0
 

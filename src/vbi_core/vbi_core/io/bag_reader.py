@@ -16,10 +16,11 @@ from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.typesys import get_types_from_idl, get_types_from_msg
 
 from ..errors import DataError
-from .assembler import AssembledCrossing, CrossingAssembler
+from .assembler import AssembledCrossing
 from .mcap_salvage import MAGIC as MCAP_MAGIC
 from .mcap_salvage import McapSalvage
 from .messages import IMU_TYPE, ODOM_TYPE, definition_difference, topic_name, typestore
+from .route import Assembler
 
 __all__ = ["read_bag_crossings"]
 
@@ -28,7 +29,7 @@ SQLITE_MAGIC = b"SQLite format 3\x00"
 
 
 def read_bag_crossings(
-    path: str | Path, *, namespace: str, assembler: CrossingAssembler
+    path: str | Path, *, namespace: str, assembler: Assembler
 ) -> Iterator[AssembledCrossing]:
     """Crossings in a bag, in order, cut by ``assembler`` (the same code as the live node).
 
@@ -38,7 +39,7 @@ def read_bag_crossings(
         Bag directory (rosbag2, MCAP or sqlite3).
     namespace : str
         Topic namespace of the streams (``/vbi``: ``/vbi/axle_front/imu`` ...).
-    assembler : CrossingAssembler
+    assembler : Assembler
         Cuts the streams into crossings (bridge position, sampling rate, pre-roll).
 
     An MCAP bag that was never closed (its recorder killed) is read up to the damage with
@@ -127,7 +128,7 @@ def _connection_definition(conn: Any) -> tuple[str, str]:
 
 
 def _salvaged(
-    path: str | Path, mcap: Path, wanted: dict[str, str], asm: CrossingAssembler
+    path: str | Path, mcap: Path, wanted: dict[str, str], asm: Assembler
 ) -> Iterator[AssembledCrossing]:
     salvage = McapSalvage(mcap)
 
@@ -151,7 +152,7 @@ def _salvaged(
 
 
 def _assemble(
-    source: Iterator[tuple[str, bytes]], wanted: dict[str, str], path: str | Path, asm: CrossingAssembler
+    source: Iterator[tuple[str, bytes]], wanted: dict[str, str], path: str | Path, asm: Assembler
 ) -> Iterator[AssembledCrossing]:
     """Feed ``(topic, serialised message)`` pairs to ``asm`` in batches."""
     front, rear, odom = wanted

@@ -29,6 +29,8 @@ class AssembledCrossing:
         What was corrected in the data (e.g. an inverted sensor), for the estimate's reason.
     approach_note : str
         Why the approach road was not kept (for the calibration's reason).
+    bridge_id : str
+        The catalogued bridge crossed (:class:`~.route.RouteAssembler`); empty without a catalog.
     """
 
     index: int
@@ -39,6 +41,7 @@ class AssembledCrossing:
     samples: int
     notes: tuple[str, ...] = ()
     approach_note: str = ""
+    bridge_id: str = ""
 
     @property
     def complete(self) -> bool:

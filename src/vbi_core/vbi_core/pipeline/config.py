@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..config.catalog import BridgeCatalog, load_catalog
 from ..config.files import default_config_path, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
@@ -16,6 +17,8 @@ from ..identification.odometry import ODOMETRY_KNOT_SPACING
 from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.messages import TOPICS, topic_name
+from ..io.route import Assembler, RouteAssembler
+from ..models.bridge import Bridge
 from ..parameters import check
 
 __all__ = ["PIPELINE_KEYS", "PipelineConfig"]
@@ -38,6 +41,7 @@ PIPELINE_KEYS = (
     "calibration_approach",
     "calibration_significance",
     "odometry_knot_spacing",
+    "bridge_catalog",
 )
 
 
@@ -86,6 +90,10 @@ class PipelineConfig:
         Knot spacing of the penalised cubic B-spline ``x(t)`` fitted to the odometry [s]
         (issue 14: centimetre noise otherwise biases the estimate), by the assembler to the
         odometry messages and by the identification to a record's positions; 0: off.
+    bridge_catalog : str
+        A bridge catalog file (:mod:`~vbi_core.config.catalog`, issue 26): every catalogued
+        bridge a drive crosses is cut (at its ``entrance``) and identified with its own model;
+        empty: the scenario's one bridge at ``approach``.
     """
 
     scenario: Scenario = field(default_factory=Scenario)
@@ -105,6 +113,7 @@ class PipelineConfig:
     calibration_approach: float = 40.0
     calibration_significance: float = CALIBRATION_SIGNIFICANCE
     odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
+    bridge_catalog: str = ""
 
     def __post_init__(self) -> None:
         check("namespace", self.namespace)
@@ -113,11 +122,33 @@ class PipelineConfig:
         for name in PIPELINE_KEYS[1:]:
             check(name, getattr(self, name))
         self.calibration_options()  # the fixed names are checked
+        self.catalog()  # a catalog that cannot be read fails here, at start-up
 
     @property
     def bridge_start(self) -> float:
         """Road distance of the entrance support in the odometry frame [m]."""
         return self.scenario.approach
+
+    @property
+    def default_bridge_id(self) -> str:
+        """The name of the configured bridge without a catalog, e.g. ``bridge_15m``."""
+        return f"bridge_{self.scenario.bridge.span:g}m"
+
+    def catalog(self) -> BridgeCatalog | None:
+        """The bridge catalog (``None`` without one)."""
+        return load_catalog(self.bridge_catalog) if self.bridge_catalog else None
+
+    def bridge_for(self, bridge_id: str) -> Bridge:
+        """The model of bridge ``bridge_id`` (the catalog's); the scenario's when there is no
+        catalog or the id is empty."""
+        cat = self.catalog()
+        if cat is None or not bridge_id:
+            return self.scenario.bridge
+        return cat[bridge_id].bridge
+
+    def bridge_name(self, bridge_id: str) -> str:
+        """The id reported for a crossing: its catalog id, else :attr:`default_bridge_id`."""
+        return bridge_id or self.default_bridge_id
 
     def topic(self, name: str) -> str:
         """Full topic name, e.g. ``/vbi/axle_front/imu``."""
@@ -156,10 +187,22 @@ class PipelineConfig:
         )
 
     def assembler(self) -> CrossingAssembler:
+        """The configured bridge's :class:`CrossingAssembler` (at ``approach``; no catalog)."""
+        return self._assembler(self.bridge_start, self.scenario.bridge.span)
+
+    def route_assembler(self) -> Assembler:
+        """What cuts the crossings of a drive: :meth:`assembler`, or with a catalog a
+        :class:`~vbi_core.io.route.RouteAssembler` of every catalogued bridge."""
+        cat = self.catalog()
+        if cat is None:
+            return self.assembler()
+        return RouteAssembler({b.id: self._assembler(b.entrance, b.bridge.span) for b in cat})
+
+    def _assembler(self, bridge_start: float, span: float) -> CrossingAssembler:
         sc = self.scenario
         return CrossingAssembler(
-            bridge_start=self.bridge_start,
-            span=sc.bridge.span,
+            bridge_start=bridge_start,
+            span=span,
             wheelbase=sc.vehicle.wheelbase,
             sampling_rate=sc.sampling_rate,
             gravity=sc.gravity,
@@ -191,9 +234,15 @@ class PipelineConfig:
 
     @classmethod
     def from_file(cls, path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> PipelineConfig:
-        """From a ROS 2 parameter file (``None``: the built-in default), then ``overrides``."""
+        """From a ROS 2 parameter file (``None``: the built-in default), then ``overrides``.
+
+        A relative ``bridge_catalog`` in the file is taken relative to the file's directory."""
         params = load_parameters(default_config_path())
         if path is not None:
-            params.update(load_parameters(path))
+            given = load_parameters(path)
+            cat = given.get("bridge_catalog")
+            if isinstance(cat, str) and cat and not Path(cat).is_absolute():
+                given["bridge_catalog"] = str(Path(path).parent / cat)  # relative to the file
+            params.update(given)
         params.update(overrides or {})
         return cls.from_params(params)

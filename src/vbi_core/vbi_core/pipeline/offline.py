@@ -36,7 +36,8 @@ def identify_crossing(
 ) -> DampingEstimate:
     """Identify one assembled crossing; incomplete or unusable data give a ``rejected`` estimate.
 
-    ``options`` default to :meth:`PipelineConfig.identification_options`. With
+    ``options`` default to :meth:`PipelineConfig.identification_options`. The bridge model is
+    the catalog's for the crossing's ``bridge_id`` (:meth:`PipelineConfig.bridge_for`). With
     ``cfg.calibrate`` (the default) the vehicle is calibrated on the record's approach road and
     the bridge located (:func:`~vbi_core.identification.identify_calibrated`).
     """
@@ -45,16 +46,17 @@ def identify_crossing(
     sc = cfg.scenario
     opts = cfg.identification_options() if options is None else options
     try:
+        bridge = cfg.bridge_for(crossing.bridge_id)  # the catalog's model of the bridge crossed
         if cfg.calibrate:
             est = identify_calibrated(
-                crossing.record, sc.vehicle, sc.bridge, options=opts, calibration=cfg.calibration_options()
+                crossing.record, sc.vehicle, bridge, options=opts, calibration=cfg.calibration_options()
             )
             if crossing.approach_note:  # why the calibration had only pre_roll
                 cal = est.calibration
                 why = "; ".join(filter(None, [crossing.approach_note, cal.reason]))
                 est = dataclasses.replace(est, calibration=dataclasses.replace(cal, reason=why))
         else:
-            est = identify_damping(crossing.record, sc.vehicle, sc.bridge, options=opts)
+            est = identify_damping(crossing.record, sc.vehicle, bridge, options=opts)
     except VbiError as err:
         return rejected("; ".join([*crossing.notes, str(err)]), crossing)
     if crossing.notes:  # what was corrected in the data is said with the estimate
@@ -83,5 +85,5 @@ def identify_bag(
     path: str | Path, cfg: PipelineConfig, options: IdentificationOptions | None = None
 ) -> list[tuple[AssembledCrossing, DampingEstimate]]:
     """Identify every crossing of a bag offline (no ROS graph), with ``options`` if given."""
-    crossings = read_bag_crossings(path, namespace=cfg.namespace, assembler=cfg.assembler())
+    crossings = read_bag_crossings(path, namespace=cfg.namespace, assembler=cfg.route_assembler())
     return [(c, identify_crossing(c, cfg, options)) for c in crossings]

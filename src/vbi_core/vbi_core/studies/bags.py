@@ -26,7 +26,14 @@ from ..pipeline.config import PipelineConfig
 from ..pipeline.offline import identify_crossing
 from .runner import Backend, ProgressBar, execute
 
-__all__ = ["BagCrossing", "CrossingJob", "combined_text", "identify_bags", "write_crossing_table"]
+__all__ = [
+    "BagCrossing",
+    "CrossingJob",
+    "combined_text",
+    "fuse_by_bridge",
+    "identify_bags",
+    "write_crossing_table",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,7 +44,17 @@ class BagCrossing:
     estimate: DampingEstimate
 
     def to_dict(self) -> dict[str, Any]:
-        return {"bag": self.case.bag, "index": self.case.crossing.index, "estimate": self.estimate.to_dict()}
+        return {
+            "bag": self.case.bag,
+            "index": self.case.crossing.index,
+            "bridge_id": self.bridge_id,
+            "estimate": self.estimate.to_dict(),
+        }
+
+    @property
+    def bridge_id(self) -> str:
+        """The bridge crossed: its catalog id, else the configured bridge's name."""
+        return self.case.config.bridge_name(self.case.crossing.bridge_id)
 
     def row(self) -> dict[str, object]:
         """One row of the per-crossing table."""
@@ -46,6 +63,7 @@ class BagCrossing:
         return {
             "bag": self.case.bag,
             "crossing": c.index,
+            "bridge_id": self.bridge_id,
             "samples": c.samples,
             "status": e.status,
             "damping": e.damping_refined,
@@ -112,7 +130,7 @@ def identify_bags(
     """
     jobs: list[CrossingJob] = []
     for path in paths:
-        for c in read_bag_crossings(path, namespace=cfg.namespace, assembler=cfg.assembler()):
+        for c in read_bag_crossings(path, namespace=cfg.namespace, assembler=cfg.route_assembler()):
             jobs.append(CrossingJob(str(path), c, cfg, options))
     bar = ProgressBar(len(jobs), "crossings") if progress and jobs else None
     summary = execute(jobs, backend=backend, workers=workers, dask_address=dask_address, progress=bar)
@@ -120,6 +138,18 @@ def identify_bags(
     return results, fuse_estimates(
         [r.estimate for r in results], options=FusionOptions(ok_width=cfg.ok_width)
     )
+
+
+def fuse_by_bridge(crossings: Sequence[BagCrossing], cfg: PipelineConfig) -> dict[str, CombinedEstimate]:
+    """The joint estimate of each bridge's crossings (a catalog's bridges: one each; in the
+    order they were first crossed). Crossings that could not be read at all (no bridge) are
+    left out."""
+    groups: dict[str, list[DampingEstimate]] = {}
+    for c in crossings:
+        if c.case.crossing.bridge_id or cfg.catalog() is None:
+            groups.setdefault(cfg.bridge_name(c.case.crossing.bridge_id), []).append(c.estimate)
+    opts = FusionOptions(ok_width=cfg.ok_width)
+    return {bid: fuse_estimates(ests, options=opts) for bid, ests in groups.items()}
 
 
 def write_crossing_table(crossings: Sequence[BagCrossing], path: str | Path) -> Path:

@@ -1,0 +1,103 @@
+"""Cut the crossings of several bridges of one route from the same streams (issue 26).
+
+A :class:`RouteAssembler` holds one :class:`~.assembler.CrossingAssembler` per catalogued
+bridge (each its own entrance and span) and feeds them the same decoded messages, so a drive
+that passes two bridges, in any order, gives two crossings, each tagged with its bridge's id
+(:attr:`AssembledCrossing.bridge_id`) and numbered in the order they close. It answers the
+methods the bag reader and the identifier node call on a single assembler.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .assembler import CrossingAssembler
+from .crossing import AssembledCrossing
+from .messages import decode_imu_lenient, decode_odometry_lenient
+
+__all__ = ["Assembler", "RouteAssembler"]
+
+
+class RouteAssembler:
+    """Several bridges' assemblers fed the same streams.
+
+    Parameters
+    ----------
+    assemblers : mapping of str to CrossingAssembler
+        Bridge id → its assembler (``bridge_start`` its entrance in the odometry frame).
+    """
+
+    def __init__(self, assemblers: dict[str, CrossingAssembler]) -> None:
+        self.assemblers = dict(assemblers)
+        self._count = 0
+        self.pending: list[AssembledCrossing] = []
+
+    @property
+    def discarded(self) -> int:
+        """Imu samples discarded for want of odometry (the largest count over the bridges)."""
+        return max((a.discarded for a in self.assemblers.values()), default=0)
+
+    def add_imu(self, axle: int, stamps_ns: NDArray[np.int64], acceleration: NDArray[np.float64]) -> None:
+        for a in self.assemblers.values():
+            a.add_imu(axle, stamps_ns, acceleration)
+
+    def add_odometry(
+        self, stamps_ns: NDArray[np.int64], x: NDArray[np.float64], speed: NDArray[np.float64]
+    ) -> None:
+        for a in self.assemblers.values():
+            a.add_odometry(stamps_ns, x, speed)
+
+    def add_serialized(self, front: Sequence[bytes], rear: Sequence[bytes], odometry: Sequence[bytes]) -> int:
+        """As :meth:`CrossingAssembler.add_serialized`: decoded once, fed to every bridge."""
+        bad = 0
+        for axle, batch in ((0, front), (1, rear)):
+            if batch:
+                s, a, n_bad = decode_imu_lenient(batch)
+                bad += n_bad
+                self.add_imu(axle, s, a)
+        if odometry:
+            st, x, v, n_bad = decode_odometry_lenient(odometry)
+            bad += n_bad
+            self.add_odometry(st, x, v)
+        return bad
+
+    def held(self) -> int:
+        return sum(a.held() for a in self.assemblers.values())
+
+    def _tag(self, found: list[tuple[str, AssembledCrossing]]) -> list[AssembledCrossing]:
+        found.sort(key=lambda bc: (bc[1].start_ns, bc[0]))
+        out = []
+        for bid, c in found:
+            out.append(dataclasses.replace(c, index=self._count, bridge_id=bid))
+            self._count += 1
+        return out
+
+    def poll(self) -> list[AssembledCrossing]:
+        """Crossings of any bridge completed since the last call, in time order."""
+        return self._tag([(bid, c) for bid, a in self.assemblers.items() for c in a.poll()])
+
+    def finish(self) -> list[AssembledCrossing]:
+        return self._tag([(bid, c) for bid, a in self.assemblers.items() for c in a.finish()])
+
+    def flush(self) -> tuple[list[AssembledCrossing], str]:
+        """As :meth:`CrossingAssembler.flush`, on every bridge; what is missing, by bridge."""
+        found, missing = [], []
+        for bid, a in self.assemblers.items():
+            cs, why = a.flush()
+            found += [(bid, c) for c in cs]
+            if why:
+                missing.append(f"{bid}: {why}")
+        return self._tag(found), "; ".join(missing)
+
+    def problem(self, reason: str) -> AssembledCrossing:
+        """A crossing that could not be read at all (e.g. the rest of a damaged bag)."""
+        self._count += 1
+        return AssembledCrossing(self._count - 1, None, (reason,), 0, 0, 0)
+
+
+#: What cuts crossings: one bridge's assembler or a route's.
+Assembler = CrossingAssembler | RouteAssembler
