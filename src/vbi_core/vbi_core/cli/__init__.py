@@ -1,4 +1,4 @@
-"""Command line: ``vbi simulate``, ``vbi identify`` and ``vbi study``.
+"""Command line: ``vbi simulate``, ``vbi identify``, ``vbi study``, ``vbi history`` and ``vbi report``.
 
 Scenario values come from the built-in default, then ``--config FILE`` (ROS 2 parameter-file
 format), then the flags; ``--set KEY=VALUE`` sets any parameter by its dotted name.
@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from ..config.files import default_config_path
 from ..errors import VbiError
 from .identify import _cmd_identify, _identify_parser
+from .monitoring import _cmd_history, _cmd_report, _monitoring_parsers
 from .simulate import _cmd_simulate, _simulate_parser
 from .study import _cmd_study, _study_parser
 
@@ -26,6 +27,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     _simulate_parser(sub)
     _identify_parser(sub)
     _study_parser(sub)
+    _monitoring_parsers(sub)
     args = parser.parse_args(argv)
     try:
         if args.command == "simulate":
@@ -34,6 +36,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_identify(args)
         if args.command == "study":
             return _cmd_study(args)
+        if args.command == "history":
+            return _cmd_history(args)
+        if args.command == "report":
+            return _cmd_report(args)
     except VbiError as err:
         print(f"vbi {args.command}: error: {err}", file=sys.stderr)
         return 2

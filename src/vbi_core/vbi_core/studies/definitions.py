@@ -36,7 +36,7 @@ from ..config.files import read_yaml
 from ..errors import ConfigError
 from ..models.bridge import BRIDGE_PRESETS
 from ..models.road import ISO8608_CLASSES
-from . import uncertainty_studies  # noqa: F401  (registers the noise and fusion kinds)
+from . import monitoring_study, uncertainty_studies  # noqa: F401  (register their kinds)
 from .cases import HALF_CAR, STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
 from .kinds import STUDY_KINDS
 from .model_error import perturbation
@@ -276,6 +276,16 @@ def _paper_studies() -> dict[str, Study]:
         snrs=(20.0,),
         seeds=(1, 2),
         refinement=2,
+    )
+    # issue 26: change detection over 200 crossings by three vehicles (its own bridge and fleet)
+    out["monitoring"] = Study(
+        "monitoring",
+        "200 crossings of a 22 m bridge by three vehicles at SNR 20, ξ 2.4 % rising 30 % from crossing "
+        "100, and the no-change twin: detection delay and false alarms",
+        kind="monitoring",
+        dampings=(0.024,),
+        snrs=(20.0,),
+        seeds=tuple(range(1, 11)),
     )
     return out
 

@@ -145,6 +145,10 @@ def summarise(
         from .model_error import summary
 
         out["model_error"] = summary(results)
+    if study.kind == "monitoring":
+        from .monitoring_study import summary as monitoring_summary
+
+        out["monitoring"] = monitoring_summary(results)
     if surfaces:
         out["minima"] = [
             {
@@ -242,6 +246,10 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
         from .model_error import table
 
         lines += table(s["model_error"])
+    elif s["kind"] == "monitoring":
+        from .monitoring_study import table as monitoring_table
+
+        lines += monitoring_table(s["monitoring"])
     elif s["kind"] == "crossings":
         lines += [
             "| span | paper mean abs. error (sd) | ours mean (sd) | ours max | within 10 % "
