@@ -3,7 +3,7 @@
 <package format="3">
   <name>vbi_tools</name>
   <version>0.1.0</version>
-  <description>Bag tools of the vbi pipeline: recorder (every topic to rosbag2) and player</description>
+  <description>Tools of the vbi pipeline: recorder (every topic to rosbag2), player, fleet monitor</description>
   <maintainer email="dev@vbi.local">vbi developers</maintainer>
   <license>Apache-2.0</license>
 

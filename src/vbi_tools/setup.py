@@ -19,12 +19,13 @@ setup(
     zip_safe=True,
     maintainer="vbi developers",
     maintainer_email="dev@vbi.local",
-    description="Bag tools of the vbi pipeline: recorder (every topic to rosbag2) and player",
+    description="Tools of the vbi pipeline: recorder (every topic to rosbag2), player, fleet monitor",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "vbi_recorder = vbi_tools.recorder:main",
             "vbi_player = vbi_tools.player:main",
+            "vbi_monitor = vbi_tools.monitor:main",
         ],
     },
 )
