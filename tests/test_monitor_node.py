@@ -28,7 +28,8 @@ rclpy = pytest.importorskip("rclpy")
 
 T0 = 1_800_000_000.0
 CARS = {"/car1": (0.0, 0.0009), "/car2": (0.0005, 0.0013), "/car3": (-0.0003, 0.0011)}  # bias, σ
-BRIDGES = {"north_18m": (0.022, None), "south_27m": (0.036, 20)}  # ξ, crossing of a 30 % rise
+RISE_AT = 20  # south_27m's damping is 30 % higher from its 20th crossing by each vehicle on
+BRIDGES: dict[str, tuple[float, int | None]] = {"north_18m": (0.022, None), "south_27m": (0.036, RISE_AT)}
 PER_CAR = 30  # crossings of each bridge by each vehicle
 
 
@@ -145,7 +146,7 @@ def test_three_vehicles_live_give_the_offline_fusion_per_bridge_and_the_change_a
         assert diags["north_18m"].level == DiagnosticStatus.OK
         first = monitor.histories["south_27m"].alarm_record
         assert first is not None
-        assert 0 <= (first.crossing_time - T0) / 86400.0 - BRIDGES["south_27m"][1] < 20  # within 20 crossings
+        assert 0 <= (first.crossing_time - T0) / 86400.0 - RISE_AT < 20  # within 20 crossings
         # the latched estimates again (a monitor that joins late): no crossing counted twice
         for car, p in pubs.items():
             k, est, b = data[car][-1]

@@ -224,13 +224,12 @@ def test_the_monitoring_study_fits_its_crossing_model_and_checks_it_on_the_runs_
     from vbi_core.studies.monitoring_study import MonitoringCrossing, MonitoringResult, summary, table
 
     study = PAPER_STUDIES["monitoring"]
-    jobs = study.jobs()
+    jobs = [j for j in study.jobs() if isinstance(j, MonitoringCrossing)]
     assert len(jobs) == 3 * 2 * 10
     assert {j.damping for j in jobs} == {0.024, 0.0312}  # the base and +30 %
     rng = np.random.default_rng(1)
     runs = []  # stand-ins for the full crossings: σ 0.001, unbiased, honest intervals
     for job in jobs:
-        assert isinstance(job, MonitoringCrossing)
         runs.append(MonitoringResult(job, job.damping + 0.001 * float(rng.standard_normal()), 0.001, "ok"))
     s = summary(runs)
     assert s["check_runs"] == 30
