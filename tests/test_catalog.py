@@ -18,6 +18,7 @@ from vbi_core.config.catalog import BridgeCatalog, load_catalog, parse_catalog
 from vbi_core.errors import ConfigError
 from vbi_core.io.bag_writer import write_drive_bag
 from vbi_core.io.drive import DriveMessages, drive_messages
+from vbi_core.io.route import RouteAssembler
 from vbi_core.monitoring.store import EstimateStore
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_bag
@@ -172,3 +173,26 @@ def test_a_missing_catalog_file_fails_the_configuration_at_start_up(tmp_path: Pa
         PipelineConfig(bridge_catalog=str(tmp_path / "none.yaml"))
     cfg = dataclasses.replace(PipelineConfig(), bridge_catalog="")
     assert cfg.catalog() is None
+
+
+def test_a_flush_between_two_bridges_leaves_the_next_bridges_approach_open() -> None:
+    drives, entrances, _ = _drives()
+    cat = parse_catalog(_catalog_yaml(entrances))
+    cfg = PipelineConfig.from_params({"speed": SPEED})
+    asm = RouteAssembler(
+        {b.id: cfg._assembler(b.entrance, b.bridge.span) for b in cat}  # as route_assembler() builds it
+    )
+    north, south = drives
+    asm.add_serialized(north.front, north.rear, north.odom)
+    cut = int(0.4 * south.stamps_ns.size)  # the vehicle ~22 m before the south bridge
+    odom_cut = int(np.searchsorted(south.odom_index, cut))
+    asm.add_serialized(south.front[:cut], south.rear[:cut], south.odom[:odom_cut])
+    flushed, missing = asm.flush()  # ~/flush: closes what is done, not the bridge ahead
+    assert [c.bridge_id for c in flushed] == ["north_18m"]
+    assert missing == ""
+    asm.add_serialized(south.front[cut:], south.rear[cut:], south.odom[odom_cut:])
+    (last,) = asm.poll() + asm.finish()
+    assert last.bridge_id == "south_27m"
+    assert last.complete, last.problems
+    assert last.record is not None
+    assert last.record.position[0] < -cfg.record_approach + 1.0  # its whole approach road

@@ -189,6 +189,12 @@ class CrossingAssembler:
         finally:
             self.min_post = min_post
 
+    def on_bridge(self) -> bool:
+        """The open pass has reached the bridge entrance and its crossing is not out yet (what
+        :meth:`flush` would close)."""
+        p = self._passes[-1]
+        return not p.done and p.last_x >= self.bridge_start
+
     def _cut(self, final: bool = False) -> None:
         enter_x = self.bridge_start
         close_x = self.bridge_start + self.span + self.wheelbase + self.post

@@ -84,9 +84,14 @@ class RouteAssembler:
         return self._tag([(bid, c) for bid, a in self.assemblers.items() for c in a.finish()])
 
     def flush(self) -> tuple[list[AssembledCrossing], str]:
-        """As :meth:`CrossingAssembler.flush`, on every bridge; what is missing, by bridge."""
+        """As :meth:`CrossingAssembler.flush`, on the bridges the vehicle is on or has just
+        left (their crossing not out yet); what is missing, by bridge. A bridge ahead keeps its
+        open pass (its approach road), one passed already is not cut again."""
         found, missing = [], []
         for bid, a in self.assemblers.items():
+            found += [(bid, c) for c in a.poll()]  # a crossing that closed meanwhile is out first
+            if not a.on_bridge():
+                continue
             cs, why = a.flush()
             found += [(bid, c) for c in cs]
             if why:

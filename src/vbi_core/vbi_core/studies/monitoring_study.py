@@ -324,9 +324,13 @@ def _plot(study: Study, results: Sequence[Result], path: Path, title: str) -> No
         label="+30 % (check)",
     )
     b.set_xticks(x, vs)
-    b.set_ylabel("median σ of one crossing [% of ξ units]")
+    b.set_ylabel("median σ of one crossing [ξ in %]")
     b.legend(fontsize=7)
-    fig.suptitle(f"{title}: false alarms {s['false_alarms_per_1000']:.2f} per 1000", fontsize=9)
+    fig.suptitle(
+        f"{study.name}: 30 % rise detected after median {s['delay_median']:g} crossings; "
+        f"false alarms {s['false_alarms_per_1000']:.2f} per 1000 crossings",
+        fontsize=9,
+    )
     fig.tight_layout()
     _save(fig, path)
 

@@ -1,0 +1,95 @@
+"""The identifier node with a bridge catalog and a store (issue 26, item 1-2), in-process: the
+drive over two catalogued bridges gives two estimates, each message with its ``bridge_id``, one
+fused estimate per bridge, one store row per crossing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from rosutil import spin_until
+from test_catalog import SPEED, _catalog_yaml, _drives
+
+from vbi_core.io.assembler import AssembledCrossing
+from vbi_core.monitoring.store import EstimateStore
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import rejected
+
+rclpy = pytest.importorskip("rclpy")
+
+
+def test_the_identifier_cuts_every_catalogued_bridge_and_names_it(
+    context: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    import vbi_identify_node.node as ident_module
+    from vbi_identify_node.node import IdentifyNode
+    from vbi_interfaces.msg import BridgeEstimate, DampingEstimate
+    from vbi_ros.qos import LATCHED_QOS
+
+    drives, entrances, _ = _drives()
+    catalog = tmp_path / "route.yaml"
+    catalog.write_text(_catalog_yaml(entrances))
+    store = tmp_path / "s.sqlite"
+    seen: list[tuple[str, float]] = []
+
+    def fake_identify(crossing: AssembledCrossing, cfg: PipelineConfig) -> Any:
+        # which model the crossing is identified with (the identification itself: test_catalog)
+        seen.append((crossing.bridge_id, cfg.bridge_for(crossing.bridge_id).span))
+        est = rejected("stand-in", crossing)
+        assert crossing.record is not None
+        return est
+
+    monkeypatch.setattr(ident_module, "identify_crossing", fake_identify)
+    monkeypatch.setattr(ident_module, "warm_up", lambda cfg: None)
+    node = IdentifyNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("bridge_catalog", value=str(catalog)),
+            Parameter("speed", value=SPEED),
+            Parameter("store", value=str(store)),
+            Parameter("publish_profiles", value=False),
+        ],
+    )
+    probe = rclpy.create_node("probe", context=context)
+    msgs: list[Any] = []
+    fused: dict[str, Any] = {}
+    probe.create_subscription(DampingEstimate, "/vbi/damping_estimate", msgs.append, LATCHED_QOS)
+    probe.create_subscription(
+        BridgeEstimate, "/vbi/bridge_estimate", lambda m: fused.__setitem__(m.bridge_id, m), LATCHED_QOS
+    )
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(probe)
+    try:
+        assert set(node.fusions.by_bridge) == {"north_18m", "south_27m"}
+        for d in drives:
+            step = 8192
+            for i in range(0, d.stamps_ns.size, step):
+                for raw in d.front[i : i + step]:
+                    node._on_front(raw)
+                for raw in d.rear[i : i + step]:
+                    node._on_rear(raw)
+                for j, k in enumerate(d.odom_index):
+                    if i <= k < i + step:
+                        node._on_odom(d.odom[j])
+                node._process()
+        node.flush()
+        assert spin_until(ex, lambda: len(msgs) == 2 and len(fused) == 2, 10.0)
+    finally:
+        ex.remove_node(node)
+        ex.remove_node(probe)
+        node.destroy_node()
+        probe.destroy_node()
+        ex.shutdown()
+    assert seen == [("north_18m", 18.0), ("south_27m", 27.0)]
+    assert [(m.bridge_id, m.crossing_index) for m in msgs] == [("north_18m", 0), ("south_27m", 1)]
+    assert {b: m.n_rejected for b, m in fused.items()} == {"north_18m": 1, "south_27m": 1}
+    with EstimateStore(store) as s:
+        assert [(r.bridge_id, r.vehicle, r.source) for r in s.records()] == [
+            ("north_18m", "/vbi", "/vbi/damping_estimate"),
+            ("south_27m", "/vbi", "/vbi/damping_estimate"),
+        ]
