@@ -93,3 +93,62 @@ def test_the_identifier_cuts_every_catalogued_bridge_and_names_it(
             ("north_18m", "/vbi", "/vbi/damping_estimate"),
             ("south_27m", "/vbi", "/vbi/damping_estimate"),
         ]
+
+
+def test_the_identifier_finds_the_bridges_by_gps_fix(
+    context: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import numpy as np
+    from rclpy.parameter import Parameter
+    from test_gnss import START, _catalog, _latlon
+
+    import vbi_identify_node.node as ident_module
+    from vbi_core.io.gnss import encode_navsatfix
+    from vbi_core.io.messages import decode_odometry
+    from vbi_identify_node.node import IdentifyNode
+
+    drives, entrances, _ = _drives()
+    (tmp_path / "route.yaml").write_text(_catalog(entrances))
+    cut: list[tuple[str, float]] = []
+
+    def fake_identify(crossing: AssembledCrossing, cfg: PipelineConfig) -> Any:
+        assert crossing.record is not None
+        cut.append((crossing.bridge_id, float(crossing.record.position[0])))
+        return rejected("stand-in", crossing)
+
+    monkeypatch.setattr(ident_module, "identify_crossing", fake_identify)
+    monkeypatch.setattr(ident_module, "warm_up", lambda cfg: None)
+    node = IdentifyNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("bridge_catalog", value=str(tmp_path / "route.yaml")),
+            Parameter("gnss_radius", value=10.0),
+            Parameter("speed", value=SPEED),
+            Parameter("publish_profiles", value=False),
+        ],
+    )
+    try:
+        assert node.gnss.active
+        for d in drives:
+            x = np.array([float(decode_odometry([m])[1][0]) for m in d.odom])
+            lat, lon = _latlon(START + x, np.zeros(x.size))
+            step = 8192
+            for i in range(0, d.stamps_ns.size, step):
+                for raw in d.front[i : i + step]:
+                    node._on_front(raw)
+                for raw in d.rear[i : i + step]:
+                    node._on_rear(raw)
+                for j, k in enumerate(d.odom_index):
+                    if i <= k < i + step:
+                        node._on_odom(d.odom[j])
+                        if j % 10 == 0:  # 10 Hz fixes
+                            node.gnss._on_fix(
+                                encode_navsatfix(int(d.stamps_ns[k]), float(lat[j]), float(lon[j]))
+                            )
+                node._process()
+        node.flush()
+    finally:
+        node.destroy_node()
+    assert [c[0] for c in cut] == ["north_18m", "south_27m"]
+    assert all(pos < -40.0 for _, pos in cut)  # each with its approach road: placed before it was cut
+    assert node.gnss.received > 100

@@ -21,7 +21,12 @@ from vbi_core.studies.runner import ProgressBar, ResultCache, execute
 
 def test_paper_studies_cover_the_papers_figures_with_honest_twins() -> None:
     figs = {s.figure for s in PAPER_STUDIES.values() if s.figure}
-    assert {s.kind for s in PAPER_STUDIES.values() if not s.figure} <= {"noise", "fusion", "model_error"}
+    assert {s.kind for s in PAPER_STUDIES.values() if not s.figure} <= {
+        "noise",
+        "fusion",
+        "model_error",
+        "monitoring",
+    }
     assert figs == {
         "Figs. 4-9",
         "Fig. 10",

@@ -324,6 +324,14 @@ _TABLE: tuple[Parameter, ...] = (
         "every catalogued bridge a drive crosses is cut and identified (empty: the one configured bridge)",
         kind="str",
     ),
+    _p(
+        "gnss_radius",
+        "> 0: catalogued bridges with latitude/longitude are found by position from gps/fix "
+        "(sensor_msgs/NavSatFix), passing within this distance of the entrance; 0: by entrance only",
+        "m",
+        minimum=0.0,
+        maximum=1000.0,
+    ),
 )
 
 #: The table, by name.

@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import threading
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import NavSatFix
 
 from vbi_core.identification import DampingEstimate as Estimate
 from vbi_core.identification.fusion import Fusion, FusionOptions
+from vbi_core.io.gnss import GNSS_TOPIC
+from vbi_core.io.route import RouteAssembler
 from vbi_core.pipeline.config import PipelineConfig
 
-__all__ = ["BridgeFusions", "watching"]
+__all__ = ["BridgeFusions", "GnssFeed", "watching"]
 
 
 class BridgeFusions:
@@ -49,4 +58,38 @@ def watching(cfg: PipelineConfig) -> str:
     catalog = cfg.catalog()
     if catalog is None:
         return f"{cfg.scenario.bridge.span:g} m bridge at odom x = {cfg.bridge_start:g} m"
-    return ", ".join(f"{b.id} ({b.bridge.span:g} m at odom x = {b.entrance:g} m)" for b in catalog)
+    found = "found by gps/fix" if cfg.gnss_radius > 0 else ""
+    return ", ".join(
+        f"{b.id} ({b.bridge.span:g} m at "
+        + (found if found and math.isfinite(b.latitude + b.longitude) else f"odom x = {b.entrance:g} m")
+        + ")"
+        for b in catalog
+    )
+
+
+class GnssFeed:
+    """``gps/fix`` (sensor_msgs/NavSatFix, best effort: it matches any driver's publisher) when
+    the catalog's bridges are found by position (``gnss_radius`` > 0): raw messages buffered
+    and fed to the route's assembler before the other streams (:meth:`feed`)."""
+
+    def __init__(self, node: Node, cfg: PipelineConfig) -> None:
+        catalog = cfg.catalog()
+        self.active = cfg.gnss_radius > 0.0 and any(
+            math.isfinite(b.latitude + b.longitude) for b in catalog or ()
+        )
+        self._buf: list[bytes] = []
+        self._lock = threading.Lock()
+        self.received = self.skipped = 0
+        if self.active:
+            node.create_subscription(NavSatFix, GNSS_TOPIC, self._on_fix, qos_profile_sensor_data, raw=True)
+
+    def _on_fix(self, data: bytes) -> None:
+        with self._lock:
+            self._buf.append(data)
+
+    def feed(self, assembler: Any) -> None:
+        with self._lock:
+            fixes, self._buf = self._buf, []
+        self.received += len(fixes)
+        if fixes and isinstance(assembler, RouteAssembler):
+            self.skipped += assembler.add_gnss_serialized(fixes)

@@ -61,7 +61,7 @@ from vbi_ros.qos import LATCHED_QOS, ODOM_QOS, SENSOR_QOS
 from vbi_ros.store import StoreWriter
 from vbi_ros.type_watch import TypeWatch
 
-from .bridges import BridgeFusions, watching
+from .bridges import BridgeFusions, GnssFeed, watching
 from .messages import bridge_id, bridge_message, publish_profiles, to_message
 
 #: Seconds without any message after which an open crossing is closed (as incomplete if it is).
@@ -135,6 +135,7 @@ class IdentifyNode(Node):
         self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
         self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
+        self.gnss = GnssFeed(self, cfg)  # gps/fix when the bridges are found by position
         self.pub = self.create_publisher(DampingEstimate, "damping_estimate", LATCHED_QOS)
         self.pub_bridge = self.create_publisher(BridgeEstimate, "bridge_estimate", LATCHED_QOS)
         self.pub_profiles = (
@@ -155,8 +156,7 @@ class IdentifyNode(Node):
         self._pool.submit(warm_up, cfg)
 
     @property
-    def fusion(self) -> Fusion:
-        """The fused estimate of the bridge crossed last."""
+    def fusion(self) -> Fusion:  # the fused estimate of the bridge crossed last
         return self.fusions.last
 
     def _set_priority(self) -> None:
@@ -239,6 +239,7 @@ class IdentifyNode(Node):
             self._submit(self.assembler.finish(), now)
             return
         try:
+            self.gnss.feed(self.assembler)
             bad = self.assembler.add_serialized(front, rear, odom)
             if bad:
                 self.malformed += bad
@@ -328,8 +329,7 @@ class IdentifyNode(Node):
         )
 
     def _publish_fused(self, stamp: Time, bridge: str | None = None) -> None:
-        """Publish the fused estimate of ``bridge`` (default: every bridge; the cached one; with
-        the fusion lock held)."""
+        """Publish the fused estimate of ``bridge`` (default: all; with the fusion lock held)."""
         for bid, fusion in self.fusions.by_bridge.items():
             if bridge is None or bid == bridge:
                 self.pub_bridge.publish(bridge_message(fusion.current(), bid, stamp))

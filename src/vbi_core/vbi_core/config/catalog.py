@@ -63,7 +63,8 @@ class CatalogBridge:
     bridge : Bridge
         Its model (the identification's; ``damping_ratio`` is only the simulator's truth).
     entrance : float
-        Odometry distance of the entrance support along the route [m].
+        Odometry distance of the entrance support along the route [m]; NaN (left out) for a
+        bridge found by position only (``latitude``/``longitude`` and ``gnss_radius``).
     latitude, longitude : float
         The entrance's position [deg] (WGS 84); NaN when not given.
     direction : float
@@ -72,7 +73,7 @@ class CatalogBridge:
 
     id: str
     bridge: Bridge
-    entrance: float
+    entrance: float = math.nan
     latitude: float = math.nan
     longitude: float = math.nan
     direction: float = math.nan
@@ -80,8 +81,14 @@ class CatalogBridge:
     def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not _ID.match(self.id):
             raise ConfigError(f"bridge catalog: id {self.id!r} must be 1-64 letters, digits, '_', '.' or '-'")
-        if not (math.isfinite(self.entrance) and self.entrance >= 0.0):
-            raise ConfigError(f"bridge catalog: {self.id}: entrance must be >= 0 m (got {self.entrance!r})")
+        located = math.isfinite(self.latitude) and math.isfinite(self.longitude)
+        if not (math.isfinite(self.entrance) and self.entrance >= 0.0) and not (
+            math.isnan(self.entrance) and located
+        ):
+            raise ConfigError(
+                f"bridge catalog: {self.id}: entrance must be >= 0 m (got {self.entrance!r}); it may be "
+                "left out only when latitude and longitude are given (bridges found by GNSS)"
+            )
         for name, lim in (("latitude", 90.0), ("longitude", 180.0)):
             v = getattr(self, name)
             if not (math.isnan(v) or -lim <= v <= lim):
@@ -113,7 +120,7 @@ class BridgeCatalog:
             if b.id in seen:
                 raise ConfigError(f"bridge catalog: id {b.id!r} is listed twice")
             seen.add(b.id)
-        spans = sorted(self.bridges, key=lambda b: b.entrance)
+        spans = sorted((b for b in self.bridges if math.isfinite(b.entrance)), key=lambda b: b.entrance)
         for a, b in itertools.pairwise(spans):
             if b.entrance < a.exit:
                 raise ConfigError(
@@ -160,7 +167,7 @@ def _entry(raw: Any, where: str, i: int) -> CatalogBridge:
             f"{', '.join(PLACE_KEYS + MODEL_KEYS)}"
         )
     for key in ("id", "entrance"):
-        if key not in e:
+        if key not in e and not (key == "entrance" and "latitude" in e and "longitude" in e):
             raise ConfigError(f"{where}: bridge {i} has no {key!r}")
     model = {f"bridge.{k}": e[k] for k in MODEL_KEYS if k in e}
     try:

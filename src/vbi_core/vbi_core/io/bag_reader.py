@@ -17,10 +17,11 @@ from rosbags.typesys import get_types_from_idl, get_types_from_msg
 
 from ..errors import DataError
 from .assembler import AssembledCrossing
+from .gnss import GNSS_TOPIC, NAVSAT_TYPE
 from .mcap_salvage import MAGIC as MCAP_MAGIC
 from .mcap_salvage import McapSalvage
 from .messages import IMU_TYPE, ODOM_TYPE, definition_difference, topic_name, typestore
-from .route import Assembler
+from .route import Assembler, RouteAssembler
 
 __all__ = ["read_bag_crossings"]
 
@@ -50,6 +51,8 @@ def read_bag_crossings(
         topic_name(namespace, "axle_rear/imu"): IMU_TYPE,
         topic_name(namespace, "odom"): ODOM_TYPE,
     }
+    if isinstance(assembler, RouteAssembler) and assembler.locator is not None:
+        wanted[topic_name(namespace, GNSS_TOPIC)] = NAVSAT_TYPE  # bridges found by position
     try:
         reader = AnyReader([Path(path)], default_typestore=typestore())
         reader.open()
@@ -155,10 +158,12 @@ def _assemble(
     source: Iterator[tuple[str, bytes]], wanted: dict[str, str], path: str | Path, asm: Assembler
 ) -> Iterator[AssembledCrossing]:
     """Feed ``(topic, serialised message)`` pairs to ``asm`` in batches."""
-    front, rear, odom = wanted
-    batch: dict[str, list[bytes]] = {front: [], rear: [], odom: []}
+    front, rear, odom, *gnss = wanted
+    batch: dict[str, list[bytes]] = {topic: [] for topic in wanted}
 
     def flush() -> Iterator[AssembledCrossing]:
+        if gnss and isinstance(asm, RouteAssembler):
+            asm.add_gnss_serialized(batch[gnss[0]])
         asm.add_serialized(batch[front], batch[rear], batch[odom])
         for msgs in batch.values():
             msgs.clear()

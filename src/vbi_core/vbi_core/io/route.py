@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from .assembler import CrossingAssembler
 from .crossing import AssembledCrossing
+from .gnss import GnssLocator, decode_navsatfix
 from .messages import decode_imu_lenient, decode_odometry_lenient
 
 __all__ = ["Assembler", "RouteAssembler"]
@@ -31,10 +32,20 @@ class RouteAssembler:
         Bridge id → its assembler (``bridge_start`` its entrance in the odometry frame).
     """
 
-    def __init__(self, assemblers: dict[str, CrossingAssembler]) -> None:
+    def __init__(
+        self, assemblers: dict[str, CrossingAssembler], *, locator: GnssLocator | None = None
+    ) -> None:
         self.assemblers = dict(assemblers)
         self._count = 0
         self.pending: list[AssembledCrossing] = []
+        #: Finds the entrances of the bridges placed by position (their assemblers' ``bridge_start``
+        #: is infinite until then) from ``gps/fix`` (:meth:`add_gnss`).
+        self.locator = locator
+        self._odom_t: list[NDArray[np.int64]] = []
+        self._odom_x: list[NDArray[np.float64]] = []
+        #: Bridge id → odometry x of its entrance as GNSS placed it [m].
+        self.placed: dict[str, float] = {}
+        self._waiting: list[tuple[str, int]] = []  # passages found, their odometry not yet come
 
     @property
     def discarded(self) -> int:
@@ -50,6 +61,46 @@ class RouteAssembler:
     ) -> None:
         for a in self.assemblers.values():
             a.add_odometry(stamps_ns, x, speed)
+        if self.locator is not None and np.size(stamps_ns):
+            self._odom_t.append(np.asarray(stamps_ns, dtype=np.int64))
+            self._odom_x.append(np.asarray(x, dtype=float))
+            self._place()
+
+    def add_gnss(
+        self, stamps_ns: NDArray[np.int64], lat: NDArray[np.float64], lon: NDArray[np.float64]
+    ) -> None:
+        """Fixes (stamps [ns], latitude, longitude [deg]) for the bridges found by position."""
+        if self.locator is not None:
+            self.locator.add(stamps_ns, lat, lon)
+            self._place()
+
+    def add_gnss_serialized(self, fixes: Sequence[bytes]) -> int:
+        """Serialised NavSatFix messages; returns how many were skipped (malformed, no fix)."""
+        if not fixes:
+            return 0
+        t, lat, lon, bad = decode_navsatfix(fixes)
+        self.add_gnss(t, lat, lon)
+        return bad
+
+    def _place(self) -> None:
+        """Give each bridge the locator found its entrance: the odometry x at the passage."""
+        assert self.locator is not None
+        if not self._odom_t:
+            return
+        t, x = np.concatenate(self._odom_t), np.concatenate(self._odom_x)
+        keep = t >= t[-1] - 120 * 10**9  # bounded: two minutes of odometry
+        t, x = t[keep], x[keep]
+        self._odom_t, self._odom_x = [t], [x]
+        self._waiting += self.locator.located()
+        later = []
+        for bid, stamp in self._waiting:
+            if stamp > t[-1]:  # the odometry of that moment has not come yet
+                later.append((bid, stamp))
+            elif stamp >= t[0]:
+                entrance = float(np.interp(float(stamp - t[0]), (t - t[0]).astype(float), x))
+                self.assemblers[bid].bridge_start = entrance
+                self.placed[bid] = entrance
+        self._waiting = later
 
     def add_serialized(self, front: Sequence[bytes], rear: Sequence[bytes], odometry: Sequence[bytes]) -> int:
         """As :meth:`CrossingAssembler.add_serialized`: decoded once, fed to every bridge."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,7 @@ from ..identification.calibrated import CALIBRATION_SIGNIFICANCE, MISMATCH_THRES
 from ..identification.odometry import ODOMETRY_KNOT_SPACING
 from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
+from ..io.gnss import GnssLocator
 from ..io.messages import TOPICS, topic_name
 from ..io.route import Assembler, RouteAssembler
 from ..models.bridge import Bridge
@@ -42,6 +44,7 @@ PIPELINE_KEYS = (
     "calibration_significance",
     "odometry_knot_spacing",
     "bridge_catalog",
+    "gnss_radius",
 )
 
 
@@ -94,6 +97,10 @@ class PipelineConfig:
         A bridge catalog file (:mod:`~vbi_core.config.catalog`, issue 26): every catalogued
         bridge a drive crosses is cut (at its ``entrance``) and identified with its own model;
         empty: the scenario's one bridge at ``approach``.
+    gnss_radius : float
+        > 0: the catalogued bridges with ``latitude``/``longitude`` are found by position from
+        ``gps/fix`` (:mod:`~vbi_core.io.gnss`), passing within this distance of the entrance [m]
+        across the track, so that a drive may start anywhere; 0: by ``entrance`` only.
     """
 
     scenario: Scenario = field(default_factory=Scenario)
@@ -114,6 +121,7 @@ class PipelineConfig:
     calibration_significance: float = CALIBRATION_SIGNIFICANCE
     odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
     bridge_catalog: str = ""
+    gnss_radius: float = 0.0
 
     def __post_init__(self) -> None:
         check("namespace", self.namespace)
@@ -122,7 +130,13 @@ class PipelineConfig:
         for name in PIPELINE_KEYS[1:]:
             check(name, getattr(self, name))
         self.calibration_options()  # the fixed names are checked
-        self.catalog()  # a catalog that cannot be read fails here, at start-up
+        cat = self.catalog()  # a catalog that cannot be read fails here, at start-up
+        unplaced = [b.id for b in cat or () if math.isnan(b.entrance) and self.gnss_radius <= 0.0]
+        if unplaced:
+            raise ConfigError(
+                f"bridge catalog: {', '.join(unplaced)} ha{'s' if len(unplaced) == 1 else 've'} no entrance; "
+                "give one, or set gnss_radius > 0 to find it by position from gps/fix"
+            )
 
     @property
     def bridge_start(self) -> float:
@@ -196,7 +210,12 @@ class PipelineConfig:
         cat = self.catalog()
         if cat is None:
             return self.assembler()
-        return RouteAssembler({b.id: self._assembler(b.entrance, b.bridge.span) for b in cat})
+        by_gnss = [b for b in cat if self.gnss_radius > 0.0 and math.isfinite(b.latitude + b.longitude)]
+        locator = GnssLocator(by_gnss, radius=self.gnss_radius) if by_gnss else None
+        return RouteAssembler(
+            {b.id: self._assembler(math.inf if b in by_gnss else b.entrance, b.bridge.span) for b in cat},
+            locator=locator,
+        )
 
     def _assembler(self, bridge_start: float, span: float) -> CrossingAssembler:
         sc = self.scenario

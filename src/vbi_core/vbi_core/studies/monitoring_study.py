@@ -21,6 +21,7 @@ of runs it was fitted to.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -241,7 +242,11 @@ def _jobs(study: Study) -> list[Any]:
 
 def summary(results: Sequence[Result]) -> dict[str, Any]:
     """The model fit, its check on the +30 % full runs, and the monitoring statistics."""
-    runs = [r for r in results if isinstance(r, MonitoringResult)]
+    return dict(_summary(tuple(r for r in results if isinstance(r, MonitoringResult))))
+
+
+@functools.lru_cache(maxsize=4)
+def _summary(runs: tuple[MonitoringResult, ...]) -> dict[str, Any]:  # the figure and the table share it
     base = min(r.case.damping for r in runs)
     model = fit_model([r for r in runs if r.case.damping == base])
     check = [r for r in runs if r.case.damping != base and r.usable and r.case.vehicle in model.bias]
