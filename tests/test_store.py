@@ -138,3 +138,13 @@ def test_a_writer_killed_mid_write_leaves_every_committed_crossing(tmp_path: Pat
     db = sqlite3.connect(path)
     assert db.execute("PRAGMA integrity_check").fetchone() == ("ok",)
     db.close()
+
+
+def test_store_and_catalog_flags_on_a_npz_crossing_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from vbi_core.cli import main as vbi
+
+    assert vbi(["identify", str(tmp_path / "c.npz"), "--store", str(tmp_path / "s.sqlite")]) == 2
+    assert "--store works on bags" in capsys.readouterr().err
+    assert not (tmp_path / "s.sqlite").exists()

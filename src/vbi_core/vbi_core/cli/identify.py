@@ -172,7 +172,9 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"bag         {', '.join(map(str, paths))}: {len(bags)} crossing(s)")
-    if not bags:
+    if not bags and cfg.catalog() is not None:
+        print("no crossing found: the drive passed none of the catalogued bridges")
+    elif not bags:
         print(
             f"no crossing found: the odometry never passed the bridge entrance at x = {cfg.bridge_start:g} m "
             f"(span {cfg.scenario.bridge.span:g} m)"
@@ -199,6 +201,9 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
 def _cmd_identify(args: argparse.Namespace) -> int:
     if args.file.is_dir() or args.file.suffix in (".mcap", ".db3"):
         return _cmd_identify_bag(args)
+    for flag, value in (("--store", args.store), ("--bridge-catalog", args.bridge_catalog)):
+        if value is not None:
+            raise ConfigError(f"{flag} works on bags (a .npz crossing has one bridge and no vehicle clock)")
     crossing = load_crossing(args.file)
     sc = crossing.scenario
     if args.config is not None:
