@@ -90,47 +90,44 @@ def test_a_drive_over_two_catalogued_bridges_gives_both_estimates_as_each_bridge
     config = tmp_path / "vehicle.yaml"
     config.write_text(f"/**:\n  ros__parameters:\n    speed: {SPEED}\n    bridge_catalog: route.yaml\n")
     bag = tmp_path / "route_bag"
-    cfg = PipelineConfig.from_file(config)
-    write_drive_bag(bag, drives, namespace=cfg.namespace)
-
-    found = identify_bag(bag, cfg)
-    assert [c.bridge_id for c, _ in found] == ["north_18m", "south_27m"]  # in the order crossed
-    for crossing, est in found:
-        truth = BRIDGES[crossing.bridge_id]["damping_ratio"]
-        # the single-bridge pipeline on the same crossing alone: the same answer
-        one = _single(crossing.bridge_id)
-        single_bag = tmp_path / f"alone_{crossing.bridge_id}"
-        write_drive_bag(single_bag, [alone[crossing.bridge_id]], namespace=one.namespace)
-        ((alone_crossing, ref),) = identify_bag(single_bag, one)  # no catalog: as before
-        assert alone_crossing.bridge_id == ""
-        assert one.bridge_name("") == f"bridge_{BRIDGES[crossing.bridge_id]['span']:g}m"
-        assert est.status == ref.status == "ok", (est.reason, ref.reason)
-        # (the odometry's x is offset along the route: its rounding differs, ~1e-7 in ξ)
-        np.testing.assert_allclose(est.damping_refined, ref.damping_refined, rtol=0, atol=1e-6)
-        np.testing.assert_allclose(est.interval, ref.interval, rtol=0, atol=1e-6)
-        # and the single-bridge accuracy against the simulated truth
-        assert est.damping_refined == pytest.approx(truth, rel=0.02)
-        assert est.interval[0] < truth < est.interval[1]
+    write_drive_bag(bag, drives, namespace=PipelineConfig.from_file(config).namespace)
 
     store = tmp_path / "estimates.sqlite"
+    docs = []
     for _ in range(2):  # the same bag into the store twice: each crossing once
         assert vbi(["identify", str(bag), "--config", str(config), "--json", "--store", str(store)]) == 0
-        doc = json.loads(capsys.readouterr().out)
+        docs.append(json.loads(capsys.readouterr().out))
+    assert docs[0]["crossings"] == docs[1]["crossings"]
+    doc = docs[0]
+    assert [c["bridge_id"] for c in doc["crossings"]] == ["north_18m", "south_27m"]  # in the order crossed
+    assert set(doc["bridges"]) == {"north_18m", "south_27m"}
+    for c in doc["crossings"]:
+        est, bid = c["estimate"], c["bridge_id"]
+        truth = BRIDGES[bid]["damping_ratio"]
+        # the single-bridge pipeline on the same crossing alone: the same answer
+        one = _single(bid)
+        single_bag = tmp_path / f"alone_{bid}"
+        write_drive_bag(single_bag, [alone[bid]], namespace=one.namespace)
+        ((alone_crossing, ref),) = identify_bag(single_bag, one)  # no catalog: as before
+        assert alone_crossing.bridge_id == ""
+        assert one.bridge_name("") == f"bridge_{BRIDGES[bid]['span']:g}m"
+        assert est["status"] == ref.status == "ok", (est["reason"], ref.reason)
+        # (the odometry's x is offset along the route: its rounding differs, ~1e-7 in ξ)
+        np.testing.assert_allclose(est["damping_refined"], ref.damping_refined, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(est["interval"], ref.interval, rtol=0, atol=1e-6)
+        # and the single-bridge accuracy against the simulated truth
+        assert est["damping_refined"] == pytest.approx(truth, rel=0.02)
+        assert est["interval"][0] < truth < est["interval"][1]
     with EstimateStore(store) as s:
         rows = s.records()
     assert [(r.bridge_id, r.vehicle, r.crossing_index, r.source) for r in rows] == [
         ("north_18m", "/vbi", 0, str(bag)),
         ("south_27m", "/vbi", 1, str(bag)),
     ]
-    for r, (_, est) in zip(rows, found, strict=True):
-        assert (r.damping, r.std, r.status) == (est.damping_refined, est.std, est.status)
-        assert r.crossing_time == est.exit_time
-    assert [c["bridge_id"] for c in doc["crossings"]] == ["north_18m", "south_27m"]
-    assert set(doc["bridges"]) == {"north_18m", "south_27m"}
-    for c in doc["crossings"]:
-        assert c["estimate"]["damping_refined"] == pytest.approx(
-            BRIDGES[c["bridge_id"]]["damping_ratio"], rel=0.02
-        )
+    for r, c in zip(rows, doc["crossings"], strict=True):
+        est = c["estimate"]
+        assert (r.damping, r.std, r.status) == (est["damping_refined"], est["std"], est["status"])
+        assert r.crossing_time == est["exit_time"]
 
 
 def test_a_csv_catalog_reads_as_the_yaml_one(tmp_path: Path) -> None:
