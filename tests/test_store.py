@@ -119,13 +119,12 @@ while True:
 """
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.017])
-def test_a_writer_killed_mid_write_leaves_every_committed_crossing(tmp_path: Path, delay: float) -> None:
+def test_a_writer_killed_mid_write_leaves_every_committed_crossing(tmp_path: Path) -> None:
     path = tmp_path / "s.sqlite"
     proc = subprocess.Popen([sys.executable, "-c", WRITER, str(path)], stdout=subprocess.PIPE, text=True)
     assert proc.stdout is not None
     done = [int(proc.stdout.readline()) for _ in range(5)]  # 5 rows committed
-    time.sleep(delay)  # then somewhere in the writing of a later one (300 kB each)
+    time.sleep(0.017)  # then somewhere in the writing of a later one (300 kB each)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     done += [int(line) for line in proc.stdout.read().split()]

@@ -181,6 +181,7 @@ class Study:
             perturbations=("none", "k1+5", "entrance+1")
             if self.kind == "model_error"
             else self.perturbations,
+            refinement=1 if self.kind == "monitoring" else self.refinement,  # its full runs: the cheap ones
         )
 
 
@@ -283,6 +284,7 @@ def _paper_studies() -> dict[str, Study]:
         "200 crossings of a 22 m bridge by three vehicles at SNR 20, ξ 2.4 % rising 30 % from crossing "
         "100, and the no-change twin: detection delay and false alarms",
         kind="monitoring",
+        refinement=2,
         dampings=(0.024,),
         snrs=(20.0,),
         seeds=tuple(range(1, 11)),

@@ -232,7 +232,7 @@ def simulate_monitoring(
 
 def _jobs(study: Study) -> list[Any]:
     return [
-        MonitoringCrossing(vehicle=v, damping=xi, seed=s, snr=snr)
+        MonitoringCrossing(vehicle=v, damping=xi, seed=s, snr=snr, refinement=study.refinement)
         for v in VEHICLES
         for xi in (study.dampings[0], round(study.dampings[0] * (1 + RISE), 6))
         for snr in study.snrs
