@@ -136,6 +136,7 @@ def test_three_vehicles_live_give_the_offline_fusion_per_bridge_and_the_change_a
             assert got.n_used == want.fused.n_used
             assert got.damping == pytest.approx(want.fused.damping, rel=1e-12)
             assert (got.interval_low, got.interval_high) == pytest.approx(want.fused.interval, rel=1e-12)
+            assert got.spread == pytest.approx(want.fused.spread, rel=1e-12)
             assert monitor.histories[b].verdict == want.verdict
         assert monitor.histories["north_18m"].verdict == "no change"
         assert monitor.histories["south_27m"].verdict == "changed"

@@ -102,6 +102,7 @@ def test_fuse_records_is_the_inverse_variance_mean_widened_by_the_birge_ratio() 
     assert f.damping == pytest.approx(mean, rel=1e-12)
     assert f.std == pytest.approx(birge / np.sqrt(w.sum()), rel=1e-12)
     assert (f.n_used, f.n_rejected) == (3, 1)
+    assert f.spread == pytest.approx(1.4826 * 0.002, rel=1e-12)  # median 0.022, deviations 2, 0, 8e-3
 
 
 def test_wrong_change_options_are_refused_naming_the_option() -> None:

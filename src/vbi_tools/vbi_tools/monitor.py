@@ -192,7 +192,7 @@ class MonitorNode(Node):
         msg.damping = float(f.damping)
         msg.interval_low, msg.interval_high = (float(v) for v in f.interval)
         msg.std = float(f.std)
-        msg.spread = float(f.birge)
+        msg.spread = float(f.spread)
         msg.n_used = f.n_used
         msg.n_rejected = f.n_rejected
         self.pub_bridge.publish(msg)

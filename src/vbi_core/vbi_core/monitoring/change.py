@@ -2,7 +2,7 @@
 
 Each crossing j after the reference period gives a standardised residual
 
-    ``z_j = (ξ_j − ξ_ref,v) / sqrt(φ σ_j² + var(ξ_ref,v))``
+    ``z_j = (ξ_j − ξ_ref,v) / sqrt(φ (σ_j² + var(ξ_ref,v)))``
 
 against the reference mean ``ξ_ref,v`` of its own vehicle ``v`` (the inverse-variance mean of
 that vehicle's reference crossings; the pooled one for a vehicle with fewer than

@@ -38,6 +38,8 @@ class FusedRecords:
         ``damping ± 1.645 std`` [-].
     birge : float
         ``sqrt(max(1, χ²/(N − 1)))``, the widening [-].
+    spread : float
+        Robust spread of the fused crossings' ξ, 1.4826 × their median absolute deviation [-].
     n_used, n_rejected : int
         Usable crossings fused; the others (``rejected``, ``model_mismatch``, no ξ).
     """
@@ -48,6 +50,7 @@ class FusedRecords:
     birge: float
     n_used: int
     n_rejected: int
+    spread: float = math.nan
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -55,6 +58,7 @@ class FusedRecords:
             "std": self.std,
             "interval": list(self.interval),
             "birge": self.birge,
+            "spread": self.spread,
             "n_used": self.n_used,
             "n_rejected": self.n_rejected,
         }
@@ -73,7 +77,8 @@ def fuse_records(records: Sequence[StoredEstimate]) -> FusedRecords:
     chi2 = float(np.sum(w * (x - mean) ** 2))
     birge = math.sqrt(max(1.0, chi2 / (len(use) - 1))) if len(use) > 1 else 1.0
     std = birge / math.sqrt(float(np.sum(w)))
-    return FusedRecords(mean, std, (mean - Z_90 * std, mean + Z_90 * std), birge, len(use), n_rej)
+    spread = 1.4826 * float(np.median(np.abs(x - np.median(x))))
+    return FusedRecords(mean, std, (mean - Z_90 * std, mean + Z_90 * std), birge, len(use), n_rej, spread)
 
 
 def _slope(records: Sequence[StoredEstimate]) -> tuple[float, float]:

@@ -4,10 +4,9 @@ One row per crossing: the bridge, the vehicle (its namespace), the crossing's ti
 standard error and 90 % interval, status and reason, the calibration, and where it came from
 (the bag or live topic and the crossing's number there). The row's key is (bridge, vehicle,
 crossing end to the millisecond), so writing the same crossing twice, e.g. ``vbi identify BAG
---store S`` run twice or the live monitor and a later replay of its bag, keeps one row (the
-later write replaces the earlier). Every row is its own transaction in WAL mode with
-``synchronous=FULL``: a writer killed mid-write loses at most the row being written, and the
-store opens afterwards with every row committed before. The schema is versioned
+--store S`` run twice, keeps one row (the later write replaces the earlier). Every row is its
+own transaction in WAL mode with ``synchronous=FULL``: a writer killed mid-write loses at most
+the row being written, and the store opens afterwards with every row committed before. The schema is versioned
 (``PRAGMA user_version``) and migrated forward when an older store is opened.
 
 Examples
