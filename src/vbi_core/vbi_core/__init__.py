@@ -32,6 +32,7 @@ from .models.fe_beam import FEBeam
 from .models.measurement import add_noise, lowpass
 from .models.road import RoadProfile, iso8608_profile, iso8608_psd, load_profile, pothole
 from .models.vehicle import HalfCar
+from .models.vehicle_axles import HalfCarAxles
 from .simulation.crossing import Crossing, load_crossing
 from .simulation.interaction import simulate_crossing
 
@@ -52,6 +53,7 @@ __all__ = [
     "FEBeam",
     "Fusion",
     "HalfCar",
+    "HalfCarAxles",
     "IdentificationOptions",
     "RoadProfile",
     "RoadSpec",

@@ -171,16 +171,45 @@ _TABLE: tuple[Parameter, ...] = (
     _p("bridge.stiffness_factor", "multiplies EJ", minimum=0.01, maximum=1e4),
     _p("bridge.n_elements", "Hermite beam elements", kind="int", minimum=2, maximum=2000),
     # the vehicle (half-car)
-    _p("vehicle.model", "vehicle model (a registered one: half_car)", kind="str"),
-    _p("vehicle.preset", "vehicle preset of the model: paper or frequency_matched", kind="str"),
+    _p(
+        "vehicle.model",
+        "vehicle model, a registered one: half_car (2-DOF, paper) or half_car_axles (4-DOF, "
+        "axle masses on tyres)",
+        kind="str",
+    ),
+    _p(
+        "vehicle.preset",
+        "vehicle preset of the model: paper or frequency_matched (half_car); two_axle_truck (half_car_axles)",
+        kind="str",
+    ),
     _p("vehicle.body_mass", "sprung mass m_s", "kg", minimum=10.0, maximum=1e6),
     _p("vehicle.pitch_inertia", "pitch moment of inertia I_s", "kg m^2", minimum=1.0, maximum=1e8),
     _p("vehicle.d1", "centre of gravity to the front axle", "m", minimum=0.05, maximum=20.0),
     _p("vehicle.d2", "centre of gravity to the rear axle", "m", minimum=0.05, maximum=20.0),
-    _p("vehicle.k1", "front axle stiffness (tyre and suspension)", "N/m", minimum=1e3, maximum=1e9),
-    _p("vehicle.k2", "rear axle stiffness (tyre and suspension)", "N/m", minimum=1e3, maximum=1e9),
+    _p(
+        "vehicle.k1",
+        "front axle stiffness: tyre and suspension in series (half_car), the suspension alone "
+        "(half_car_axles)",
+        "N/m",
+        minimum=1e3,
+        maximum=1e9,
+    ),
+    _p("vehicle.k2", "rear axle stiffness (as vehicle.k1)", "N/m", minimum=1e3, maximum=1e9),
     _p("vehicle.c1", "front suspension damping", "N s/m", minimum=1.0, maximum=1e8),
     _p("vehicle.c2", "rear suspension damping", "N s/m", minimum=1.0, maximum=1e8),
+    _p("vehicle.axle_mass1", "front unsprung mass (half_car_axles)", "kg", minimum=1.0, maximum=1e5),
+    _p("vehicle.axle_mass2", "rear unsprung mass (half_car_axles)", "kg", minimum=1.0, maximum=1e5),
+    _p("vehicle.kt1", "front tyre stiffness (half_car_axles)", "N/m", minimum=1e4, maximum=1e10),
+    _p("vehicle.kt2", "rear tyre stiffness (half_car_axles)", "N/m", minimum=1e4, maximum=1e10),
+    _p("vehicle.ct1", "front tyre damping (half_car_axles)", "N s/m", minimum=0.0, maximum=1e7),
+    _p("vehicle.ct2", "rear tyre damping (half_car_axles)", "N s/m", minimum=0.0, maximum=1e7),
+    _p(
+        "vehicle.sensors",
+        "where the two accelerometers are (half_car_axles): on the unsprung masses or on the "
+        "body above the axles",
+        kind="str",
+        choices=("axle", "body"),
+    ),
     _p(
         "vehicle.front_axle_load",
         "weighed static load on the front axle; with the rear one it sets body_mass, "

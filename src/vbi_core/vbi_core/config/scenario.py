@@ -279,10 +279,11 @@ def _build_vehicle(values: dict[str, Any], *, gravity: float) -> VehicleModel:
     vehicle = _build(entry.cls, "vehicle", values, presets=entry.presets, default=entry.default_preset)
     if not any(loads) and not wheelbase:
         return vehicle
-    if model != "half_car" or not all(loads):
+    from_loads = getattr(entry.cls, "from_axle_loads", None)
+    if from_loads is None or not all(loads):
         raise ConfigError(
-            "vehicle.front_axle_load and vehicle.rear_axle_load go together (both > 0 N), with the "
-            f"half_car model (got {loads[0]:g} N and {loads[1]:g} N, model {model!r})"
+            "vehicle.front_axle_load and vehicle.rear_axle_load go together (both > 0 N), with a "
+            f"model that takes them (got {loads[0]:g} N and {loads[1]:g} N, model {model!r})"
         )
     given = sorted({"body_mass", "d1", "d2"} & set(values))
     if given:
@@ -290,17 +291,20 @@ def _build_vehicle(values: dict[str, Any], *, gravity: float) -> VehicleModel:
             f"vehicle.{', vehicle.'.join(given)} and the axle loads both set the body mass and centre of "
             "gravity: give one or the other"
         )
-    assert isinstance(vehicle, HalfCar)
     others = {f.name: getattr(vehicle, f.name) for f in dataclasses.fields(vehicle)}
     for k in ("body_mass", "d1", "d2"):
         others.pop(k)
-    return HalfCar.from_axle_loads(
-        float(loads[0]),  # type: ignore[arg-type]
-        float(loads[1]),  # type: ignore[arg-type]
-        wheelbase=float(wheelbase) or vehicle.wheelbase,  # type: ignore[arg-type]
-        gravity=float(gravity),
-        **others,
-    )
+    try:
+        built: VehicleModel = from_loads(
+            float(loads[0]),  # type: ignore[arg-type]
+            float(loads[1]),  # type: ignore[arg-type]
+            wheelbase=float(wheelbase) or vehicle.wheelbase,  # type: ignore[arg-type]
+            gravity=float(gravity),
+            **others,
+        )
+    except ConfigError as err:
+        raise ConfigError(f"vehicle axle loads: {err}") from err
+    return built
 
 
 def _build(

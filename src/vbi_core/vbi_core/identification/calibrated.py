@@ -216,7 +216,11 @@ def _identify_calibrated(
     search: AxleRecord | None = None
     if "position" not in copts.fixed and copts.max_offset > 0.0:  # on a shorter approach: faster
         v = np.gradient(located.position)
-        steady = float(np.ptp(v)) <= 1e-3 * float(np.mean(v))  # the linear correction needs no approach
+        # the linear correction needs no approach at a steady speed, unless the model's free
+        # vibration is fitted on it (ProfileInversion.uses_approach)
+        basis = getattr(model, "transient_basis", None)
+        free = basis is not None and basis(2, 1.0 / located.sampling_rate)[0].shape[0] > 0
+        steady = float(np.ptp(v)) <= 1e-3 * float(np.mean(v)) and not free
         search = (
             _trimmed(located, -(margin - max(copts.approach_length, 1.0) + 10.0), end) if steady else located
         )

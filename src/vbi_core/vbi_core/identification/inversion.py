@@ -77,6 +77,27 @@ class ProfileInversion:
         self.contact_force = motion.contact_force
         self.body_state = motion.body_state
         self.w_v = motion.wheel_displacement
+        basis = getattr(vehicle, "transient_basis", None)
+        n = record.n_samples
+        #: (k, n, 2) each: what the unknown initial state adds to ``w_v`` and to the tyre forces
+        #: beyond an affine drift (``VehicleModel.transient_basis``; none for the paper's
+        #: half-car), each basis function scaled to a peak of 1 m in ``w_v``
+        self.transient: NDArray[Float]
+        self.transient_force: NDArray[Float]
+        self.transient, self.transient_force = (
+            (np.zeros((0, n, 2)), np.zeros((0, n, 2))) if basis is None else basis(n, self.dt)
+        )
+        if self.transient.shape[0]:
+            scale = np.abs(self.transient).max(axis=(1, 2))
+            scale = np.where(scale > 0.0, scale, 1.0)[:, None, None]
+            self.transient, self.transient_force = self.transient / scale, self.transient_force / scale
+            # the free vibration's coefficients, from the approach road and the supports (where
+            # the bridge is at rest), also remove it from the forces that load the bridge model
+            coef = self._drift_coefficients(self.w_v)
+            if coef is not None:
+                free = np.tensordot(coef[3:], self.transient_force, axes=1)
+                self.tyre_force = self.tyre_force - free
+                self.contact_force = self.contact_force + free
         self._w_v_corrected: NDArray[Float] | None = None
         self._comparison: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[Float]] | None = None
 
@@ -115,7 +136,8 @@ class ProfileInversion:
 
     def linear_correction(self, w_v: NDArray[Float]) -> NDArray[Float]:
         """Correct ``w_v,2`` so that both wheels agree at the entrance and exit supports (where
-        the bridge displacement is zero): paper 4.6.3, generalised to a varying speed.
+        the bridge displacement is zero): paper 4.6.3, generalised to a varying speed and to a
+        vehicle whose free vibration does not settle within the record.
 
         A wrong initial state of the body integration adds to each wheel's ``w_v`` a drift
         affine in time, so the two wheels' difference at road position ``x`` is off by
@@ -126,33 +148,67 @@ class ProfileInversion:
         up to one parameter, which the approach road before the bridge fixes by least squares
         (there the two wheels' difference is zero too).
 
+        A vehicle model with a :attr:`transient` (the free vibration of a body driven through
+        its suspension by measured axle motion, :meth:`HalfCarAxles.transient_basis`) adds
+        ``Σ_k a_k h_k,i(t)`` to wheel ``i``, with coefficients ``a_k`` common to both wheels
+        (one body): they are fitted with ``A, B, C`` on the approach road and the supports, and
+        removed from both wheels. Without approach road (fewer than 16 samples) only the
+        paper's correction is made.
+
         ``w_v`` is (..., n, 2) [m]: leading axes are records at the same positions.
         """
         xf, xr = self.x[:, 0], self.x[:, 1]
-        span = self.span
-        ends = np.array([0.0, span])
-        front, rear = w_v[..., 0], w_v[..., 1]
-        delta = _interp(ends, xf, front) - _interp(ends, xr, rear)  # (..., 2)
-        d0, d1 = delta[..., :1], delta[..., 1:]
         out = w_v.copy()
-        t = self.record.elapsed  # from the record's start: the columns 1, t, t_rear well scaled
-        t1_ends, t2_ends = self._support_times()
-        approach = self._approach_samples()
-        if self.steady or approach.size < 16:
+        c = self._drift_coefficients(w_v)
+        if c is None:
+            span = self.span
+            ends = np.array([0.0, span])
+            delta = _interp(ends, xf, w_v[..., 0]) - _interp(ends, xr, w_v[..., 1])  # (..., 2)
+            d0, d1 = delta[..., :1], delta[..., 1:]
             out[..., 1] += d0 + (d1 - d0) * xr / span
             return out
-        # constrained least squares: min |d_app − G c|² subject to H c = (Δ0, ΔL), c = (A, B, C)
-        x_app = xf[approach]
-        d_app = front[..., approach] - _interp(x_app, xr, rear)
-        g = np.stack([np.ones(x_app.size), t[approach], np.interp(x_app, xr, t)], axis=1)
-        h = np.stack([np.ones(2), t1_ends, t2_ends], axis=1)
-        kkt = np.block([[2.0 * g.T @ g, h.T], [h, np.zeros((2, 2))]])
-        rhs = np.concatenate([2.0 * d_app @ g, delta], axis=-1)  # (..., 5)
-        sol = np.linalg.lstsq(kkt, rhs.reshape(-1, 5).T, rcond=None)[0][:3]  # (3, records)
-        c = sol.T.reshape(*rhs.shape[:-1], 3)[..., None, :]
+        t = self.record.elapsed
+        c = c[..., None, :]
         # added to the rear wheel's samples: its own time, and when the front wheel was there
         out[..., 1] += c[..., 0] + c[..., 1] * np.interp(xr, xf, t) + c[..., 2] * t
+        for k in range(self.transient.shape[0]):
+            out -= c[..., 3 + k, None] * self.transient[k]
         return out
+
+    def _drift_coefficients(self, w_v: NDArray[Float]) -> NDArray[Float] | None:
+        """``(A, B, C, a_1 … a_k)`` (..., 3 + k) of :meth:`linear_correction` fitted on the approach
+        road subject to the supports, or None for the paper's correction (steady speed and no
+        transient, or fewer than 16 approach samples)."""
+        approach = self._approach_samples()
+        if not self.uses_approach or approach.size < 16:
+            return None
+        xf, xr = self.x[:, 0], self.x[:, 1]
+        ends = np.array([0.0, self.span])
+        front, rear = w_v[..., 0], w_v[..., 1]
+        delta = _interp(ends, xf, front) - _interp(ends, xr, rear)  # (..., 2)
+        t = self.record.elapsed  # from the record's start: the columns 1, t, t_rear well scaled
+        t1_ends, t2_ends = self._support_times()
+        # constrained least squares: min |d_app − G c|² subject to H c = (Δ0, ΔL)
+        x_app = xf[approach]
+        d_app = front[..., approach] - _interp(x_app, xr, rear)
+        hs = self.transient
+        g_cols = [np.ones(x_app.size), t[approach], np.interp(x_app, xr, t)]
+        g_cols += [hk[approach, 0] - _interp(x_app, xr, hk[:, 1]) for hk in hs]
+        h_cols = [np.ones(2), t1_ends, t2_ends]
+        h_cols += [_interp(ends, xf, hk[:, 0]) - _interp(ends, xr, hk[:, 1]) for hk in hs]
+        g = np.stack(g_cols, axis=1)
+        hm = np.stack(h_cols, axis=1)
+        m = g.shape[1]
+        kkt = np.block([[2.0 * g.T @ g, hm.T], [hm, np.zeros((2, 2))]])
+        rhs = np.concatenate([2.0 * d_app @ g, delta], axis=-1)  # (..., m + 2)
+        sol = np.linalg.lstsq(kkt, rhs.reshape(-1, m + 2).T, rcond=None)[0][:m]  # (m, records)
+        return np.asarray(sol.T.reshape(*rhs.shape[:-1], m), dtype=Float)
+
+    @property
+    def uses_approach(self) -> bool:
+        """True when :meth:`linear_correction` fits on the approach road: a varying speed, or a
+        vehicle :attr:`transient` to remove."""
+        return not self.steady or self.transient.shape[0] > 0
 
     def _support_times(self) -> tuple[NDArray[Float], NDArray[Float]]:
         """When the front and the rear wheel are at the entrance and the exit support, (2,) each

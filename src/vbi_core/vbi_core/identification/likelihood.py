@@ -321,7 +321,7 @@ def bridge_window(inv: ProfileInversion) -> tuple[AxleRecord, int]:
     road, and the whole record is used.
     """
     rec = inv.record
-    if not inv.steady:
+    if inv.uses_approach:
         return rec, 0
     (t_in, _), (_, t_out) = inv._support_times()
     lead = inv.vehicle.settling_time + _NOISE_LEAD

@@ -1,5 +1,6 @@
-"""The physical models: the half-car (paper 2.1), the bridge and its FE beam (2.2), road profiles
-(ISO 8608, pothole, measured) and the accelerometers' measurement model."""
+"""The physical models: the half-car (paper 2.1) and the half-car with axle masses, the bridge
+and its FE beam (2.2), road profiles (ISO 8608, pothole, measured) and the accelerometers'
+measurement model."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from .fe_beam import FEBeam
 from .measurement import add_noise, lowpass
 from .road import RoadProfile, iso8608_profile, iso8608_psd, load_profile, pothole
 from .vehicle import STANDARD_GRAVITY, HalfCar
+from .vehicle_axles import HalfCarAxles
 
 __all__ = [
     "BRIDGE_PRESETS",
@@ -15,6 +17,7 @@ __all__ = [
     "Bridge",
     "FEBeam",
     "HalfCar",
+    "HalfCarAxles",
     "RoadProfile",
     "add_noise",
     "iso8608_profile",

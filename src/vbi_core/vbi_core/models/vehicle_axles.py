@@ -1,0 +1,432 @@
+"""The 4-DOF half-car: a body in bounce and pitch on two unsprung masses (axles) on tyres.
+
+Degrees of freedom ``q = (y_s, θ_s, y_a1, y_a2)``: body bounce [m] and pitch [rad] as in
+:class:`~vbi_core.models.vehicle.HalfCar`, and the vertical displacement of the front and rear
+unsprung mass (axle, wheels, brakes) [m], all positive up from static equilibrium. The body point
+above axle ``i`` moves with ``z = T q_b``, ``T = [[1, D1], [1, −D2]]``. Suspension ``K_i, C_i``
+between ``z_i`` and ``y_ai``, tyre ``Kt_i, Ct_i`` between ``y_ai`` and the total displacement
+``w_i`` under the wheel (road + bridge). The equations of motion (e.g. Cebon, *Handbook of
+Vehicle-Road Interaction*, 1999, ch. 5; the quarter-car of Wong, *Theory of Ground Vehicles*,
+2008, §7.2, per axle):
+
+    M_b q̈_b + Tᵀ S = 0,                     S_i = K_i (z_i − y_ai) + C_i (ż_i − ẏ_ai)
+    m_ai ÿ_ai − S_i + F_t,i = 0,            F_t,i = Kt_i (y_ai − w_i) + Ct_i (ẏ_ai − ẇ_i)
+
+with ``M_b = diag(m_s, I_s)``; the contact force is ``R_i = P_i − F_t,i`` with the static wheel
+load ``P_i = m_s g D_j / L + m_ai g`` (``j ≠ i``, ``L = D1 + D2``).
+
+The two accelerometers sit on the unsprung masses (``sensors="axle"``, the default: they read
+``ÿ_ai``) or on the body above the axles (``sensors="body"``: ``z̈_i``).
+
+Steps 1-3 of the identification (:meth:`HalfCarAxles.wheel_motion`), from the measured
+accelerations to the total displacement under each wheel:
+
+- axle sensors: the axle motion by double integration; the body's motion is the response of the
+  2-DOF body on its suspension to that axle motion (an exact modal recurrence for inputs linear
+  between samples), from which ``S``, then ``F_t = S − m_a ÿ_a`` and the tyre deflection ``e``
+  (``Ct ė + Kt e = F_t``), ``w = y_a − e``. The body's free vibration from the unknown initial
+  state does not die out within the record (body modes of 1-4 Hz damped 5-30 %): it is a
+  nuisance of four coefficients, :meth:`HalfCarAxles.transient_basis`, fitted with the linear
+  correction on the approach road (:class:`~vbi_core.identification.inversion.ProfileInversion`).
+- body sensors: the body's motion by integration, ``S = −T⁻ᵀ M_b q̈_b``; the suspension deflection
+  ``s`` from ``C ṡ + K s = S``, so ``y_a = z − s``; ``ÿ_a = z̈ − s̈`` with ``s̈ = (Ṡ − K ṡ)/C``
+  (``Ṡ`` by central differences); then as above.
+
+How well the tyre stiffness must be known: ``e = F_t / Kt`` is the only place it enters, so a
+relative error ``ε`` of ``Kt`` scales the tyre-deflection part of ``w`` by ``−ε``; the
+calibration fits it on the approach road.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import ClassVar
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+from .._validate import one_of, positive
+from ..parameters import check
+from .vehicle import STANDARD_GRAVITY, HalfCar, _integrate, _mix, _wheel_displacement
+from .vehicle_model import WheelMotion, register_vehicle_model
+
+__all__ = ["SENSOR_PLACES", "HalfCarAxles"]
+
+Float = np.float64
+Complex = np.complex128
+
+#: Where the two accelerometers can be.
+SENSOR_PLACES: tuple[str, ...] = ("axle", "body")
+
+
+@dataclass(frozen=True)
+class HalfCarAxles:
+    """Half-car with axle masses on tyres (see the module docstring).
+
+    Parameters
+    ----------
+    body_mass : float
+        Sprung mass ``m_s`` [kg].
+    pitch_inertia : float
+        Pitch moment of inertia ``I_s`` [kg m²].
+    d1, d2 : float
+        Centre of gravity to axle 1 (front) and axle 2 (rear) [m].
+    k1, k2 : float
+        Suspension stiffness [N/m].
+    c1, c2 : float
+        Suspension damping [N s/m].
+    axle_mass1, axle_mass2 : float
+        Unsprung masses [kg].
+    kt1, kt2 : float
+        Tyre stiffness [N/m].
+    ct1, ct2 : float
+        Tyre damping [N s/m] (0: none).
+    sensors : {"axle", "body"}
+        Where the accelerometers are.
+
+    Examples
+    --------
+    >>> car = HalfCarAxles.two_axle_truck()
+    >>> [round(f, 2) for f in car.natural_frequencies()]
+    [1.28, 1.41, 8.84, 10.21]
+    """
+
+    body_mass: float = 16200.0
+    pitch_inertia: float = 93000.0
+    d1: float = 3.66
+    d2: float = 1.84
+    k1: float = 4.0e5
+    k2: float = 1.0e6
+    c1: float = 10.0e3
+    c2: float = 20.0e3
+    axle_mass1: float = 700.0
+    axle_mass2: float = 1100.0
+    kt1: float = 1.75e6
+    kt2: float = 3.5e6
+    ct1: float = 0.0
+    ct2: float = 0.0
+    sensors: str = "axle"
+
+    #: ``q = (y_s, θ_s, y_a1, y_a2)``.
+    n_dof: ClassVar[int] = 4
+
+    def __post_init__(self) -> None:
+        for name in ("body_mass", "pitch_inertia", "d1", "d2", "k1", "k2", "c1", "c2"):
+            check(f"vehicle.{name}", getattr(self, name))
+        for name in ("axle_mass1", "axle_mass2", "kt1", "kt2", "ct1", "ct2", "sensors"):
+            check(f"vehicle.{name}", getattr(self, name))
+        one_of("vehicle.sensors", self.sensors, SENSOR_PLACES)
+
+    # --- presets and construction ---------------------------------------------------------------
+    @classmethod
+    def two_axle_truck(cls) -> HalfCarAxles:
+        """A two-axle truck as used in vehicle-bridge interaction studies (Harris, OBrien and
+        González, *J. Sound Vib.* 302, 2007, and later drive-by work of that group): body
+        16.2 t, axles 700 / 1100 kg, tyres 1.75 / 3.5 MN/m, suspension 0.4 / 1.0 MN/m and
+        10 / 20 kN s/m, axle spacing 5.5 m."""
+        return cls()
+
+    @classmethod
+    def from_axle_loads(
+        cls,
+        front: float,
+        rear: float,
+        *,
+        wheelbase: float,
+        gravity: float = STANDARD_GRAVITY,
+        **fields: float | str,
+    ) -> HalfCarAxles:
+        """The model whose body mass and centre of gravity follow from weighed axle loads [N].
+
+        The unsprung masses (``fields`` or the defaults) carry their own weight:
+        ``m_s = (P1 + P2)/g − m_a1 − m_a2``, ``D1 = L (P2/g − m_a2)/m_s``, ``D2 = L − D1``.
+        """
+        m1 = float(fields.get("axle_mass1", cls.axle_mass1))
+        m2 = float(fields.get("axle_mass2", cls.axle_mass2))
+        body_rear = positive("rear axle load − rear axle weight", rear / gravity - m2)
+        body_front = positive("front axle load − front axle weight", front / gravity - m1)
+        mass = body_front + body_rear
+        d1 = wheelbase * body_rear / mass
+        return cls(body_mass=mass, d1=d1, d2=wheelbase - d1, **fields)  # type: ignore[arg-type]
+
+    def with_stiffness_factor(self, factor_k1: float = 1.0, factor_k2: float = 1.0) -> HalfCarAxles:
+        """A copy with the suspension stiffness K1, K2 multiplied (paper 4.7.2)."""
+        return replace(self, k1=self.k1 * factor_k1, k2=self.k2 * factor_k2)
+
+    def equivalent_half_car(self) -> HalfCar:
+        """The 2-DOF half-car of the same body whose axle stiffness is the suspension and the tyre
+        in series, ``K K_t / (K + K_t)``, and whose body carries the axle masses (what a user
+        with the paper's model would configure for this vehicle)."""
+        span = self.wheelbase
+        mass = self.body_mass + self.axle_mass1 + self.axle_mass2
+        d1 = (self.body_mass * self.d1 + self.axle_mass2 * span) / mass
+        return HalfCar(
+            body_mass=mass,
+            pitch_inertia=self.pitch_inertia
+            + self.body_mass * (self.d1 - d1) ** 2
+            + self.axle_mass1 * d1**2
+            + self.axle_mass2 * (span - d1) ** 2,
+            d1=d1,
+            d2=span - d1,
+            k1=self.k1 * self.kt1 / (self.k1 + self.kt1),
+            k2=self.k2 * self.kt2 / (self.k2 + self.kt2),
+            c1=self.c1,
+            c2=self.c2,
+        )
+
+    # --- the protocol ---------------------------------------------------------------------------
+    @property
+    def wheelbase(self) -> float:
+        """Axle spacing ``D1 + D2`` [m]."""
+        return self.d1 + self.d2
+
+    @property
+    def contact_matrix(self) -> NDArray[Float]:
+        """``T`` (2, 2): the body point above axle i moves with ``(T q_b)_i``."""
+        return np.array([[1.0, self.d1], [1.0, -self.d2]])
+
+    @property
+    def body_mass_matrix(self) -> NDArray[Float]:
+        """``M_b = diag(m_s, I_s)`` (2, 2)."""
+        return np.diag([self.body_mass, self.pitch_inertia])
+
+    @property
+    def mass_matrix(self) -> NDArray[Float]:
+        """``diag(m_s, I_s, m_a1, m_a2)`` (4, 4)."""
+        return np.diag([self.body_mass, self.pitch_inertia, self.axle_mass1, self.axle_mass2])
+
+    def _assemble(self, susp: NDArray[Float], tyre: NDArray[Float]) -> NDArray[Float]:
+        t = self.contact_matrix
+        s = np.diag(susp)
+        return np.block([[t.T @ s @ t, -t.T @ s], [-s @ t, s + np.diag(tyre)]])
+
+    @property
+    def stiffness_matrix(self) -> NDArray[Float]:
+        """``[[Tᵀ K T, −Tᵀ K], [−K T, K + K_t]]`` (4, 4) [N/m, N, N m]."""
+        return self._assemble(np.array([self.k1, self.k2]), np.array([self.kt1, self.kt2]))
+
+    @property
+    def damping_matrix(self) -> NDArray[Float]:
+        """As :attr:`stiffness_matrix` with ``C``, ``C_t`` (4, 4)."""
+        return self._assemble(np.array([self.c1, self.c2]), np.array([self.ct1, self.ct2]))
+
+    def natural_frequencies(self) -> tuple[float, ...]:
+        """Undamped natural frequencies [Hz], ascending (two body, two axle-hop modes)."""
+        w2 = np.linalg.eigvals(np.linalg.solve(self.mass_matrix, self.stiffness_matrix))
+        return tuple(float(f) for f in np.sort(np.sqrt(w2.real)) / (2.0 * np.pi))
+
+    @property
+    def assumed_state(self) -> tuple[float, ...]:
+        """Assumed initial state (paper 4.6.3 for this model): the vehicle 2 mm up, at rest,
+        springs at their static length: ``(y_s, θ_s, y_a1, y_a2, ẏ_s, θ̇_s, ẏ_a1, ẏ_a2)``."""
+        return (2e-3, 0.0, 2e-3, 2e-3, 0.0, 0.0, 0.0, 0.0)
+
+    @property
+    def settling_time(self) -> float:
+        """10 time constants of the first-order parts of steps 1-3 [s]: the suspension's ``C/K``
+        (body sensors) and the tyre's ``Ct/Kt``. (The body's free vibration with axle sensors is
+        fitted instead, :meth:`transient_basis`.)"""
+        tau = max(self.ct1 / self.kt1, self.ct2 / self.kt2)
+        if self.sensors == "body":
+            tau = max(tau, self.c1 / self.k1, self.c2 / self.k2)
+        return 10.0 * tau
+
+    def static_axle_loads(self, g: float = STANDARD_GRAVITY) -> tuple[float, float]:
+        """``P1 = m_s g D2/L + m_a1 g``, ``P2 = m_s g D1/L + m_a2 g`` [N]."""
+        g = positive("g", g)
+        w = self.body_mass * g
+        return (
+            w * self.d2 / self.wheelbase + self.axle_mass1 * g,
+            w * self.d1 / self.wheelbase + self.axle_mass2 * g,
+        )
+
+    def road_load(self, w_contact: NDArray[Float], w_contact_rate: NDArray[Float]) -> NDArray[Float]:
+        """Generalised force (n, 4): ``(0, 0, Kt_1 w_1 + Ct_1 ẇ_1, Kt_2 w_2 + Ct_2 ẇ_2)``."""
+        kt = np.array([self.kt1, self.kt2])
+        ct = np.array([self.ct1, self.ct2])
+        out = np.zeros((w_contact.shape[0], 4), dtype=np.result_type(w_contact, w_contact_rate, Float))
+        out[:, 2:] = w_contact * kt + w_contact_rate * ct
+        return out
+
+    def tyre_forces(
+        self,
+        q: NDArray[Float],
+        q_rate: NDArray[Float],
+        w_contact: NDArray[Float],
+        w_contact_rate: NDArray[Float],
+    ) -> NDArray[Float]:
+        """``F_t,i = Kt_i (y_ai − w_i) + Ct_i (ẏ_ai − ẇ_i)`` (n, 2) [N]."""
+        kt = np.array([self.kt1, self.kt2])
+        ct = np.array([self.ct1, self.ct2])
+        return kt * (q[:, 2:] - w_contact) + ct * (q_rate[:, 2:] - w_contact_rate)
+
+    def axle_accelerations(self, q_acc: NDArray[Float]) -> NDArray[Float]:
+        """What the accelerometers read (n, 2) [m/s²]: ``ÿ_a`` (axle) or ``T q̈_b`` (body)."""
+        if self.sensors == "axle":
+            return np.ascontiguousarray(q_acc[:, 2:4])
+        return q_acc[:, :2] @ self.contact_matrix.T
+
+    # --- steps 1-3 ------------------------------------------------------------------------------
+    def wheel_motion(
+        self, acceleration: NDArray[Float], dt: float, initial_state: NDArray[Float], gravity: float
+    ) -> WheelMotion:
+        """Steps 1-3 for this model (module docstring).
+
+        Parameters
+        ----------
+        acceleration : ndarray, shape (..., n, 2)
+            The two accelerometers [m/s²], front then rear, gravity removed.
+        dt : float
+            Sampling interval [s].
+        initial_state : ndarray, shape (8,)
+            ``(q, q̇)`` at the first sample.
+        gravity : float
+            ``g`` [m/s²] for the static loads.
+
+        Returns
+        -------
+        WheelMotion
+            ``body_state`` is ``(q, q̇)`` (..., n, 8).
+        """
+        acc = [acceleration[..., 0], acceleration[..., 1]]
+        q0, v0 = np.asarray(initial_state[:4], dtype=Float), np.asarray(initial_state[4:], dtype=Float)
+        if self.sensors == "axle":
+            motion = [_integrate(acc[i], dt, float(q0[2 + i]), float(v0[2 + i])) for i in range(2)]
+            ya, ya_rate = [m[0] for m in motion], [m[1] for m in motion]
+            qb, qb_rate = self._body_response(ya, ya_rate, dt, q0[:2], v0[:2])
+            t = self.contact_matrix
+            z, z_rate = _mix(t, qb), _mix(t, qb_rate)
+            susp = [
+                k * (z[i] - ya[i]) + c * (z_rate[i] - ya_rate[i])
+                for i, (k, c) in enumerate(((self.k1, self.c1), (self.k2, self.c2)))
+            ]
+            ya_acc = acc
+        else:
+            ya, ya_rate, ya_acc, susp, qb, qb_rate = self._axles_from_body(acc, dt, q0, v0)
+        tyre = [susp[0] - self.axle_mass1 * ya_acc[0], susp[1] - self.axle_mass2 * ya_acc[1]]
+        w_v = [
+            _tyre_contact(kt, ct, ya[i], ya_rate[i], tyre[i], dt)
+            for i, (kt, ct) in enumerate(((self.kt1, self.ct1), (self.kt2, self.ct2)))
+        ]
+        loads = self.static_axle_loads(gravity)
+        body = [*qb, ya[0], ya[1], *qb_rate, ya_rate[0], ya_rate[1]]
+        return WheelMotion(
+            np.stack(tyre, axis=-1),
+            np.stack([loads[0] - tyre[0], loads[1] - tyre[1]], axis=-1),
+            np.stack(body, axis=-1),
+            np.stack(w_v, axis=-1),
+        )
+
+    def transient_basis(self, n: int, dt: float) -> tuple[NDArray[Float], NDArray[Float]]:
+        """What the unknown initial body state adds to the wheel displacements and to the tyre
+        forces, (k, n, 2) each [m, N per unit state]: the response of :meth:`wheel_motion` to each
+        unit initial body state (``y_s``, ``θ_s``, ``ẏ_s``, ``θ̇_s``) with the axles at rest and no
+        acceleration, which decays to zero (the affine drift of a wrong initial axle state is the
+        linear correction's). ``k = 4`` with axle sensors (the body's free vibration does not
+        settle within a record), ``0`` with body sensors (a wrong initial state only adds an
+        affine drift, and the suspension's ODE settles)."""
+        if self.sensors != "axle":
+            return np.zeros((0, n, 2)), np.zeros((0, n, 2))
+        zeros = np.zeros((n, 2))
+        w, f = [], []
+        for j in (0, 1, 4, 5):
+            state = np.zeros(8)
+            state[j] = 1.0
+            motion = self.wheel_motion(zeros, dt, state, STANDARD_GRAVITY)
+            w.append(motion.wheel_displacement)
+            f.append(motion.tyre_force)
+        return np.stack(w), np.stack(f)
+
+    def _body_response(
+        self,
+        ya: list[NDArray[Float]],
+        ya_rate: list[NDArray[Float]],
+        dt: float,
+        qb0: NDArray[Float],
+        vb0: NDArray[Float],
+    ) -> tuple[list[NDArray[Float]], list[NDArray[Float]]]:
+        """The body's ``q_b, q̇_b`` (2 channels each, (..., n)) driven through its suspension by the
+        axle motion: ``ẋ = A x + B u``, ``x = (q_b, q̇_b)``, ``u = (y_a, ẏ_a)``, solved exactly in
+        the modal coordinates of ``A`` for inputs linear between samples."""
+        a_mat, b_mat = self._body_state_space()
+        lam, vec = np.linalg.eig(a_mat)
+        vinv = np.linalg.inv(vec)
+        gain = vinv @ b_mat  # (4 modes, 4 inputs)
+        u = [ya[0], ya[1], ya_rate[0], ya_rate[1]]
+        x0 = vinv @ np.concatenate([qb0, vb0])
+        modes = []
+        for j in range(4):
+            force = sum(gain[j, m] * u[m] for m in range(4))
+            modes.append(_first_order_complex(complex(lam[j]), force, dt, complex(x0[j])))
+        x = [np.real(sum(vec[r, j] * modes[j] for j in range(4))) for r in range(4)]
+        return [x[0], x[1]], [x[2], x[3]]
+
+    def _body_state_space(self) -> tuple[NDArray[Float], NDArray[Float]]:
+        t = self.contact_matrix
+        ks, cs = np.diag([self.k1, self.k2]), np.diag([self.c1, self.c2])
+        minv = np.linalg.inv(self.body_mass_matrix)
+        a = np.block([[np.zeros((2, 2)), np.eye(2)], [-minv @ t.T @ ks @ t, -minv @ t.T @ cs @ t]])
+        b = np.block([[np.zeros((2, 4))], [minv @ t.T @ ks, minv @ t.T @ cs]])
+        return a, b
+
+    def _axles_from_body(
+        self, acc: list[NDArray[Float]], dt: float, q0: NDArray[Float], v0: NDArray[Float]
+    ) -> tuple[list[NDArray[Float]], ...]:
+        """Body sensors: the body's motion, the suspension forces and the axles' motion."""
+        t = self.contact_matrix
+        t_inv = np.asarray(np.linalg.inv(t), dtype=Float)
+        z0, z_rate0 = t @ q0[:2], t @ v0[:2]
+        z, z_rate = zip(
+            *(_integrate(acc[i], dt, float(z0[i]), float(z_rate0[i])) for i in range(2)), strict=True
+        )
+        # Tᵀ S = −M_b q̈_b with q̈_b = T⁻¹ a: S = −T⁻ᵀ M_b T⁻¹ a
+        susp = [-f for f in _mix(t_inv.T @ self.body_mass_matrix @ t_inv, acc)]
+        ya, ya_rate, ya_acc = [], [], []
+        for i, (k, c) in enumerate(((self.k1, self.c1), (self.k2, self.c2))):
+            # the suspension deflection s = z − y_a of C ṡ + K s = S: y_a = z − s
+            y = _wheel_displacement(k, c, z[i], z_rate[i], susp[i], dt)
+            s = z[i] - y
+            s_rate = (susp[i] - k * s) / c
+            s_acc = (np.gradient(susp[i], dt, axis=-1) - k * s_rate) / c
+            ya.append(y)
+            ya_rate.append(z_rate[i] - s_rate)
+            ya_acc.append(acc[i] - s_acc)
+        qb, qb_rate = _mix(t_inv, list(z)), _mix(t_inv, list(z_rate))
+        return ya, ya_rate, ya_acc, susp, qb, qb_rate
+
+
+def _tyre_contact(
+    kt: float, ct: float, ya: NDArray[Float], ya_rate: NDArray[Float], force: NDArray[Float], dt: float
+) -> NDArray[Float]:
+    """The total displacement under the wheel ``w`` of ``Ct ẇ + Kt w = Kt y_a + Ct ẏ_a − F_t``
+    (..., n): ``y_a − F_t / Kt`` without tyre damping."""
+    if ct == 0.0:
+        return np.asarray(ya - force / kt, dtype=Float)
+    return _wheel_displacement(kt, ct, ya, ya_rate, force, dt)
+
+
+def _first_order_complex(lam: complex, force: NDArray[Float], dt: float, x0: complex) -> NDArray[Complex]:
+    """``x`` of ``ẋ = λ x + f`` (..., n), exact for ``f`` linear between samples, ``x[0] = x0``."""
+    e = np.exp(lam * dt)
+    i0 = (e - 1.0) / lam  # ∫₀^dt e^{λ(dt−s)} ds
+    i1 = (i0 - dt) / (lam * dt)  # ∫₀^dt e^{λ(dt−s)} s/dt ds
+    out = np.empty(force.shape, dtype=Complex)
+    out[..., 0] = x0
+    zi = (e * x0 + (i0 - i1) * force[..., 0])[..., None]
+    out[..., 1:] = scipy.signal.lfilter(
+        np.array([i1, i0 - i1], dtype=Complex),
+        np.array([1.0, -e], dtype=Complex),
+        force[..., 1:],
+        axis=-1,
+        zi=zi,
+    )[0]
+    return out
+
+
+register_vehicle_model(
+    "half_car_axles",
+    HalfCarAxles,
+    presets={"two_axle_truck": HalfCarAxles.two_axle_truck},
+    default_preset="two_axle_truck",
+)

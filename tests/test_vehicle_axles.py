@@ -1,0 +1,162 @@
+"""The 4-DOF half-car with axle masses (issue 24): its matrices against the quarter-car's closed
+forms, its simulation against the closed-form frequency response on a rigid road, steps 1-3
+against the simulated truth, and the configuration keys."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vbi_core import HalfCarAxles
+from vbi_core.config.scenario import Scenario
+from vbi_core.dynamics.recurrence import make_integrator
+from vbi_core.errors import ConfigError
+from vbi_core.identification.estimate import identify_damping
+from vbi_core.identification.options import IdentificationOptions
+from vbi_core.identification.record import AxleRecord
+from vbi_core.models.bridge import Bridge
+from vbi_core.simulation.interaction import VehicleSolver, simulate_crossing
+
+# a vehicle of its own (not the preset): each axle's series stiffness that of a 2-DOF truck
+TRUCK = HalfCarAxles(
+    body_mass=15800.0,
+    pitch_inertia=61000.0,
+    d1=2.1,
+    d2=1.3,
+    k1=3.1e6,
+    k2=9.0e6,
+    c1=12e3,
+    c2=24e3,
+    axle_mass1=650.0,
+    axle_mass2=1050.0,
+    kt1=3.2e6,
+    kt2=6.6e6,
+)
+
+
+def _decoupled(**kw: float) -> HalfCarAxles:
+    """Dynamic index 1 (``I = m D1 D2``): the body's ends move independently, two quarter-cars."""
+    base = dict(body_mass=12000.0, d1=2.0, d2=1.5, k1=8e5, k2=1.2e6, axle_mass1=800.0, axle_mass2=1200.0)
+    base.update(kw)
+    return HalfCarAxles(pitch_inertia=base["body_mass"] * base["d1"] * base["d2"], **base)  # type: ignore[arg-type]
+
+
+def _quarter_car_frequencies(ms: float, mu: float, k: float, kt: float) -> tuple[float, float]:
+    """Roots of ``ms mu ω⁴ − (ms (k + kt) + mu k) ω² + k kt = 0`` [Hz] (Wong 2008, §7.2)."""
+    a, b, c = ms * mu, -(ms * (k + kt) + mu * k), k * kt
+    disc = np.sqrt(b * b - 4 * a * c)
+    w2 = sorted([(-b - disc) / (2 * a), (-b + disc) / (2 * a)])
+    return float(np.sqrt(w2[0]) / (2 * np.pi)), float(np.sqrt(w2[1]) / (2 * np.pi))
+
+
+def test_natural_frequencies_are_the_two_quarter_cars_when_the_dynamic_index_is_one() -> None:
+    car = _decoupled()
+    ms1 = car.body_mass * car.d2 / car.wheelbase  # the body's share above axle 1
+    ms2 = car.body_mass * car.d1 / car.wheelbase
+    expected = sorted(
+        [
+            *_quarter_car_frequencies(ms1, car.axle_mass1, car.k1, car.kt1),
+            *_quarter_car_frequencies(ms2, car.axle_mass2, car.k2, car.kt2),
+        ]
+    )
+    np.testing.assert_allclose(car.natural_frequencies(), expected, rtol=1e-10)
+
+
+def test_static_loads_carry_body_and_axle_weights_and_axle_loads_invert_them() -> None:
+    g = 9.81
+    p1, p2 = TRUCK.static_axle_loads(g)
+    total = (TRUCK.body_mass + TRUCK.axle_mass1 + TRUCK.axle_mass2) * g
+    assert p1 + p2 == pytest.approx(total, rel=1e-12)
+    # moments about the front axle: body at d1, rear axle at L
+    assert p2 * TRUCK.wheelbase == pytest.approx(
+        (TRUCK.body_mass * TRUCK.d1 + TRUCK.axle_mass2 * TRUCK.wheelbase) * g, rel=1e-12
+    )
+    back = HalfCarAxles.from_axle_loads(
+        p1, p2, wheelbase=TRUCK.wheelbase, gravity=g, axle_mass1=TRUCK.axle_mass1, axle_mass2=TRUCK.axle_mass2
+    )
+    assert back.body_mass == pytest.approx(TRUCK.body_mass, rel=1e-12)
+    assert back.d1 == pytest.approx(TRUCK.d1, rel=1e-12)
+
+
+def _phasor(car: HalfCarAxles, f: float) -> np.ndarray:
+    """Closed form: ``q = Im(Q e^{iωt})`` for ``w = Im(1 mm e^{iωt})`` under both wheels,
+    ``Q = (K + iωC − ω²M)⁻¹ f(W, iωW)``."""
+    w = 2 * np.pi * f
+    load = car.road_load(np.array([[1e-3, 1e-3]]), np.array([[1j * w * 1e-3, 1j * w * 1e-3]]))[0]
+    return np.asarray(
+        np.linalg.solve(car.stiffness_matrix + 1j * w * car.damping_matrix - w * w * car.mass_matrix, load)
+    )
+
+
+@pytest.mark.parametrize("f", [1.3, 4.0, 11.0, 20.0])
+def test_simulated_response_on_a_rigid_road_is_the_closed_form_transfer_function(f: float) -> None:
+    car, fs = TRUCK, 8192.0
+    exact = _phasor(car, f)
+    om, dt = 2 * np.pi * f, 1.0 / fs
+    t = np.arange(int(3.0 * fs)) * dt
+    ww = np.stack([1e-3 * np.sin(om * t)] * 2, axis=1)
+    wr = np.stack([1e-3 * om * np.cos(om * t)] * 2, axis=1)
+    # started on the steady state, so that only the integrator's error remains
+    x0 = np.concatenate([exact.imag, om * exact.real, -(om**2) * exact.imag])
+    basis = np.stack([np.sin(om * t), np.cos(om * t)], axis=1)
+    for integrator in ("newmark", "wilson"):
+        q = VehicleSolver(car, make_integrator(integrator, dt)).solve(ww, wr, x0)[:, :4]
+        coef = np.linalg.lstsq(basis, q, rcond=None)[0]
+        np.testing.assert_allclose(coef[0] + 1j * coef[1], exact, rtol=0, atol=1e-3 * np.abs(exact).max())
+
+
+def _crossing(car: HalfCarAxles, span_preset: str, speed: float, **kw: object) -> tuple[AxleRecord, Bridge]:
+    bridge = dataclasses.replace(Bridge.preset(span_preset), damping_ratio=0.021)
+    sc = Scenario(bridge=bridge, vehicle=car, speed=speed, approach=60.0, run_out=5.0, **kw)  # type: ignore[arg-type]
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=40.0, run_out=4.0)
+    return rec, bridge
+
+
+@pytest.mark.parametrize("sensors", ["axle", "body"])
+def test_steps_1_to_3_recover_the_damping_from_another_integrators_data(sensors: str) -> None:
+    # honest data: Newmark's average acceleration simulates, the identification knows nothing of it
+    car = dataclasses.replace(TRUCK, sensors=sensors)
+    rec, bridge = _crossing(car, "25m", 17.0, integrator="newmark")
+    est = identify_damping(rec, car, bridge, options=IdentificationOptions(objective="r_error"))
+    assert est.damping_refined == pytest.approx(0.021, rel=0.01)
+
+
+def test_the_body_s_free_vibration_is_fitted_on_the_approach_not_assumed(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # axle sensors: a wrong initial body state would leave a 1-4 Hz free vibration in the forces
+    rec, bridge = _crossing(TRUCK, "15m", 14.0)
+    est = identify_damping(rec, TRUCK, bridge, options=IdentificationOptions(objective="r_error"))
+    assert est.damping_refined == pytest.approx(0.021, rel=0.01)
+    monkeypatch.setattr(HalfCarAxles, "transient_basis", None)  # the mutant: nothing fitted
+    off = identify_damping(rec, TRUCK, bridge, options=IdentificationOptions(objective="r_error"))
+    assert abs(off.damping_refined / 0.021 - 1.0) > 0.05
+
+
+def test_configuration_keys_build_the_model_and_bad_sensors_are_named() -> None:
+    sc = Scenario.from_dict(
+        {
+            "vehicle.model": "half_car_axles",
+            "vehicle.axle_mass1": 650.0,
+            "vehicle.axle_mass2": 1050.0,
+            "vehicle.kt1": 3.2e6,
+            "vehicle.kt2": 6.6e6,
+            "vehicle.ct1": 100.0,
+            "vehicle.k1": 3.1e6,
+            "vehicle.sensors": "body",
+            "vehicle.front_axle_load": 70000.0,
+            "vehicle.rear_axle_load": 110000.0,
+            "vehicle.wheelbase": 3.4,
+        }
+    )
+    car = sc.vehicle
+    assert isinstance(car, HalfCarAxles)
+    assert (car.sensors, car.ct1, car.ct2, car.kt2) == ("body", 100.0, 0.0, 6.6e6)
+    p1, p2 = car.static_axle_loads(sc.gravity)
+    assert (p1, p2) == (pytest.approx(70000.0, rel=1e-12), pytest.approx(110000.0, rel=1e-12))
+    with pytest.raises(ConfigError, match=r"vehicle.sensors.*'axle', 'body'"):
+        Scenario.from_dict({"vehicle.model": "half_car_axles", "vehicle.sensors": "roof"})
+    with pytest.raises(ConfigError, match="vehicle.model must be one of 'half_car', 'half_car_axles'"):
+        Scenario.from_dict({"vehicle.model": "quarter_car"})
