@@ -5,18 +5,25 @@ against the simulated truth, and the configuration keys."""
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from vbi_core import HalfCarAxles
+from vbi_core.cli import main as vbi
 from vbi_core.config.scenario import Scenario
 from vbi_core.dynamics.recurrence import make_integrator
 from vbi_core.errors import ConfigError
 from vbi_core.identification.estimate import identify_damping
 from vbi_core.identification.options import IdentificationOptions
 from vbi_core.identification.record import AxleRecord
+from vbi_core.io.bag_writer import write_drive_bag
+from vbi_core.io.drive import drive_messages
 from vbi_core.models.bridge import Bridge
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import identify_bag
 from vbi_core.simulation.interaction import VehicleSolver, simulate_crossing
 
 # a vehicle of its own (not the preset): each axle's series stiffness that of a 2-DOF truck
@@ -158,5 +165,54 @@ def test_configuration_keys_build_the_model_and_bad_sensors_are_named() -> None:
     assert (p1, p2) == (pytest.approx(70000.0, rel=1e-12), pytest.approx(110000.0, rel=1e-12))
     with pytest.raises(ConfigError, match=r"vehicle.sensors.*'axle', 'body'"):
         Scenario.from_dict({"vehicle.model": "half_car_axles", "vehicle.sensors": "roof"})
-    with pytest.raises(ConfigError, match="vehicle.model must be one of 'half_car', 'half_car_axles'"):
+    with pytest.raises(ConfigError, match=r"vehicle\.model must be one of 'half_car', 'half_car_axles'"):
         Scenario.from_dict({"vehicle.model": "quarter_car"})
+
+
+AXLE_CONFIG = """/**:
+  ros__parameters:
+    speed: 21.0
+    approach: 70.0
+    bridge:
+      span: 22.0
+      youngs_modulus: 3.5e10
+      second_moment: 1.2
+      mass_per_length: 21000.0
+      damping_ratio: 0.026
+    vehicle:
+      model: half_car_axles
+      body_mass: 15800.0
+      pitch_inertia: 61000.0
+      d1: 2.1
+      d2: 1.3
+      k1: 3.1e6
+      k2: 9.0e6
+      c1: 12000.0
+      c2: 24000.0
+      axle_mass1: 650.0
+      axle_mass2: 1050.0
+      kt1: 3.2e6
+      kt2: 6.6e6
+      sensors: {sensors}
+"""
+
+
+@pytest.mark.parametrize("sensors", ["axle", "body"])
+def test_a_bag_of_a_4dof_vehicle_with_epoch_stamps_is_identified_as_the_api_does(
+    sensors: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    conf = tmp_path / "vehicle.yaml"
+    conf.write_text(AXLE_CONFIG.format(sensors=sensors))
+    cfg = PipelineConfig.from_file(conf)
+    assert isinstance(cfg.scenario.vehicle, HalfCarAxles)
+    assert cfg.scenario.vehicle.sensors == sensors
+    crossing = simulate_crossing(cfg.scenario.replace(integrator="newmark"))
+    drive = drive_messages(crossing, bridge_start=cfg.bridge_start, t0_ns=1_800_000_000 * 10**9)
+    write_drive_bag(tmp_path / "bag", [drive], namespace=cfg.namespace)
+    assert vbi(["identify", str(tmp_path / "bag"), "--config", str(conf), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["crossings"]
+    ((_, api),) = identify_bag(tmp_path / "bag", cfg)
+    est = row["estimate"]
+    assert est["damping_refined"] == pytest.approx(api.damping_refined, rel=1e-12)
+    assert est["damping_refined"] == pytest.approx(0.026, rel=0.05)

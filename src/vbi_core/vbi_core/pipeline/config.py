@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..config.files import default_config_path, load_parameters
+from ..config.files import default_config_path, flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification.calibrated import CALIBRATION_SIGNIFICANCE, MISMATCH_THRESHOLD, CalibrationOptions
@@ -191,9 +191,17 @@ class PipelineConfig:
 
     @classmethod
     def from_file(cls, path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> PipelineConfig:
-        """From a ROS 2 parameter file (``None``: the built-in default), then ``overrides``."""
+        """From a ROS 2 parameter file (``None``: the built-in default), then ``overrides``.
+
+        The built-in default's ``vehicle.*`` keys (its preset) are for its own vehicle model:
+        a file or override that chooses another ``vehicle.model`` starts from that model's
+        default preset instead."""
         params = load_parameters(default_config_path())
-        if path is not None:
-            params.update(load_parameters(path))
-        params.update(overrides or {})
+        user = load_parameters(path) if path is not None else {}
+        user.update(flatten_parameters(overrides or {}))
+        if user.get("vehicle.model", params.get("vehicle.model", "half_car")) != params.get(
+            "vehicle.model", "half_car"
+        ):
+            params = {k: v for k, v in params.items() if not k.startswith("vehicle.")}
+        params.update(user)
         return cls.from_params(params)
