@@ -102,7 +102,9 @@ def test_a_registered_vehicle_model_is_built_from_the_config_and_simulated(
     record, _ = AxleRecord.from_crossing(cr, pre_roll=0.45)  # 10 C/K of the van's rear axle: 0.4 s
     est = identify_damping(record, sc.vehicle, sc.bridge)
     assert est.damping_refined == pytest.approx(sc.bridge.damping_ratio, rel=0.02)
-    with pytest.raises(ValueError, match=r"vehicle\.model must be one of 'half_car', 'van' \(got 'bus'\)"):
+    with pytest.raises(
+        ValueError, match=r"vehicle\.model must be one of 'half_car', 'half_car_axles', 'van' \(got 'bus'\)"
+    ):
         Scenario.from_dict({"vehicle.model": "bus"})
 
 

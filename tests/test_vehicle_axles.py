@@ -162,7 +162,8 @@ def test_configuration_keys_build_the_model_and_bad_sensors_are_named() -> None:
     assert isinstance(car, HalfCarAxles)
     assert (car.sensors, car.ct1, car.ct2, car.kt2) == ("body", 100.0, 0.0, 6.6e6)
     p1, p2 = car.static_axle_loads(sc.gravity)
-    assert (p1, p2) == (pytest.approx(70000.0, rel=1e-12), pytest.approx(110000.0, rel=1e-12))
+    assert p1 == pytest.approx(70000.0, rel=1e-12)
+    assert p2 == pytest.approx(110000.0, rel=1e-12)
     with pytest.raises(ConfigError, match=r"vehicle.sensors.*'axle', 'body'"):
         Scenario.from_dict({"vehicle.model": "half_car_axles", "vehicle.sensors": "roof"})
     with pytest.raises(ConfigError, match=r"vehicle\.model must be one of 'half_car', 'half_car_axles'"):

@@ -1,0 +1,98 @@
+"""Issue 24: 4-DOF crossings (axles with masses on tyres) identified through the default
+calibrated chain with the 4-DOF model configured with the true vehicle, and with the equivalent
+2-DOF half-car (the model-form check), on honest data (Newmark's rule simulates, the FE mesh is
+twice as fine; the identifier knows neither).
+
+Run: ``.venv/bin/python benchmarks/vehicle_axles.py [--speeds 10 20 30] [--snr 0]``. Prints one
+row per crossing and a summary table (share within 3 %, wrong ``ok`` > 10 % off).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+
+from vbi_core import HalfCarAxles
+from vbi_core.config.scenario import Scenario
+from vbi_core.identification.calibrated import identify_calibrated
+from vbi_core.identification.record import AxleRecord
+from vbi_core.models.bridge import Bridge
+from vbi_core.simulation.interaction import simulate_crossing
+
+#: The issue's test vehicle: axles 700 / 1000 kg on tyres 3.5 / 7 MN/m, each axle's series
+#: stiffness Table 1's (2 / 5 MN/m), the body carrying the rest of Table 1's 18 t.
+ISSUE_VEHICLE = HalfCarAxles(
+    body_mass=18000.0 - 1700.0,
+    pitch_inertia=55500.0,
+    d1=1.95,
+    d2=1.05,
+    axle_mass1=700.0,
+    axle_mass2=1000.0,
+    kt1=3.5e6,
+    kt2=7e6,
+    k1=1.0 / (1.0 / 2e6 - 1.0 / 3.5e6),
+    k2=1.0 / (1.0 / 5e6 - 1.0 / 7e6),
+    c1=10e3,
+    c2=20e3,
+)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"])
+    ap.add_argument("--speeds", nargs="+", type=float, default=[10.0, 15.0, 20.0, 25.0, 30.0])
+    ap.add_argument("--sensors", nargs="+", default=["axle", "body"])
+    ap.add_argument("--snr", type=float, default=0.0)
+    ap.add_argument("--seed", type=int, default=7)
+    args = ap.parse_args()
+    rows = []
+    print("| span | speed | sensors | 4-DOF model | status | 2-DOF model | status | s |")
+    print("|---|---|---|---|---|---|---|---|")
+    for span in args.spans:
+        bridge = Bridge.preset(span)
+        for v in args.speeds:
+            for sensors in args.sensors:
+                car = dataclasses.replace(ISSUE_VEHICLE, sensors=sensors)
+                truth = dataclasses.replace(bridge, n_elements=2 * bridge.n_elements)
+                sc = Scenario(
+                    bridge=truth,
+                    vehicle=car,
+                    speed=v,
+                    approach=70.0,
+                    run_out=5.0,
+                    integrator="newmark",
+                    snr=args.snr,
+                    noise_seed=args.seed,
+                )
+                rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=50.0, run_out=4.0)
+                t = time.perf_counter()
+                e4 = identify_calibrated(rec, car, bridge)
+                dt4 = time.perf_counter() - t
+                e2 = identify_calibrated(rec, car.equivalent_half_car(), bridge)
+                err4 = 100 * (e4.damping_refined / bridge.damping_ratio - 1)
+                err2 = 100 * (e2.damping_refined / bridge.damping_ratio - 1)
+                rows.append((sensors, err4, e4.status, err2, e2.status))
+                print(
+                    f"| {span} | {v:g} | {sensors} | {err4:+.2f} % | {e4.status} | {err2:+.1f} % | "
+                    f"{e2.status} | {dt4:.2f} |",
+                    flush=True,
+                )
+    print()
+    print("| sensors | model | within 3 % | wrong ok (> 10 % off) | mean abs error |")
+    print("|---|---|---|---|---|")
+    for sensors in args.sensors:
+        sel = [r for r in rows if r[0] == sensors]
+        for name, ei, si in (("half_car_axles", 1, 2), ("half_car (2-DOF)", 3, 4)):
+            errs = np.array([r[ei] for r in sel])
+            wrong = sum(1 for r in sel if r[si] == "ok" and abs(r[ei]) > 10)
+            print(
+                f"| {sensors} | {name} | {np.sum(np.abs(errs) <= 3)}/{len(sel)} | {wrong} | "
+                f"{np.mean(np.abs(errs)):.2f} % |"
+            )
+
+
+if __name__ == "__main__":
+    main()
