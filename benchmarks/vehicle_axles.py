@@ -48,7 +48,7 @@ def main() -> None:
     ap.add_argument("--snr", type=float, default=0.0)
     ap.add_argument("--seed", type=int, default=7)
     args = ap.parse_args()
-    rows = []
+    rows: list[tuple[str, float, str, float, str]] = []
     print("| span | speed | sensors | 4-DOF model | status | 2-DOF model | status | s |")
     print("|---|---|---|---|---|---|---|---|")
     for span in args.spans:
@@ -86,8 +86,9 @@ def main() -> None:
     for sensors in args.sensors:
         sel = [r for r in rows if r[0] == sensors]
         for name, ei, si in (("half_car_axles", 1, 2), ("half_car (2-DOF)", 3, 4)):
-            errs = np.array([r[ei] for r in sel])
-            wrong = sum(1 for r in sel if r[si] == "ok" and abs(r[ei]) > 10)
+            errs = np.array([float(r[ei]) for r in sel])
+            stats = [str(r[si]) for r in sel]
+            wrong = int(np.sum((np.array(stats) == "ok") & (np.abs(errs) > 10)))
             print(
                 f"| {sensors} | {name} | {np.sum(np.abs(errs) <= 3)}/{len(sel)} | {wrong} | "
                 f"{np.mean(np.abs(errs)):.2f} % |"

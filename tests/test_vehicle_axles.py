@@ -16,12 +16,15 @@ from vbi_core.cli import main as vbi
 from vbi_core.config.scenario import Scenario
 from vbi_core.dynamics.recurrence import make_integrator
 from vbi_core.errors import ConfigError
+from vbi_core.identification.calibrated import identify_calibrated
+from vbi_core.identification.calibration import calibrate_vehicle
 from vbi_core.identification.estimate import identify_damping
 from vbi_core.identification.options import IdentificationOptions
 from vbi_core.identification.record import AxleRecord
 from vbi_core.io.bag_writer import write_drive_bag
 from vbi_core.io.drive import drive_messages
 from vbi_core.models.bridge import Bridge
+from vbi_core.models.vehicle_model import with_factors
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_bag
 from vbi_core.simulation.interaction import VehicleSolver, simulate_crossing
@@ -217,3 +220,33 @@ def test_a_bag_of_a_4dof_vehicle_with_epoch_stamps_is_identified_as_the_api_does
     est = row["estimate"]
     assert est["damping_refined"] == pytest.approx(api.damping_refined, rel=1e-12)
     assert est["damping_refined"] == pytest.approx(0.026, rel=0.05)
+
+
+def test_the_transient_basis_is_the_free_vibration_that_steps_1_3_give() -> None:
+    # closed form (the body's modes) against the recurrence of wheel_motion from unit states
+    n, dt = 4000, 1.0 / 8192.0
+    w, force = TRUCK.transient_basis(n, dt)
+    for k, j in enumerate((0, 1, 4, 5)):
+        state = np.zeros(8)
+        state[j] = 1.0
+        m = TRUCK.wheel_motion(np.zeros((n, 2)), dt, state, 9.81)
+        np.testing.assert_allclose(m.wheel_displacement, w[k], rtol=0, atol=1e-10 * np.abs(w[k]).max())
+        np.testing.assert_allclose(m.tyre_force, force[k], rtol=0, atol=1e-10 * np.abs(force[k]).max())
+    assert dataclasses.replace(TRUCK, sensors="body").transient_basis(n, dt)[0].shape == (0, n, 2)
+
+
+@pytest.mark.parametrize("sensors", ["axle", "body"])
+def test_the_approach_calibration_finds_suspension_and_tyres_of_a_4dof_vehicle(sensors: str) -> None:
+    truth = dataclasses.replace(TRUCK, sensors=sensors)
+    wrong = {"k1": 1.05, "k2": 0.95, "c1": 0.8, "c2": 1.2, "kt1": 1.1, "kt2": 0.9}
+    rec, bridge = _crossing(truth, "15m", 19.0, integrator="newmark")
+    fit = calibrate_vehicle(rec, with_factors(truth, wrong))
+    assert fit.ok
+    assert set(fit.fit) == {"k1", "k2", "c1", "c2", "inertia", "kt1", "kt2", "distance_factor"}
+    for name, factor in wrong.items():  # the fit undoes the configuration's error
+        tol = 0.01 if name[0] == "k" else 0.1
+        assert fit.factors[name] * factor == pytest.approx(1.0, abs=tol), name
+    est = identify_calibrated(rec, with_factors(truth, wrong), bridge)
+    assert est.calibration.status == "calibrated"
+    assert est.calibration.kt1_factor * wrong["kt1"] == pytest.approx(1.0, abs=0.01)
+    assert est.damping_refined == pytest.approx(0.021, rel=0.03)

@@ -28,9 +28,8 @@ import numpy as np
 from .._blas import one_blas_thread
 from ..models.bridge import Bridge
 from ..models.measurement import lowpass as lowpass_filter
-from ..models.vehicle import HalfCar
 from ..models.vehicle_model import VehicleModel
-from .calibration import DEFAULT_FIT, ApproachFit, calibrate_vehicle
+from .calibration import ApproachFit, calibrate_vehicle, default_fit, supports_calibration
 from .calibration_options import (
     CALIBRATABLE,
     CALIBRATION_SIGNIFICANCE,
@@ -89,6 +88,8 @@ def _calibration(
         c1_factor=f["c1"],
         c2_factor=f["c2"],
         inertia_factor=f["inertia"],
+        kt1_factor=f.get("kt1", 1.0),
+        kt2_factor=f.get("kt2", 1.0),
         distance_factor=f["distance_factor"],
         approach_residual=fit.noise_floor,
         nominal_residual=fit.nominal_residual_rms,
@@ -128,8 +129,9 @@ def identify_calibrated(
         status ``nominal``) until the rear axle has left the bridge (``calibration.search_room``,
         3.5 m, more lets the position search look ``max_offset`` far; less narrows it).
     vehicle : VehicleModel
-        Configured vehicle; the approach calibration is for the ``half_car`` model (others:
-        status ``nominal`` with the reason), body mass and CG from its weighed axle loads.
+        Configured vehicle, any registered model that declares its ``calibration_fields`` (the
+        fitted factors: its ``default_calibration`` and the odometry's; a model that declares
+        none: status ``nominal`` with the reason), body mass and CG from its weighed axle loads.
     bridge : Bridge
     options : IdentificationOptions, optional
         ``lowpass`` filters the whole record once, before everything.
@@ -165,8 +167,8 @@ def _identify_calibrated(
         opts = dataclasses.replace(opts, lowpass=0.0, likelihood=lk)
     fit: ApproachFit | None = None
     reason = ""
-    if isinstance(vehicle, HalfCar):
-        names = () if not copts.calibrate else tuple(n for n in DEFAULT_FIT if n not in copts.fixed)
+    if supports_calibration(vehicle):
+        names = () if not copts.calibrate else tuple(n for n in default_fit(vehicle) if n not in copts.fixed)
         fit = calibrate_vehicle(
             record,
             vehicle,
@@ -179,7 +181,9 @@ def _identify_calibrated(
         if not fit.ok:
             reason = "the configured vehicle is used"
     else:
-        reason = f"approach calibration is implemented for the half_car model, not {type(vehicle).__name__}"
+        reason = (
+            f"the vehicle model {type(vehicle).__name__} declares nothing the approach calibration can fit"
+        )
     fitted = fit is not None and fit.ok and copts.calibrate
     use_fit = fitted
     if fitted and fit is not None and copts.significance > 0.0 and fit.fit:
@@ -253,7 +257,7 @@ def _identify_calibrated(
             projected if opts.objective == "r_error" else make_objective(opts.objective, inv, response)
         )
         est = _estimate(objective, inv, response, final_opts)
-        if fitted and fit is not None and isinstance(model, HalfCar) and math.isfinite(est.std):
+        if fitted and fit is not None and supports_calibration(model) and math.isfinite(est.std):
             # the calibration's uncertainty in ξ's interval (:mod:`.calibration_uncertainty`)
             var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, est.damping_refined)
             # against the noise's own standard error, before the model-form floor (which the

@@ -32,33 +32,34 @@ from typing import Literal
 
 import numpy as np
 import scipy.optimize
+import scipy.signal
 from numpy.typing import NDArray
 
-from ..errors import ConfigError, DataError
+from ..errors import ConfigError
 from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VehicleModel, calibration_fields, with_factors
+from .approach_problem import (
+    CALIBRATION_PARAMETERS,
+    DEFAULT_FIT,
+    FACTOR_BOUNDS,
+    ApproachProblem,
+    ModelApproachProblem,
+)
 from .calibration_uncertainty import hac_covariance, wald_dof
-from .projection import cubic_at, drift_basis, first_order, integrate_body
 from .record import AxleRecord
 
-__all__ = ["CALIBRATION_PARAMETERS", "DEFAULT_FIT", "FACTOR_BOUNDS", "ApproachFit", "calibrate_vehicle"]
+__all__ = [
+    "CALIBRATION_PARAMETERS",
+    "DEFAULT_FIT",
+    "FACTOR_BOUNDS",
+    "ApproachFit",
+    "calibrate_vehicle",
+    "default_fit",
+    "supports_calibration",
+]
 
 Float = np.float64
-#: Parameters the approach calibration can fit (log-factors on the configured vehicle).
-#: ``"mass"`` is for identifiability studies only (the exact null direction, see the module doc).
-CALIBRATION_PARAMETERS: tuple[str, ...] = ("k1", "k2", "c1", "c2", "inertia", "distance_factor", "mass")
-#: What is fitted by default: everything but the body mass (from the axle loads).
-DEFAULT_FIT: tuple[str, ...] = ("k1", "k2", "c1", "c2", "inertia", "distance_factor")
-#: Bounds of the fitted factors; a factor at its bound rejects the calibration (nominal fallback).
-FACTOR_BOUNDS: dict[str, tuple[float, float]] = {
-    "k1": (0.5, 2.0),
-    "k2": (0.5, 2.0),
-    "c1": (0.25, 4.0),
-    "c2": (0.25, 4.0),
-    "inertia": (0.5, 2.0),
-    "mass": (0.5, 2.0),
-    "distance_factor": (0.9, 1.1),
-}
 FitStatus = Literal["ok", "ill_conditioned", "fallback"]
 
 
@@ -71,7 +72,7 @@ class ApproachFit:
     factors : dict of str to float
         Factor on the configured value for every name of :data:`CALIBRATION_PARAMETERS` (1.0 when
         not fitted, all 1.0 on fallback).
-    vehicle : HalfCar
+    vehicle : VehicleModel
         The calibrated vehicle (the configured one on fallback).
     fit : tuple of str
         The fitted parameters (column order of ``singular_vectors``).
@@ -95,7 +96,7 @@ class ApproachFit:
     """
 
     factors: dict[str, float]
-    vehicle: HalfCar
+    vehicle: VehicleModel
     fit: tuple[str, ...]
     residual_rms: float
     nominal_residual_rms: float
@@ -133,98 +134,18 @@ class ApproachFit:
         return out
 
 
-class _ApproachProblem:
-    """Residual and Jacobian of the approach mismatch for log-factors ``p``."""
-
-    def __init__(
-        self,
-        record: AxleRecord,
-        vehicle: HalfCar,
-        fit: tuple[str, ...],
-        window: tuple[float, float],
-        *,
-        stride: int,
-        drift_cutoff: float,
-        settle: float,
-    ) -> None:
-        self.vehicle = vehicle
-        self.fit = fit
-        self.dt = dt = 1.0 / record.sampling_rate
-        x = record.position
-        lo, hi = window
-        f_min = FACTOR_BOUNDS["distance_factor"][0]
-        i0 = max(int(np.searchsorted(x, lo - settle)) - 1, 0)
-        i1 = min(int(np.searchsorted(x, hi + vehicle.wheelbase / f_min)) + 8, x.size)
-        acc = record.acceleration[i0:i1]
-        self.x = x[i0:i1]
-        t = vehicle.contact_matrix
-        q_acc = np.asarray(np.linalg.solve(t, acc.T).T, dtype=np.float64)
-        q, _ = integrate_body(q_acc, dt)
-        self.z = q @ t.T
-        self.f_mass = np.asarray(-np.linalg.solve(t.T, (q_acc * [vehicle.body_mass, 0.0]).T).T, dtype=Float)
-        self.f_inertia = np.asarray(
-            -np.linalg.solve(t.T, (q_acc * [0.0, vehicle.pitch_inertia]).T).T, dtype=Float
-        )
-        self.front = np.arange(int(np.searchsorted(self.x, lo)), int(np.searchsorted(self.x, hi)), stride)
-        if self.front.size < 4 * (len(fit) + 8):
-            raise DataError(f"too few approach samples ({self.front.size})")
-        self.k_index = np.arange(self.x.size, dtype=float)
-        self.dxdk = np.gradient(self.x)
-        t_front = np.asarray(self.front * dt, dtype=Float)
-        t_rear = np.interp(self.x[self.front] + vehicle.wheelbase, self.x, self.k_index) * dt
-        self.q_drift = drift_basis(t_front, drift_cutoff, [t_rear])
-        self.n_drift = self.q_drift.shape[1]
-
-    def factors(self, p: NDArray[Float]) -> dict[str, float]:
-        out = dict.fromkeys(CALIBRATION_PARAMETERS, 1.0)
-        for n, v in zip(self.fit, p, strict=True):
-            out[n] = float(np.exp(v))
-        return out
-
-    def _project(self, a: NDArray[Float]) -> NDArray[Float]:
-        return a - self.q_drift @ (self.q_drift.T @ a)
-
-    def evaluate(self, p: NDArray[Float], jacobian: bool = True) -> tuple[NDArray[Float], NDArray[Float]]:
-        fac = self.factors(p)
-        veh = self.vehicle
-        kk = (veh.k1 * fac["k1"], veh.k2 * fac["k2"])
-        cc = (veh.c1 * fac["c1"], veh.c2 * fac["c2"])
-        mu, phi = fac["mass"], fac["inertia"]
-        dt = self.dt
-        w = np.empty_like(self.z)
-        cols = {n: np.zeros_like(self.z) for n in self.fit}
-        for i in range(2):
-            force = mu * self.f_mass[:, i] + phi * self.f_inertia[:, i]
-            e = first_order(kk[i], cc[i], force, dt)
-            w[:, i] = self.z[:, i] - e
-            if not jacobian:
-                continue
-            dk = kk[i] * first_order(kk[i], cc[i], e, dt, e0=e[0] / kk[i])
-            kname, cname = (("k1", "c1"), ("k2", "c2"))[i]
-            if kname in cols:
-                cols[kname][:, i] = dk
-            if cname in cols:
-                cols[cname][:, i] = e - dk
-            if "inertia" in cols:
-                cols["inertia"][:, i] = -first_order(kk[i], cc[i], phi * self.f_inertia[:, i], dt)
-            if "mass" in cols:
-                cols["mass"][:, i] = -first_order(kk[i], cc[i], mu * self.f_mass[:, i], dt)
-        lag = veh.wheelbase / fac["distance_factor"]
-        s = np.interp(self.x[self.front] + lag, self.x, self.k_index)
-        w2, dw2 = cubic_at(w[:, 1], s)
-        r = self._project(w[self.front, 0] - w2)
-        jac = np.empty((r.size, len(self.fit)))
-        if not jacobian:
-            return r, jac
-        for j, n in enumerate(self.fit):
-            if n == "distance_factor":
-                jac[:, j] = dw2 * lag / np.interp(s, self.k_index, self.dxdk)
-            else:
-                jac[:, j] = cols[n][self.front, 0] - cubic_at(cols[n][:, 1], s)[0]
-        return r, self._project(jac)
+def supports_calibration(vehicle: VehicleModel) -> bool:
+    """True when the vehicle's model declares what the approach calibration may fit."""
+    return bool(calibration_fields(vehicle))
 
 
-def _fallback(vehicle: HalfCar, fit: tuple[str, ...], reason: str, approach: float = 0.0) -> ApproachFit:
+def default_fit(vehicle: VehicleModel) -> tuple[str, ...]:
+    """What :func:`calibrate_vehicle` fits by default for this vehicle's model: its
+    ``default_calibration`` and the odometry's distance factor."""
+    return (*getattr(vehicle, "default_calibration", ()), "distance_factor")
+
+
+def _fallback(vehicle: VehicleModel, fit: tuple[str, ...], reason: str, approach: float = 0.0) -> ApproachFit:
     nan = float("nan")
     return ApproachFit(
         factors=dict.fromkeys(CALIBRATION_PARAMETERS, 1.0),
@@ -244,12 +165,12 @@ def _fallback(vehicle: HalfCar, fit: tuple[str, ...], reason: str, approach: flo
 
 def calibrate_vehicle(
     record: AxleRecord,
-    vehicle: HalfCar,
+    vehicle: VehicleModel,
     *,
     approach_length: float = 40.0,
     min_approach_length: float = 30.0,
     margin: float = 3.0,
-    fit: Sequence[str] = DEFAULT_FIT,
+    fit: Sequence[str] | None = None,
     stride: int = 4,
     drift_cutoff: float = 2.0,
     lowpass: float = 0.0,
@@ -264,17 +185,20 @@ def calibrate_vehicle(
     record : AxleRecord
         Positions 0 at the configured entrance; it must start ``min_approach_length + margin``
         (+ the suspension's settling distance) before it.
-    vehicle : HalfCar
-        The configured vehicle, body mass and CG from the weighed axle loads.
+    vehicle : VehicleModel
+        The configured vehicle, body mass and CG from the weighed axle loads; any registered
+        model that declares its ``calibration_fields`` (the half-car's Jacobian is analytic,
+        other models' by forward differences).
     approach_length : float
         Longest stretch compared [m] (the nearest to the bridge).
     min_approach_length : float
         Below this available length the result is ``fallback`` (the configured vehicle) [m].
     margin : float
         Road kept free before the configured entrance [m] (must exceed the entrance error).
-    fit : sequence of str
-        Fitted parameters from :data:`CALIBRATION_PARAMETERS`; empty: only evaluate the configured
-        model's mismatch (``noise_floor`` for the misfit check).
+    fit : sequence of str, optional
+        Fitted parameters: the model's ``calibration_fields`` and ``distance_factor``; default
+        :func:`default_fit`; empty: only evaluate the configured model's mismatch
+        (``noise_floor`` for the misfit check).
     stride : int
         Every ``stride``-th front sample is a residual.
     drift_cutoff : float
@@ -286,10 +210,14 @@ def calibrate_vehicle(
     xtol, max_nfev
         Solver tolerance on the log-factors and evaluation cap.
     """
-    fit_t = tuple(fit)
-    bad = [n for n in fit_t if n not in CALIBRATION_PARAMETERS]
+    fit_t = default_fit(vehicle) if fit is None else tuple(fit)
+    allowed = (*calibration_fields(vehicle), "distance_factor")
+    bad = [n for n in fit_t if n not in allowed]
     if bad or len(set(fit_t)) != len(fit_t):
-        raise ConfigError(f"fit must name distinct parameters of {CALIBRATION_PARAMETERS} (got {fit_t!r})")
+        raise ConfigError(
+            f"fit must name distinct parameters of {type(vehicle).__name__}'s calibration, "
+            f"{', '.join(map(repr, allowed))} (got {fit_t!r})"
+        )
     x = record.position
     speed = float(np.max(np.gradient(x)) * record.sampling_rate)
     settle = vehicle.settling_time * speed + 4.0 * speed / record.sampling_rate
@@ -312,9 +240,12 @@ def calibrate_vehicle(
             record.t0,
         )
     lo = max(start, hi - approach_length)
-    prob = _ApproachProblem(
-        record, vehicle, fit_t, (lo, hi), stride=stride, drift_cutoff=drift_cutoff, settle=settle
-    )
+    prob: ApproachProblem | ModelApproachProblem
+    kw = {"stride": stride, "drift_cutoff": drift_cutoff, "settle": settle}
+    if isinstance(vehicle, HalfCar) and type(vehicle) is HalfCar:  # the analytic Jacobian
+        prob = ApproachProblem(record, vehicle, fit_t, (lo, hi), **kw)  # type: ignore[arg-type]
+    else:
+        prob = ModelApproachProblem(record, vehicle, fit_t, (lo, hi), **kw)  # type: ignore[arg-type]
     p0 = np.zeros(len(fit_t))
     r0, _ = prob.evaluate(p0, jacobian=False)
     rms0 = float(np.sqrt(np.mean(r0**2)))
@@ -369,15 +300,7 @@ def calibrate_vehicle(
     if cond > max_condition:
         status, reason = "ill_conditioned", f"Jacobian condition {cond:.3g} > {max_condition:.3g}"
     cov = hac_covariance(jac, r)
-    calibrated = dataclasses.replace(
-        vehicle,
-        k1=vehicle.k1 * fac["k1"],
-        k2=vehicle.k2 * fac["k2"],
-        c1=vehicle.c1 * fac["c1"],
-        c2=vehicle.c2 * fac["c2"],
-        pitch_inertia=vehicle.pitch_inertia * fac["inertia"],
-        body_mass=vehicle.body_mass * fac["mass"],
-    )
+    calibrated = with_factors(vehicle, fac)
     return ApproachFit(
         factors=fac,
         vehicle=calibrated,

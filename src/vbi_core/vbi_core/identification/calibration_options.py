@@ -21,7 +21,7 @@ __all__ = [
 ]
 
 #: Names that ``CalibrationOptions.fixed`` accepts: the fitted factors and ``"position"``.
-CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "position", "bridge_stiffness")
+CALIBRATABLE: tuple[str, ...] = (*DEFAULT_FIT, "kt1", "kt2", "position", "bridge_stiffness")
 #: ``misfit_ratio`` above which the estimate is ``model_mismatch`` (study: good runs ≤ 0.044
 #: noise-free and ≤ 1.32 at SNR 20; EJ ±3 % and entrance errors ≥ 5.1 noise-free).
 MISMATCH_THRESHOLD = 1.5

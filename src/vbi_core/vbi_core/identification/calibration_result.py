@@ -3,13 +3,11 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from ..models.vehicle import HalfCar
-from ..models.vehicle_model import VehicleModel
+from ..models.vehicle_model import VehicleModel, with_factors
 from .odometry import ODOMETRY_KNOT_SPACING, smooth_record
 from .record import AxleRecord
 
@@ -28,6 +26,9 @@ class VehicleCalibration:
         Axle stiffness and damping of the calibrated vehicle over the configured one [-].
     inertia_factor : float
         Pitch inertia of the calibrated vehicle over the configured one [-].
+    kt1_factor, kt2_factor : float
+        Tyre stiffness of the calibrated vehicle over the configured one (a model with axle
+        masses; 1 for the half-car) [-].
     distance_factor : float
         True distance over odometry distance [-].
     entrance_offset : float
@@ -71,6 +72,8 @@ class VehicleCalibration:
     c1_factor: float = 1.0
     c2_factor: float = 1.0
     inertia_factor: float = 1.0
+    kt1_factor: float = 1.0
+    kt2_factor: float = 1.0
     distance_factor: float = 1.0
     entrance_offset: float = 0.0
     time_offset: float = 0.0
@@ -112,14 +115,15 @@ def calibrated_inputs(
     record = smooth_record(record, knot_spacing=knot_spacing)
     x = cal.distance_factor * record.position + cal.position_offset
     out = AxleRecord(record.acceleration, x, record.sampling_rate, record.t0)
-    if cal.status != "calibrated" or not isinstance(vehicle, HalfCar):
+    if cal.status != "calibrated":
         return out, vehicle
-    fitted = dataclasses.replace(
-        vehicle,
-        k1=vehicle.k1 * cal.k1_factor,
-        k2=vehicle.k2 * cal.k2_factor,
-        c1=vehicle.c1 * cal.c1_factor,
-        c2=vehicle.c2 * cal.c2_factor,
-        pitch_inertia=vehicle.pitch_inertia * cal.inertia_factor,
-    )
-    return out, fitted
+    factors = {
+        "k1": cal.k1_factor,
+        "k2": cal.k2_factor,
+        "c1": cal.c1_factor,
+        "c2": cal.c2_factor,
+        "inertia": cal.inertia_factor,
+        "kt1": cal.kt1_factor,
+        "kt2": cal.kt2_factor,
+    }
+    return out, with_factors(vehicle, factors)

@@ -32,14 +32,13 @@ Hotelling's T² with the estimate's effective degrees of freedom (:func:`hac_dof
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import scipy.stats
 from numpy.typing import ArrayLike, NDArray
 
-from ..models.vehicle import HalfCar
+from ..models.vehicle_model import VehicleModel, with_factors
 from .inversion import ProfileInversion
 from .likelihood import bridge_window
 
@@ -55,8 +54,9 @@ __all__ = [
 
 Float = np.float64
 Complex = np.complex128
-#: Fitted factors whose uncertainty enters ξ's interval.
-SUSPENSION = ("k1", "k2", "c1", "c2")
+#: Fitted factors whose uncertainty enters ξ's interval: the suspension, and the tyres of a model
+#: with axle masses.
+SUSPENSION = ("k1", "k2", "c1", "c2", "kt1", "kt2")
 
 
 def _smoothed_periodogram(
@@ -151,7 +151,7 @@ def hac_dof(
 def calibration_variance(
     objective: object,
     inv: ProfileInversion,
-    vehicle: HalfCar,
+    vehicle: VehicleModel,
     fit: tuple[str, ...],
     covariance: NDArray[Float],
     damping: float,
@@ -164,7 +164,7 @@ def calibration_variance(
         The crossing's likelihood with the calibrated ``vehicle`` (others: NaN).
     inv : ProfileInversion
         Its steps 1-3.
-    vehicle : HalfCar
+    vehicle : VehicleModel
         The calibrated vehicle.
     fit, covariance
         The fitted names (order of ``covariance``) and the covariance of their ``ln(factor)``.
@@ -190,7 +190,7 @@ def calibration_variance(
     for j, i in enumerate(idx):
         name = fit[i]
         h = max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4)
-        scaled = dataclasses.replace(vehicle, **{name: getattr(vehicle, name) * math.exp(h)})
+        scaled = with_factors(vehicle, {name: math.exp(h)})
         other = ProfileInversion(record, scaled, inv.span, None, inv.options)
         g[j] = (shifted(other.profile_difference(other.w_v_corrected) - base) - damping) / h
     return float(g @ c @ g)

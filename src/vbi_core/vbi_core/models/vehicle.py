@@ -8,7 +8,9 @@ motion above each axle, ``z = T q`` with ``T = [[1, D1], [1, -D2]]`` (axle 1 mov
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
@@ -56,6 +58,12 @@ class HalfCar:
 
     #: Generalised coordinates ``q = (y_s, θ_s)``: bounce [m] and pitch [rad].
     n_dof: ClassVar[int] = 2
+    #: What the approach-road calibration may fit: its names → the fields they scale.
+    calibration_fields: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "pitch_inertia", "mass": "body_mass"}
+    )
+    #: Fitted by default (the body mass comes from the weighed axle loads).
+    default_calibration: ClassVar[tuple[str, ...]] = ("k1", "k2", "c1", "c2", "inertia")
 
     def __post_init__(self) -> None:
         for name in ("body_mass", "pitch_inertia", "d1", "d2", "k1", "k2", "c1", "c2"):

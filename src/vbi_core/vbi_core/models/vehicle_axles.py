@@ -1,60 +1,39 @@
-"""The 4-DOF half-car: a body in bounce and pitch on two unsprung masses (axles) on tyres.
+"""The 4-DOF half-car: a body in bounce and pitch on two unsprung masses (axles) on tyres
+(``docs/vehicle_axles.md``: the equations, steps 1-3, what must be known and how well).
 
-Degrees of freedom ``q = (y_s, θ_s, y_a1, y_a2)``: body bounce [m] and pitch [rad] as in
-:class:`~vbi_core.models.vehicle.HalfCar`, and the vertical displacement of the front and rear
-unsprung mass (axle, wheels, brakes) [m], all positive up from static equilibrium. The body point
-above axle ``i`` moves with ``z = T q_b``, ``T = [[1, D1], [1, −D2]]``. Suspension ``K_i, C_i``
-between ``z_i`` and ``y_ai``, tyre ``Kt_i, Ct_i`` between ``y_ai`` and the total displacement
-``w_i`` under the wheel (road + bridge). The equations of motion (e.g. Cebon, *Handbook of
-Vehicle-Road Interaction*, 1999, ch. 5; the quarter-car of Wong, *Theory of Ground Vehicles*,
-2008, §7.2, per axle):
+``q = (y_s, θ_s, y_a1, y_a2)``: body bounce [m], pitch [rad] and the front and rear unsprung
+masses' displacements [m], positive up from static equilibrium; the body point above axle ``i``
+moves with ``z = T q_b``, ``T = [[1, D1], [1, −D2]]``. With ``M_b = diag(m_s, I_s)`` (Cebon,
+*Handbook of Vehicle-Road Interaction*, 1999, ch. 5; per axle Wong, *Theory of Ground
+Vehicles*, 2008, §7.2):
 
     M_b q̈_b + Tᵀ S = 0,                     S_i = K_i (z_i − y_ai) + C_i (ż_i − ẏ_ai)
     m_ai ÿ_ai − S_i + F_t,i = 0,            F_t,i = Kt_i (y_ai − w_i) + Ct_i (ẏ_ai − ẇ_i)
 
-with ``M_b = diag(m_s, I_s)``; the contact force is ``R_i = P_i − F_t,i`` with the static wheel
-load ``P_i = m_s g D_j / L + m_ai g`` (``j ≠ i``, ``L = D1 + D2``).
-
-The two accelerometers sit on the unsprung masses (``sensors="axle"``, the default: they read
-``ÿ_ai``) or on the body above the axles (``sensors="body"``: ``z̈_i``).
-
-Steps 1-3 of the identification (:meth:`HalfCarAxles.wheel_motion`), from the measured
-accelerations to the total displacement under each wheel:
-
-- axle sensors: the axle motion by double integration; the body's motion is the response of the
-  2-DOF body on its suspension to that axle motion (an exact modal recurrence for inputs linear
-  between samples), from which ``S``, then ``F_t = S − m_a ÿ_a`` and the tyre deflection ``e``
-  (``Ct ė + Kt e = F_t``), ``w = y_a − e``. The body's free vibration from the unknown initial
-  state does not die out within the record (body modes of 1-4 Hz damped 5-30 %): it is a
-  nuisance of four coefficients, :meth:`HalfCarAxles.transient_basis`, fitted with the linear
-  correction on the approach road (:class:`~vbi_core.identification.inversion.ProfileInversion`).
-- body sensors: the body's motion by integration, ``S = −T⁻ᵀ M_b q̈_b``; the suspension deflection
-  ``s`` from ``C ṡ + K s = S``, so ``y_a = z − s``; ``ÿ_a = z̈ − s̈`` with ``s̈ = (Ṡ − K ṡ)/C``
-  (``Ṡ`` by central differences); then as above.
-
-How well the tyre stiffness must be known: ``e = F_t / Kt`` is the only place it enters, so a
-relative error ``ε`` of ``Kt`` scales the tyre-deflection part of ``w`` by ``−ε``; the
-calibration fits it on the approach road.
+``w_i``: total displacement under the wheel; contact force ``R_i = P_i − F_t,i`` with
+``P_i = m_s g D_j / L + m_ai g`` (``j ≠ i``). The accelerometers read ``ÿ_ai``
+(``sensors="axle"``, the default) or ``z̈_i`` (``"body"``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
-import scipy.signal
 from numpy.typing import NDArray
 
 from .._validate import one_of, positive
 from ..parameters import check
+from .linear_ode import modal_response, tyre_contact
 from .vehicle import STANDARD_GRAVITY, HalfCar, _integrate, _mix, _wheel_displacement
 from .vehicle_model import WheelMotion, register_vehicle_model
 
 __all__ = ["SENSOR_PLACES", "HalfCarAxles"]
 
 Float = np.float64
-Complex = np.complex128
 
 #: Where the two accelerometers can be.
 SENSOR_PLACES: tuple[str, ...] = ("axle", "body")
@@ -110,6 +89,22 @@ class HalfCarAxles:
 
     #: ``q = (y_s, θ_s, y_a1, y_a2)``.
     n_dof: ClassVar[int] = 4
+    #: What the approach-road calibration may fit: its names → the fields they scale.
+    calibration_fields: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "k1": "k1",
+            "k2": "k2",
+            "c1": "c1",
+            "c2": "c2",
+            "inertia": "pitch_inertia",
+            "kt1": "kt1",
+            "kt2": "kt2",
+            "mass": "body_mass",
+        }
+    )
+    #: Fitted by default: the suspension, the pitch inertia and the tyres (whose stiffness
+    #: changes with pressure and temperature).
+    default_calibration: ClassVar[tuple[str, ...]] = ("k1", "k2", "c1", "c2", "inertia", "kt1", "kt2")
 
     def __post_init__(self) -> None:
         for name in ("body_mass", "pitch_inertia", "d1", "d2", "k1", "k2", "c1", "c2"):
@@ -306,7 +301,7 @@ class HalfCarAxles:
             ya, ya_rate, ya_acc, susp, qb, qb_rate = self._axles_from_body(acc, dt, q0, v0)
         tyre = [susp[0] - self.axle_mass1 * ya_acc[0], susp[1] - self.axle_mass2 * ya_acc[1]]
         w_v = [
-            _tyre_contact(kt, ct, ya[i], ya_rate[i], tyre[i], dt)
+            tyre_contact(kt, ct, ya[i], ya_rate[i], tyre[i], dt)
             for i, (kt, ct) in enumerate(((self.kt1, self.ct1), (self.kt2, self.ct2)))
         ]
         loads = self.static_axle_loads(gravity)
@@ -328,15 +323,22 @@ class HalfCarAxles:
         affine drift, and the suspension's ODE settles)."""
         if self.sensors != "axle":
             return np.zeros((0, n, 2)), np.zeros((0, n, 2))
-        zeros = np.zeros((n, 2))
-        w, f = [], []
-        for j in (0, 1, 4, 5):
-            state = np.zeros(8)
-            state[j] = 1.0
-            motion = self.wheel_motion(zeros, dt, state, STANDARD_GRAVITY)
-            w.append(motion.wheel_displacement)
-            f.append(motion.tyre_force)
-        return np.stack(w), np.stack(f)
+        # the body's free vibration in closed form, x(t) = Re(V e^{Λt} V⁻¹ x0), axles at rest
+        a_mat, _ = self._body_state_space()
+        lam, vec = np.linalg.eig(a_mat)
+        modes = np.exp(np.outer(np.arange(n) * dt, lam))  # (n, 4)
+        x = np.real(np.einsum("rj,nj,jk->knr", vec, modes, np.linalg.inv(vec)))  # (4 states, n, 4)
+        t = self.contact_matrix
+        z, z_rate = x[..., :2] @ t.T, x[..., 2:] @ t.T
+        force = z * np.array([self.k1, self.k2]) + z_rate * np.array([self.c1, self.c2])  # S = F_t
+        w = np.stack(
+            [
+                tyre_contact(kt, ct, np.zeros((4, n)), np.zeros((4, n)), force[..., i], dt)
+                for i, (kt, ct) in enumerate(((self.kt1, self.ct1), (self.kt2, self.ct2)))
+            ],
+            axis=-1,
+        )
+        return np.ascontiguousarray(w), np.ascontiguousarray(force)
 
     def _body_response(
         self,
@@ -347,19 +349,11 @@ class HalfCarAxles:
         vb0: NDArray[Float],
     ) -> tuple[list[NDArray[Float]], list[NDArray[Float]]]:
         """The body's ``q_b, q̇_b`` (2 channels each, (..., n)) driven through its suspension by the
-        axle motion: ``ẋ = A x + B u``, ``x = (q_b, q̇_b)``, ``u = (y_a, ẏ_a)``, solved exactly in
-        the modal coordinates of ``A`` for inputs linear between samples."""
+        axle motion: ``ẋ = A x + B u``, ``x = (q_b, q̇_b)``, ``u = (y_a, ẏ_a)``."""
         a_mat, b_mat = self._body_state_space()
-        lam, vec = np.linalg.eig(a_mat)
-        vinv = np.linalg.inv(vec)
-        gain = vinv @ b_mat  # (4 modes, 4 inputs)
-        u = [ya[0], ya[1], ya_rate[0], ya_rate[1]]
-        x0 = vinv @ np.concatenate([qb0, vb0])
-        modes = []
-        for j in range(4):
-            force = sum(gain[j, m] * u[m] for m in range(4))
-            modes.append(_first_order_complex(complex(lam[j]), force, dt, complex(x0[j])))
-        x = [np.real(sum(vec[r, j] * modes[j] for j in range(4))) for r in range(4)]
+        x = modal_response(
+            a_mat, b_mat, [ya[0], ya[1], ya_rate[0], ya_rate[1]], dt, np.concatenate([qb0, vb0])
+        )
         return [x[0], x[1]], [x[2], x[3]]
 
     def _body_state_space(self) -> tuple[NDArray[Float], NDArray[Float]]:
@@ -394,34 +388,6 @@ class HalfCarAxles:
             ya_acc.append(acc[i] - s_acc)
         qb, qb_rate = _mix(t_inv, list(z)), _mix(t_inv, list(z_rate))
         return ya, ya_rate, ya_acc, susp, qb, qb_rate
-
-
-def _tyre_contact(
-    kt: float, ct: float, ya: NDArray[Float], ya_rate: NDArray[Float], force: NDArray[Float], dt: float
-) -> NDArray[Float]:
-    """The total displacement under the wheel ``w`` of ``Ct ẇ + Kt w = Kt y_a + Ct ẏ_a − F_t``
-    (..., n): ``y_a − F_t / Kt`` without tyre damping."""
-    if ct == 0.0:
-        return np.asarray(ya - force / kt, dtype=Float)
-    return _wheel_displacement(kt, ct, ya, ya_rate, force, dt)
-
-
-def _first_order_complex(lam: complex, force: NDArray[Float], dt: float, x0: complex) -> NDArray[Complex]:
-    """``x`` of ``ẋ = λ x + f`` (..., n), exact for ``f`` linear between samples, ``x[0] = x0``."""
-    e = np.exp(lam * dt)
-    i0 = (e - 1.0) / lam  # ∫₀^dt e^{λ(dt−s)} ds
-    i1 = (i0 - dt) / (lam * dt)  # ∫₀^dt e^{λ(dt−s)} s/dt ds
-    out = np.empty(force.shape, dtype=Complex)
-    out[..., 0] = x0
-    zi = (e * x0 + (i0 - i1) * force[..., 0])[..., None]
-    out[..., 1:] = scipy.signal.lfilter(
-        np.array([i1, i0 - i1], dtype=Complex),
-        np.array([1.0, -e], dtype=Complex),
-        force[..., 1:],
-        axis=-1,
-        zi=zi,
-    )[0]
-    return out
 
 
 register_vehicle_model(

@@ -18,6 +18,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -27,7 +28,15 @@ from numpy.typing import NDArray
 
 from ..errors import ConfigError
 
-__all__ = ["VEHICLE_MODELS", "VehicleModel", "VehicleModelEntry", "WheelMotion", "register_vehicle_model"]
+__all__ = [
+    "VEHICLE_MODELS",
+    "VehicleModel",
+    "VehicleModelEntry",
+    "WheelMotion",
+    "calibration_fields",
+    "register_vehicle_model",
+    "with_factors",
+]
 
 Float = np.float64
 
@@ -124,6 +133,28 @@ class VehicleModel(Protocol):
     def with_stiffness_factor(self, factor_k1: float = 1.0, factor_k2: float = 1.0) -> Any:
         """A copy with the axles' suspension stiffness scaled (paper 4.7.2)."""
         ...
+
+    # Optional, for the approach-road calibration (:mod:`vbi_core.identification.calibration`):
+    #
+    # ``calibration_fields: ClassVar[Mapping[str, str]]`` — the calibration's names of the
+    # parameters it may fit (``k1``, ``c1``, ``inertia``, ``kt1`` …) → the dataclass fields they
+    # scale; ``default_calibration: ClassVar[tuple[str, ...]]`` — those fitted by default.
+    # ``transient_basis(n, dt)`` — what the unknown initial state adds to ``wheel_motion``'s
+    # wheel displacements and tyre forces beyond an affine drift, ((k, n, 2), (k, n, 2)).
+
+
+def calibration_fields(vehicle: Any) -> Mapping[str, str]:
+    """The calibration names → fields a model declares (``calibration_fields``; none: {})."""
+    return dict(getattr(vehicle, "calibration_fields", {}))
+
+
+def with_factors(vehicle: Any, factors: Mapping[str, float]) -> Any:
+    """A copy of ``vehicle`` with the parameters named in ``factors`` (calibration names, as the
+    model's ``calibration_fields``) multiplied by them; names the model does not declare (e.g.
+    ``distance_factor``, not a vehicle parameter) are left out."""
+    fields = calibration_fields(vehicle)
+    changes = {f: getattr(vehicle, f) * float(factors[n]) for n, f in fields.items() if n in factors}
+    return dataclasses.replace(vehicle, **changes) if changes else vehicle
 
 
 @dataclass(frozen=True)

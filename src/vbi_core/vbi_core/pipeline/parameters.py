@@ -7,6 +7,7 @@ Pure data (no rclpy): the nodes turn each :class:`ParameterSpec` into a ROS 2
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from ..config.files import flatten_parameters
@@ -39,6 +40,12 @@ def parameter_specs() -> list[ParameterSpec]:
     flat.update({"vehicle.front_axle_load": 0.0, "vehicle.rear_axle_load": 0.0, "vehicle.wheelbase": 0.0})
     flat["bridge.preset"] = "15m"
     flat["vehicle.preset"] = VEHICLE_MODELS[str(flat["vehicle.model"])].default_preset
+    # the parameters of the other registered vehicle models, with their default preset's values
+    for entry in VEHICLE_MODELS.values():
+        preset = entry.presets[entry.default_preset]()
+        for f in dataclasses.fields(preset):
+            if f"vehicle.{f.name}" in PARAMETERS:
+                flat.setdefault(f"vehicle.{f.name}", getattr(preset, f.name))
     for key in PIPELINE_KEYS:
         flat[key] = getattr(cfg, key)
     out = []

@@ -1,0 +1,60 @@
+"""Exact one-step solutions of linear ODEs for inputs linear between samples (the vehicle models'
+steps 1-3): a complex first-order mode, a system in its modal coordinates, and the tyre's
+first-order contact relation. Vectorised over leading axes (..., n)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+from .vehicle import _wheel_displacement
+
+__all__ = ["first_order_complex", "modal_response", "tyre_contact"]
+
+Float = np.float64
+Complex = np.complex128
+
+
+def tyre_contact(
+    kt: float, ct: float, ya: NDArray[Float], ya_rate: NDArray[Float], force: NDArray[Float], dt: float
+) -> NDArray[Float]:
+    """The total displacement under the wheel ``w`` of ``Ct ẇ + Kt w = Kt y_a + Ct ẏ_a − F_t``
+    (..., n) [m]: ``y_a − F_t / Kt`` without tyre damping."""
+    if ct == 0.0:
+        return np.asarray(ya - force / kt, dtype=Float)
+    return _wheel_displacement(kt, ct, ya, ya_rate, force, dt)
+
+
+def first_order_complex(lam: complex, force: NDArray[Float], dt: float, x0: complex) -> NDArray[Complex]:
+    """``x`` of ``ẋ = λ x + f`` (..., n), exact for ``f`` linear between samples, ``x[0] = x0``:
+    ``x[k+1] = e^{λΔt} x[k] + (I0 − I1) f[k] + I1 f[k+1]`` with ``I0 = ∫₀^Δt e^{λ(Δt−s)} ds``,
+    ``I1 = ∫₀^Δt e^{λ(Δt−s)} s/Δt ds`` (the first-order hold; e.g. Franklin, Powell and Workman,
+    *Digital Control of Dynamic Systems*, 1998, §6.3)."""
+    e = np.exp(lam * dt)
+    i0 = (e - 1.0) / lam
+    i1 = (i0 - dt) / (lam * dt)
+    out = np.empty(force.shape, dtype=Complex)
+    out[..., 0] = x0
+    zi = (e * x0 + (i0 - i1) * force[..., 0])[..., None]
+    b = np.array([i1, i0 - i1], dtype=Complex)
+    a = np.array([1.0, -e], dtype=Complex)
+    out[..., 1:] = scipy.signal.lfilter(b, a, force[..., 1:], axis=-1, zi=zi)[0]
+    return out
+
+
+def modal_response(
+    a_mat: NDArray[Float], b_mat: NDArray[Float], inputs: list[NDArray[Float]], dt: float, x0: NDArray[Float]
+) -> list[NDArray[Float]]:
+    """The states (one (..., n) array each) of ``ẋ = A x + B u`` from ``x0``, for inputs ``u``
+    (one (..., n) array each) linear between samples, solved exactly in the modal coordinates of
+    a diagonalisable ``A`` (``A = V Λ V⁻¹``; each mode by :func:`first_order_complex`)."""
+    lam, vec = np.linalg.eig(a_mat)
+    vinv = np.linalg.inv(vec)
+    gain = vinv @ b_mat  # (modes, inputs)
+    z0 = vinv @ x0
+    modes = []
+    for j in range(lam.size):
+        force = sum(gain[j, m] * inputs[m] for m in range(len(inputs)))
+        modes.append(first_order_complex(complex(lam[j]), np.asarray(force), dt, complex(z0[j])))
+    return [np.real(sum(vec[r, j] * modes[j] for j in range(lam.size))) for r in range(lam.size)]
