@@ -40,6 +40,25 @@ ISSUE_VEHICLE = HalfCarAxles(
 )
 
 
+def scaled_vehicle(axle_scale: float, tyre_scale: float) -> HalfCarAxles:
+    """The issue's vehicle with lighter axles and stiffer tyres, each axle's series stiffness kept
+    (``1/K = 1/K_eq − 1/Kt``) and the body carrying the rest of the 18 t."""
+    v = ISSUE_VEHICLE
+    kt = (v.kt1 * tyre_scale, v.kt2 * tyre_scale)
+    series = (2e6, 5e6)
+    m = (v.axle_mass1 * axle_scale, v.axle_mass2 * axle_scale)
+    return dataclasses.replace(
+        v,
+        axle_mass1=m[0],
+        axle_mass2=m[1],
+        body_mass=18000.0 - m[0] - m[1],
+        kt1=kt[0],
+        kt2=kt[1],
+        k1=1.0 / (1.0 / series[0] - 1.0 / kt[0]),
+        k2=1.0 / (1.0 / series[1] - 1.0 / kt[1]),
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"])
@@ -47,7 +66,20 @@ def main() -> None:
     ap.add_argument("--sensors", nargs="+", default=["axle", "body"])
     ap.add_argument("--snr", type=float, default=0.0)
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument(
+        "--axle-scale", type=float, default=1.0, help="multiplies both axle masses (model-form study)"
+    )
+    ap.add_argument(
+        "--tyre-scale",
+        type=float,
+        default=1.0,
+        help="multiplies both tyre stiffnesses; the suspension keeps each axle's series stiffness",
+    )
     args = ap.parse_args()
+    base = scaled_vehicle(args.axle_scale, args.tyre_scale)
+    print(
+        f"axles {base.axle_mass1:.0f} / {base.axle_mass2:.0f} kg, tyres {base.kt1:.3g} / {base.kt2:.3g} N/m"
+    )
     rows: list[tuple[str, float, str, float, str]] = []
     print("| span | speed | sensors | 4-DOF model | status | 2-DOF model | status | s |")
     print("|---|---|---|---|---|---|---|---|")
@@ -55,7 +87,7 @@ def main() -> None:
         bridge = Bridge.preset(span)
         for v in args.speeds:
             for sensors in args.sensors:
-                car = dataclasses.replace(ISSUE_VEHICLE, sensors=sensors)
+                car = dataclasses.replace(base, sensors=sensors)
                 truth = dataclasses.replace(bridge, n_elements=2 * bridge.n_elements)
                 sc = Scenario(
                     bridge=truth,

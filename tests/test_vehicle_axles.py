@@ -250,3 +250,23 @@ def test_the_approach_calibration_finds_suspension_and_tyres_of_a_4dof_vehicle(s
     assert est.calibration.status == "calibrated"
     assert est.calibration.kt1_factor * wrong["kt1"] == pytest.approx(1.0, abs=0.01)
     assert est.damping_refined == pytest.approx(0.021, rel=0.03)
+
+
+@pytest.mark.parametrize(("sensors", "ct"), [("axle", 0.0), ("body", 300.0)])
+def test_the_noise_transfer_is_the_steady_state_of_steps_1_3(sensors: str, ct: float) -> None:
+    # the likelihood's closed-form noise floor (Laplace domain) against the time-domain inversion
+    car = dataclasses.replace(TRUCK, sensors=sensors, ct1=ct)
+    fs = 8192.0
+    t = np.arange(int(20.0 * fs)) / fs
+    tail = t > 16.0  # the body's free vibration from the start has died out
+    for f in (3.0, 12.0):
+        om = 2 * np.pi * f
+        g = car.noise_transfer(np.array([1j * om]))[0]
+        for ch in (0, 1):
+            acc = np.zeros((t.size, 2))
+            acc[:, ch] = np.cos(om * t)
+            w = car.wheel_motion(acc, 1.0 / fs, np.zeros(8), 9.81).wheel_displacement[tail]
+            tt = t[tail]
+            basis = np.stack([np.cos(om * tt), np.sin(om * tt), np.ones_like(tt), tt], axis=1)
+            coef = np.linalg.lstsq(basis, w, rcond=None)[0]  # w = Re(G e^{iωt}) + a drift
+            np.testing.assert_allclose(coef[0] - 1j * coef[1], g[:, ch], rtol=5e-4, atol=0)

@@ -25,8 +25,6 @@ Electroacoust. 15(2). Brillinger, D. R. (1981), *Time Series: Data Analysis and 
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import scipy.signal
 import scipy.stats
@@ -112,8 +110,9 @@ def residual_psd(
     Parameters
     ----------
     vehicle : VehicleModel
-        A model with ``contact_matrix``, ``mass_matrix``, ``axle_stiffness`` and
-        ``axle_damping`` (the half-car); for any other model the function returns ``None``.
+        A model with ``noise_transfer(s)``, the transfer matrix (n_f, 2, 2) of its steps 1-3 from
+        the accelerometer channels to the wheel displacements (the half-car's
+        ``G = diag(1/s²) + diag(1/(K + C s)) A``); for a model without it, ``None``.
     speed : float
         [m/s] (the wheels' delay ``τ = wheelbase/v``).
     fs : float
@@ -130,21 +129,14 @@ def residual_psd(
     psd : ndarray, shape (n_f,), or None
         [m²] per bin of the unnormalised FFT divided by the record length.
     """
-    needed = ("contact_matrix", "mass_matrix", "axle_stiffness", "axle_damping")
-    if not all(hasattr(vehicle, a) for a in needed):
+    transfer = getattr(vehicle, "noise_transfer", None)
+    if transfer is None:
         return None
     f = np.asarray(freqs, dtype=float)
     sig = np.asarray(sigma, dtype=float)
     om = 2.0 * np.pi * f
-    s = 1j * om
-    car: Any = vehicle  # a half-car-like model (checked above)
-    t = np.asarray(car.contact_matrix, dtype=float)
-    a_mat = np.linalg.solve(t.T, vehicle.mass_matrix @ np.linalg.inv(t))
-    k = np.diag(np.asarray(car.axle_stiffness, dtype=float))
-    c = np.diag(np.asarray(car.axle_damping, dtype=float))
-    d2 = 2.0 * np.cos(om / fs) - 2.0
-    safe = np.where(om > 0, s, 1.0)
-    inv_s2 = np.where(om > 0, 1.0 / safe**2, 0.0)
+    d2 = 2.0 * np.cos(om / fs) - 2.0  # zero at f = 0, where the transfer is not evaluated
+    g = transfer(1j * np.where(om > 0, om, 1.0))  # (n_f, 2 wheels, 2 channels)
     if lowpass > 0:
         sos = scipy.signal.butter(order, lowpass, btype="low", fs=fs, output="sos")
         _, hb = scipy.signal.sosfreqz(sos, worN=f, fs=fs)
@@ -154,7 +146,5 @@ def residual_psd(
     shift = np.exp(1j * om * vehicle.wheelbase / speed)
     out = np.zeros_like(f)
     for i in range(2):  # input channel
-        g1 = (i == 0) * inv_s2 + a_mat[0, i] / (k[0] + c[0] * s)
-        g2 = (i == 1) * inv_s2 + a_mat[1, i] / (k[1] + c[1] * s)
-        out += sig[i] ** 2 * np.abs(d2 * (g1 - shift * g2) * lp) ** 2
+        out += sig[i] ** 2 * np.abs(d2 * (g[:, 0, i] - shift * g[:, 1, i]) * lp) ** 2
     return np.asarray(out, dtype=Float)

@@ -163,6 +163,17 @@ class HalfCar:
         f = np.sort(np.sqrt(w2.real)) / (2.0 * np.pi)
         return float(f[0]), float(f[1])
 
+    def noise_transfer(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """Steps 1-3 in the Laplace domain, (n_f, 2, 2): ``W_v,i = Σ_j G_ij(s) a_j`` with
+        ``G = diag(1/s²) + diag(1/(K + C s)) A``, ``A = T⁻ᵀ M T⁻¹`` (the tyre force
+        ``F_t = −A a`` through eq. 3's ``e = F_t/(K + C s)``, the body's ``z = a/s²``)."""
+        t = self.contact_matrix
+        a_mat = np.linalg.solve(t.T, self.mass_matrix @ np.linalg.inv(t))
+        k = np.array([self.k1, self.k2])[None, :, None]
+        c = np.array([self.c1, self.c2])[None, :, None]
+        sc = s[:, None, None]
+        return np.eye(2)[None] / sc**2 + a_mat[None] / (k + c * sc)
+
     def static_axle_loads(self, g: float = STANDARD_GRAVITY) -> tuple[float, float]:
         """Static loads ``P1 = m g D2/(D1+D2)``, ``P2 = m g D1/(D1+D2)`` [N] (paper section 2.1)."""
         w = self.body_mass * positive("g", g)

@@ -227,6 +227,31 @@ class HalfCarAxles:
             tau = max(tau, self.c1 / self.k1, self.c2 / self.k2)
         return 10.0 * tau
 
+    def noise_transfer(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """Steps 1-3 in the Laplace domain, (n_f, 2, 2): ``W_i = Σ_j G_ij(s) a_j`` (what the
+        likelihood's noise spectrum needs). Axle sensors: ``Y_a = a/s²``, the body
+        ``Q_b = H(s) Y_a`` (``H`` of the suspension-driven body), ``S = (K + C s)(T H − I) Y_a``;
+        body sensors: ``Z = a/s²``, ``S = −T⁻ᵀ M_b T⁻¹ a``, ``Y_a = Z − S/(K + C s)``; both:
+        ``F_t = S − M_a s² Y_a``, ``W = Y_a − F_t/(K_t + C_t s)``."""
+        t = self.contact_matrix
+        eye = np.eye(2)[None]
+        sc = s[:, None, None]
+        ks = np.diag([self.k1, self.k2])[None] + sc * np.diag([self.c1, self.c2])[None]  # K + C s
+        kt = np.diag([self.kt1, self.kt2])[None] + sc * np.diag([self.ct1, self.ct2])[None]
+        ma = np.diag([self.axle_mass1, self.axle_mass2])[None]
+        if self.sensors == "axle":
+            ya = eye / sc**2
+            # M_b s² Q + Tᵀ (K + C s) T Q = Tᵀ (K + C s) Y_a
+            mb = self.body_mass_matrix[None] * sc**2
+            h = np.linalg.solve(mb + t.T[None] @ ks @ t[None], t.T[None] @ ks)
+            susp = ks @ (t[None] @ h - eye) @ ya
+        else:
+            a_b = np.linalg.solve(t.T, self.body_mass_matrix @ np.linalg.inv(t))
+            susp = -np.broadcast_to(a_b[None], ks.shape)
+            ya = eye / sc**2 - np.linalg.solve(ks, susp)
+        tyre = susp - ma * sc**2 @ ya
+        return np.asarray(ya - np.linalg.solve(kt, tyre))
+
     def static_axle_loads(self, g: float = STANDARD_GRAVITY) -> tuple[float, float]:
         """``P1 = m_s g D2/L + m_a1 g``, ``P2 = m_s g D1/L + m_a2 g`` [N]."""
         g = positive("g", g)
