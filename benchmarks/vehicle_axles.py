@@ -75,6 +75,7 @@ def main() -> None:
         default=1.0,
         help="multiplies both tyre stiffnesses; the suspension keeps each axle's series stiffness",
     )
+    ap.add_argument("--footprint", type=float, default=0.0, help="simulated tyre contact length [m]")
     args = ap.parse_args()
     base = scaled_vehicle(args.axle_scale, args.tyre_scale)
     print(

@@ -270,3 +270,20 @@ def test_the_noise_transfer_is_the_steady_state_of_steps_1_3(sensors: str, ct: f
             basis = np.stack([np.cos(om * tt), np.sin(om * tt), np.ones_like(tt), tt], axis=1)
             coef = np.linalg.lstsq(basis, w, rcond=None)[0]  # w = Re(G e^{iωt}) + a drift
             np.testing.assert_allclose(coef[0] - 1j * coef[1], g[:, ch], rtol=5e-4, atol=0)
+
+
+def test_the_tyre_footprint_averages_the_road_as_the_closed_form_sinc(tmp_path: Path) -> None:
+    # a sine of wavelength λ averaged over a patch of length l keeps sin(π l/λ)/(π l/λ) of it
+    lam, length, amp = 0.8, 0.3, 2e-3
+    x = np.arange(-150.0, 150.0, 0.002)
+    (tmp_path / "sine.txt").write_text(
+        "\n".join(f"{a:.4f} {amp * np.sin(2 * np.pi * a / lam):.9e}" for a in x)
+    )
+    base = Scenario.from_dict(
+        {"road.kind": "file", "road.file": str(tmp_path / "sine.txt"), "approach": 20.0, "run_out": 1.0}
+    )
+    point = simulate_crossing(base.replace(speed=25.0))
+    patch = simulate_crossing(base.replace(speed=25.0, tyre_footprint=length))
+    ratio = np.abs(patch.profile).max() / np.abs(point.profile).max()
+    expected = np.sin(np.pi * length / lam) / (np.pi * length / lam)
+    assert ratio == pytest.approx(expected, rel=2e-3)

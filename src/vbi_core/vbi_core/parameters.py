@@ -153,6 +153,13 @@ _TABLE: tuple[Parameter, ...] = (
     _p("tolerance", "coupling convergence: relative change of w_b", minimum=1e-9, maximum=0.1),
     _p("max_iterations", "coupling iteration limit", kind="int", minimum=1, maximum=10000),
     _p("theta", "Wilson-theta parameter", minimum=1.37, maximum=3.0),
+    _p(
+        "tyre_footprint",
+        "simulated tyre contact length: the road under a wheel averaged over it (0 = point contact)",
+        "m",
+        minimum=0.0,
+        maximum=1.0,
+    ),
     _p("integrator", "simulator integrator (a registered one: wilson, newmark)", kind="str"),
     # the bridge
     _p("bridge.preset", "bridge of the paper: 15m, 25m or 35m", kind="str"),

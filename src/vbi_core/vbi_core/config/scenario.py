@@ -89,6 +89,11 @@ class Scenario:
     integrator : {"wilson", "newmark"}
         Time integrator of vehicle and beam: Wilson-θ (the paper's) or Newmark's average
         acceleration (data for the honest checks of an identifier that uses Wilson-θ).
+    tyre_footprint : float
+        Length of the tyres' contact patch [m]: the simulated road under each wheel is the
+        profile averaged over it (as VBI-2D does; 0: a point contact). The identification needs
+        no such option: both wheels see the same averaged road, which the front/rear comparison
+        cancels (``docs/vehicle_axles.md``, measured).
     """
 
     bridge: Bridge = field(default_factory=Bridge)
@@ -106,6 +111,7 @@ class Scenario:
     max_iterations: int = 50
     theta: float = WILSON_THETA
     integrator: str = "wilson"
+    tyre_footprint: float = 0.0
 
     def __post_init__(self) -> None:
         one_of("integrator", check("integrator", self.integrator), tuple(INTEGRATORS))  # type: ignore[arg-type]
@@ -122,6 +128,7 @@ class Scenario:
             check(name, getattr(self, name))
         check("max_iterations", self.max_iterations)
         check("theta", self.theta)
+        check("tyre_footprint", self.tyre_footprint)
         if self.acceleration != 0.0:
             ends = (self.speed_at(-self.approach), self.speed_at(self.end_distance))
             lowest = 0.0 if any(np.isnan(ends)) else min(ends)  # NaN: the vehicle stops (min skips it)

@@ -211,8 +211,14 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
         speed = (v0 + acc_x * t)[:, None]
     xw = np.stack([pos, pos - wb], axis=1)
     road = sc.road.build(x_start - wb - 1.0, x_end + 1.0)
-    r = road(xw)
-    r_rate = speed * road.slope(xw)
+    if sc.tyre_footprint > 0.0:  # the profile averaged over the contact patch (Simpson, 9 points)
+        offsets = np.linspace(-0.5, 0.5, _FOOTPRINT_POINTS) * sc.tyre_footprint
+        weights = _simpson_weights(_FOOTPRINT_POINTS)
+        r = sum(wk * road(xw + o) for wk, o in zip(weights, offsets, strict=True))
+        r_rate = speed * sum(wk * road.slope(xw + o) for wk, o in zip(weights, offsets, strict=True))
+    else:
+        r = road(xw)
+        r_rate = speed * road.slope(xw)
     loads = np.array(veh.static_axle_loads(sc.gravity))
     wilson = make_integrator(sc.integrator, dt, theta=sc.theta)
     if method == "loop":
@@ -274,6 +280,17 @@ def simulate_crossing(scenario: Scenario, *, method: Method = "fast") -> Crossin
         iterations=iterations,
         max_change=change,
     )
+
+
+#: Points of the contact patch's average (composite Simpson rule).
+_FOOTPRINT_POINTS = 9
+
+
+def _simpson_weights(n: int) -> NDArray[Float]:
+    """Composite Simpson weights of the mean over ``n`` (odd) equally spaced points."""
+    w = np.ones(n)
+    w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+    return w / w.sum()
 
 
 def _loop_reference(integrator: LinearStepIntegrator) -> WilsonTheta:
