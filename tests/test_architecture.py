@@ -197,6 +197,46 @@ def test_core_layers_import_only_downwards_and_never_ros() -> None:
     assert not bad, bad
 
 
+def _module_graph(package: Path) -> dict[str, set[str]]:
+    """Each module of ``package`` → the modules of it that it imports (relative imports, those
+    under ``TYPE_CHECKING`` included)."""
+    graph: dict[str, set[str]] = {}
+    for path in package.glob("*.py"):
+        name = path.stem
+        graph[name] = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                if node.module:
+                    graph[name].add(node.module.split(".")[0])
+                else:
+                    graph[name].update(a.name for a in node.names)
+    return graph
+
+
+@pytest.mark.parametrize("package", ["identification", "models", "io", "pipeline", "simulation"])
+def test_a_subpackage_s_modules_import_no_circle(package: str) -> None:
+    graph = _module_graph(CORE / package)
+    graph.pop("__init__", None)
+    state: dict[str, int] = {}
+    cycles: list[list[str]] = []
+
+    def visit(node: str, path: list[str]) -> None:
+        state[node] = 1
+        for nxt in sorted(graph.get(node, ())):
+            if nxt not in graph:
+                continue
+            if state.get(nxt) == 1:
+                cycles.append([*path[path.index(nxt) :], nxt])
+            elif nxt not in state:
+                visit(nxt, [*path, nxt])
+        state[node] = 2
+
+    for start in sorted(graph):
+        if start not in state:
+            visit(start, [start])
+    assert not cycles, [" -> ".join(c) for c in cycles]
+
+
 def test_no_source_file_is_over_400_lines() -> None:
     long = {
         str(p.relative_to(ROOT)): n

@@ -16,52 +16,17 @@ True
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Protocol
-
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-
-if TYPE_CHECKING:
-    from .inversion import ProfileInversion
-    from .response import BridgeResponse
+from .inversion import ProfileInversion
+from .objective_registry import OBJECTIVES, Objective, ObjectiveFactory, register_objective
+from .response import BridgeResponse
 
 __all__ = ["OBJECTIVES", "Objective", "ObjectiveFactory", "RError", "make_objective", "register_objective"]
 
 Float = np.float64
-
-
-class Objective(Protocol):
-    """What the estimator needs of an objective: its value for each damping ratio of a grid."""
-
-    def errors(self, xis: NDArray[Float]) -> NDArray[Float]:
-        """Objective for each damping ratio of ``xis`` (n,) → (n,); lower is better."""
-        ...
-
-    def __call__(self, xi: float) -> float:
-        """Objective at one damping ratio (for the refinement)."""
-        ...
-
-
-ObjectiveFactory = Callable[["ProfileInversion", "BridgeResponse"], Objective]
-
-#: Registered objectives by name.
-OBJECTIVES: dict[str, ObjectiveFactory] = {}
-
-
-def register_objective(name: str, factory: ObjectiveFactory) -> None:
-    """Register ``factory(inversion, response) -> Objective`` under ``name``.
-
-    Raises
-    ------
-    ConfigError
-        ``name`` is empty or already registered.
-    """
-    if not name or name in OBJECTIVES:
-        raise ConfigError(f"objective name {name!r} is empty or already registered ({', '.join(OBJECTIVES)})")
-    OBJECTIVES[name] = factory
 
 
 def make_objective(name: str, inv: ProfileInversion, response: BridgeResponse) -> Objective:

@@ -12,7 +12,7 @@ from ..dynamics.wilson import WILSON_THETA
 from ..errors import ConfigError
 from ..models.vehicle import STANDARD_GRAVITY, HalfCar
 from ..parameters import check
-from .objectives import OBJECTIVES
+from .objective_registry import OBJECTIVES
 
 __all__ = [
     "ASSUMED_STATE",
@@ -123,7 +123,7 @@ class IdentificationOptions:
         Below this relative depth ``1 − min/max`` of the error curve the estimate is
         ``low_confidence``.
     objective : str
-        Name of the step-6 objective in :data:`~vbi_core.identification.objectives.OBJECTIVES`
+        Name of the step-6 objective in :data:`~vbi_core.identification.objective_registry.OBJECTIVES`
         (``"r_error"``: the paper's eq. 10; ``"whittle"``: the whitened likelihood with a
         90 % interval).
     ok_width : float
