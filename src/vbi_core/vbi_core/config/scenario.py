@@ -89,6 +89,11 @@ class Scenario:
     integrator : {"wilson", "newmark"}
         Time integrator of vehicle and beam: Wilson-θ (the paper's) or Newmark's average
         acceleration (data for the honest checks of an identifier that uses Wilson-θ).
+    tyre_footprint : float
+        Length of the tyres' contact patch [m]: the simulated road under each wheel is the
+        profile averaged over it (as VBI-2D does; 0: a point contact). The identification needs
+        no such option: both wheels see the same averaged road, which the front/rear comparison
+        cancels (``docs/vehicle_axles.md``, measured).
     """
 
     bridge: Bridge = field(default_factory=Bridge)
@@ -106,6 +111,7 @@ class Scenario:
     max_iterations: int = 50
     theta: float = WILSON_THETA
     integrator: str = "wilson"
+    tyre_footprint: float = 0.0
 
     def __post_init__(self) -> None:
         one_of("integrator", check("integrator", self.integrator), tuple(INTEGRATORS))  # type: ignore[arg-type]
@@ -122,6 +128,7 @@ class Scenario:
             check(name, getattr(self, name))
         check("max_iterations", self.max_iterations)
         check("theta", self.theta)
+        check("tyre_footprint", self.tyre_footprint)
         if self.acceleration != 0.0:
             ends = (self.speed_at(-self.approach), self.speed_at(self.end_distance))
             lowest = 0.0 if any(np.isnan(ends)) else min(ends)  # NaN: the vehicle stops (min skips it)
@@ -279,10 +286,11 @@ def _build_vehicle(values: dict[str, Any], *, gravity: float) -> VehicleModel:
     vehicle = _build(entry.cls, "vehicle", values, presets=entry.presets, default=entry.default_preset)
     if not any(loads) and not wheelbase:
         return vehicle
-    if model != "half_car" or not all(loads):
+    from_loads = getattr(entry.cls, "from_axle_loads", None)
+    if from_loads is None or not all(loads):
         raise ConfigError(
-            "vehicle.front_axle_load and vehicle.rear_axle_load go together (both > 0 N), with the "
-            f"half_car model (got {loads[0]:g} N and {loads[1]:g} N, model {model!r})"
+            "vehicle.front_axle_load and vehicle.rear_axle_load go together (both > 0 N), with a "
+            f"model that takes them (got {loads[0]:g} N and {loads[1]:g} N, model {model!r})"
         )
     given = sorted({"body_mass", "d1", "d2"} & set(values))
     if given:
@@ -290,17 +298,20 @@ def _build_vehicle(values: dict[str, Any], *, gravity: float) -> VehicleModel:
             f"vehicle.{', vehicle.'.join(given)} and the axle loads both set the body mass and centre of "
             "gravity: give one or the other"
         )
-    assert isinstance(vehicle, HalfCar)
     others = {f.name: getattr(vehicle, f.name) for f in dataclasses.fields(vehicle)}
     for k in ("body_mass", "d1", "d2"):
         others.pop(k)
-    return HalfCar.from_axle_loads(
-        float(loads[0]),  # type: ignore[arg-type]
-        float(loads[1]),  # type: ignore[arg-type]
-        wheelbase=float(wheelbase) or vehicle.wheelbase,  # type: ignore[arg-type]
-        gravity=float(gravity),
-        **others,
-    )
+    try:
+        built: VehicleModel = from_loads(
+            float(loads[0]),  # type: ignore[arg-type]
+            float(loads[1]),  # type: ignore[arg-type]
+            wheelbase=float(wheelbase) or vehicle.wheelbase,  # type: ignore[arg-type]
+            gravity=float(gravity),
+            **others,
+        )
+    except ConfigError as err:
+        raise ConfigError(f"vehicle axle loads: {err}") from err
+    return built
 
 
 def _build(

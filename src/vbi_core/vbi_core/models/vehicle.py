@@ -8,7 +8,9 @@ motion above each axle, ``z = T q`` with ``T = [[1, D1], [1, -D2]]`` (axle 1 mov
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
@@ -56,6 +58,12 @@ class HalfCar:
 
     #: Generalised coordinates ``q = (y_s, θ_s)``: bounce [m] and pitch [rad].
     n_dof: ClassVar[int] = 2
+    #: What the approach-road calibration may fit: its names → the fields they scale.
+    calibration_fields: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "pitch_inertia", "mass": "body_mass"}
+    )
+    #: Fitted by default (the body mass comes from the weighed axle loads).
+    default_calibration: ClassVar[tuple[str, ...]] = ("k1", "k2", "c1", "c2", "inertia")
 
     def __post_init__(self) -> None:
         for name in ("body_mass", "pitch_inertia", "d1", "d2", "k1", "k2", "c1", "c2"):
@@ -154,6 +162,17 @@ class HalfCar:
         w2 = np.linalg.eigvals(np.linalg.solve(self.mass_matrix, self.stiffness_matrix))
         f = np.sort(np.sqrt(w2.real)) / (2.0 * np.pi)
         return float(f[0]), float(f[1])
+
+    def noise_transfer(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """Steps 1-3 in the Laplace domain, (n_f, 2, 2): ``W_v,i = Σ_j G_ij(s) a_j`` with
+        ``G = diag(1/s²) + diag(1/(K + C s)) A``, ``A = T⁻ᵀ M T⁻¹`` (the tyre force
+        ``F_t = −A a`` through eq. 3's ``e = F_t/(K + C s)``, the body's ``z = a/s²``)."""
+        t = self.contact_matrix
+        a_mat = np.linalg.solve(t.T, self.mass_matrix @ np.linalg.inv(t))
+        k = np.array([self.k1, self.k2])[None, :, None]
+        c = np.array([self.c1, self.c2])[None, :, None]
+        sc = s[:, None, None]
+        return np.eye(2)[None] / sc**2 + a_mat[None] / (k + c * sc)
 
     def static_axle_loads(self, g: float = STANDARD_GRAVITY) -> tuple[float, float]:
         """Static loads ``P1 = m g D2/(D1+D2)``, ``P2 = m g D1/(D1+D2)`` [N] (paper section 2.1)."""

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config.catalog import BridgeCatalog, load_catalog
-from ..config.files import default_config_path, load_parameters
+from ..config.files import default_config_path, flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification.calibrated import CALIBRATION_SIGNIFICANCE, MISMATCH_THRESHOLD, CalibrationOptions
@@ -255,13 +255,21 @@ class PipelineConfig:
     def from_file(cls, path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> PipelineConfig:
         """From a ROS 2 parameter file (``None``: the built-in default), then ``overrides``.
 
-        A relative ``bridge_catalog`` in the file is taken relative to the file's directory."""
+        A relative ``bridge_catalog`` in the file is taken relative to the file's directory. The
+        built-in default's ``vehicle.*`` keys (its preset) are for its own vehicle model: a file
+        or override that chooses another ``vehicle.model`` starts from that model's default
+        preset instead."""
         params = load_parameters(default_config_path())
+        user: dict[str, Any] = {}
         if path is not None:
-            given = load_parameters(path)
-            cat = given.get("bridge_catalog")
+            user = load_parameters(path)
+            cat = user.get("bridge_catalog")
             if isinstance(cat, str) and cat and not Path(cat).is_absolute():
-                given["bridge_catalog"] = str(Path(path).parent / cat)  # relative to the file
-            params.update(given)
-        params.update(overrides or {})
+                user["bridge_catalog"] = str(Path(path).parent / cat)  # relative to the file
+        user.update(flatten_parameters(overrides or {}))
+        if user.get("vehicle.model", params.get("vehicle.model", "half_car")) != params.get(
+            "vehicle.model", "half_car"
+        ):
+            params = {k: v for k, v in params.items() if not k.startswith("vehicle.")}
+        params.update(user)
         return cls.from_params(params)
