@@ -7,6 +7,7 @@ identified with the configured (nominal) vehicle.
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import numpy as np
@@ -105,7 +106,9 @@ def test_a_stiffer_bridge_than_modelled_is_identified_with_its_stiffness() -> No
     assert est.damping_refined == pytest.approx(BRIDGE.damping_ratio, rel=0.01)
     assert est.calibration.bridge_stiffness_factor == pytest.approx(1.05, rel=0.002)
     assert est.calibration.misfit_ratio < 1.5
-    assert "bridge EJ × 1.05" in est.reason
+    named = re.search(r"bridge EJ × ([0-9.]+)", est.reason)  # the reason names the factor found
+    assert named is not None, est.reason
+    assert float(named.group(1)) == pytest.approx(1.05, rel=0.002)
     # held at the configured EJ, the same data are a model mismatch
     fixed = identify_calibrated(
         rec, HalfCar(), BRIDGE, calibration=CalibrationOptions(fixed=("bridge_stiffness",))

@@ -9,8 +9,10 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
 2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
    against the bridge (entrance error plus ``v τ`` of an odometry lag) found with ξ on the bridge
    section (:func:`~.location.locate_bridge`): a scan at 1.5 m steps with ξ minimised at each
-   step, then ``least_squares`` in ``(ξ, δ)``.
-3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error``.
+   step, then the minimum of that profile in δ.
+3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error`` (the
+   default objective, the likelihood: the wheels moved to its joint minimum in ``(ξ, δ)`` and
+   the position's share of ξ's variance in the interval, :func:`~.location.position_fit`).
 4. Misfit check: ``bridge_rms / sqrt(noise_floor² + (1e-3 · signal_rms)²)`` above
    ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason.
 
@@ -41,7 +43,7 @@ from .calibration_result import VehicleCalibration, calibrated_inputs
 from .calibration_uncertainty import calibration_variance, wald_critical, wald_statistic
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
-from .location import DriftProjectedRError, locate_bridge
+from .location import DriftProjectedRError, locate_bridge, position_fit
 from .noise import estimate_noise_sigma
 from .objectives import Objective, make_objective
 from .odometry import smooth_record
@@ -62,6 +64,9 @@ __all__ = [
 ]
 
 Float = np.float64
+#: The likelihood's Newton step in δ [m] below which the wheels are not moved (and the stage not
+#: computed again): ξ moves by at most ~0.4 % of itself per mm (docs/intervals.md).
+_POSITION_MOVE = 1e-3
 _NAMES = {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "inertia", "distance_factor": "distance"}
 
 
@@ -228,6 +233,10 @@ def _identify_calibrated(
             d, _ = locate_bridge(
                 search, model, b, opts, copts.max_offset, copts.drift_cutoff, copts.scan_step
             )
+        return placed(b, d)
+
+    def placed(b: Bridge, d: float) -> Stage:
+        """Steps 1-4 and the projected r_error with the wheels at offset ``d`` against ``b``."""
         final = AxleRecord(located.acceleration, located.position + d, located.sampling_rate, located.t0)
         inv = ProfileInversion(final, model, b.span, None, opts)
         response = BridgeResponse(inv, b, opts)
@@ -240,42 +249,65 @@ def _identify_calibrated(
     final_opts = dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
     cal = _calibration(fit, copts, reason, used=use_fit)
 
-    def identify(st: Stage) -> tuple[DampingEstimate, float, float, float]:
+    def identify(st: Stage, b: Bridge) -> tuple[DampingEstimate, float, float, float, Stage]:
         """ξ by the configured objective (the paper's r_error in its drift-projected form; any
         other, e.g. the whitened likelihood, as it is), and the misfit check of the projected
-        bridge mismatch: (estimate, its rms [m], the floor [m], their ratio)."""
+        bridge mismatch: (estimate, its rms [m], the floor [m], their ratio, the stage used).
+
+        With the likelihood and a searched position, the wheels are moved to the likelihood's
+        own joint minimum in (ξ, δ) (one Newton step from the search's δ, which minimises the
+        projected r_error: a noisier estimate of δ, 3-20 cm off at SNR 20 on the 35 m bridge where
+        the likelihood's is 1-3 cm), and ξ's interval carries the position's share of its
+        variance (:func:`~.location.position_fit`, docs/intervals.md)."""
+        objective, est = first_estimate(st)
+        pos = None
+        if search is not None and math.isfinite(est.std):
+            pos = position_fit(objective, st[1], st[2], est.damping_refined)
+            if pos is not None and abs(pos.delta_step) > _POSITION_MOVE:
+                st = placed(b, st[0] + pos.delta_step)
+                objective, est = first_estimate(st)
         _, inv, response, projected = st
-        objective: Objective = (
-            projected if opts.objective == "r_error" else make_objective(opts.objective, inv, response)
-        )
-        est = _estimate(objective, inv, response, final_opts)
-        if fitted and fit is not None and isinstance(model, HalfCar) and math.isfinite(est.std):
-            # the calibration's uncertainty in ξ's interval (:mod:`.calibration_uncertainty`)
-            var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, est.damping_refined)
-            # against the noise's own standard error, before the model-form floor (which the
-            # likelihood adds again, in quadrature, after the calibration's widening)
+        if math.isfinite(est.std):
+            # the variance ξ̂ owes to the calibration (:mod:`.calibration_uncertainty`) and to the
+            # located position (:func:`~.location.position_correlation`), as shares of the noise's
+            # own, before the model-form floor (which the likelihood adds again, in quadrature,
+            # after this widening): docs/intervals.md
             std = getattr(objective, "noise_std", est.std)
-            if var > 0.0 and std > 0.0:
-                objective.inflation = 1.0 + var / std**2  # type: ignore[attr-defined]
+            share = 0.0
+            if fitted and fit is not None and isinstance(model, HalfCar):
+                xi = est.damping_refined
+                var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, xi)
+                if var > 0.0 and std > 0.0:
+                    share += var / std**2
+            if pos is not None:
+                share += pos.correlation / (1.0 - pos.correlation)
+            if share > 0.0:
+                objective.inflation = 1.0 + share  # type: ignore[attr-defined]
                 est = _estimate(objective, inv, response, final_opts)
         xi = est.damping_refined
         rms = math.sqrt(projected(xi) / projected.front.size) if math.isfinite(xi) else math.nan
         w_b = response.displacement(xi)
         signal = float(np.sqrt(np.mean(w_b[projected.front, 0] ** 2)))
         floor = math.hypot(cal.approach_residual, MODEL_TOLERANCE * signal)
-        return est, rms, floor, rms / floor if floor > 0 else math.nan
+        return est, rms, floor, rms / floor if floor > 0 else math.nan, st
 
-    current = stage(bridge)
-    est, bridge_rms, floor, ratio = identify(current)
+    def first_estimate(st: Stage) -> tuple[Objective, DampingEstimate]:
+        _, inv, response, projected = st
+        objective: Objective = (
+            projected if opts.objective == "r_error" else make_objective(opts.objective, inv, response)
+        )
+        return objective, _estimate(objective, inv, response, final_opts)
+
+    est, bridge_rms, floor, ratio, current = identify(stage(bridge), bridge)
     notes: list[str] = []
     stiffness = 1.0
     if math.isfinite(ratio) and ratio > copts.mismatch_threshold and "bridge_stiffness" not in copts.fixed:
         refit = refit_bridge_stiffness(stage, bridge, current, est.damping_refined)
         if refit is not None:
-            again = identify(refit.stage)
+            again = identify(refit.stage, refit.bridge)
             if again[3] <= copts.mismatch_threshold:  # the stiffness explains the data
-                current, stiffness = refit.stage, refit.factor
-                est, bridge_rms, floor, ratio = again
+                stiffness = refit.factor
+                est, bridge_rms, floor, ratio, current = again
                 notes.append(
                     f"bridge EJ × {stiffness:.4f} of the configured model's, identified with ξ "
                     "(the configured bridge did not explain the data)"

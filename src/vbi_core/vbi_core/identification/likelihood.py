@@ -213,6 +213,12 @@ class WhittleLikelihood:
         x = self.spectrum(np.asarray(xis, dtype=float))
         return np.asarray(np.sum(np.abs(x) ** 2 / (self.w2 * self.psd), axis=-1), dtype=Float)
 
+    def nll_of_differences(self, d: NDArray[Float]) -> NDArray[Float]:
+        """ℓ of given mismatches ``d`` (..., n_front) [m] (e.g. the wheels shifted:
+        :func:`~.location.position_correlation`), with this crossing's noise spectrum: (...,) [-]."""
+        x = self._tapered_fft(np.asarray(d, dtype=float))
+        return np.asarray(np.sum(np.abs(x) ** 2 / (self.w2 * self.psd), axis=-1), dtype=Float)
+
     def errors(self, xis: NDArray[Float]) -> NDArray[Float]:
         """ℓ for each damping ratio of ``xis`` (the Objective protocol)."""
         return self.nll(xis)

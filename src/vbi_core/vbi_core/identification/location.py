@@ -6,7 +6,9 @@ At constant speed both are one offset ``δ = −ε + v τ``: bridge coordinate =
 It is found with ξ by minimising the drift-projected mismatch (:class:`DriftProjectedRError`)
 over ``(ξ, δ)`` (:func:`locate_bridge`): a scan of ``δ`` with ξ minimised at each scanned offset
 (held at one assumed ξ, the scan picked a wrong offset when the true ξ was far from it: issue 22),
-then ``least_squares`` in ``(ξ, δ)`` from the best.
+then a polish of that profile in δ (:func:`_profile_polish`; Gauss-Newton in ``(ξ, δ)`` stalled
+under noise). The likelihood then places the wheels at its own joint minimum and gives the
+position's share of ξ's variance (:func:`position_fit`, ``docs/intervals.md``).
 
 Shifting the wheels by ``δ`` is, against a fixed bridge geometry, delaying the vehicle-derived
 signals (``w_v``, ``R``) by ``s_k = δ / Δx_k`` samples (``Δx_k`` the local distance per sample,
@@ -19,6 +21,7 @@ once (:class:`ShiftedCrossing`).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
@@ -35,7 +38,15 @@ from .projection import cubic_at, drift_basis
 from .record import AxleRecord
 from .response import BridgeResponse, wheel_loads
 
-__all__ = ["BRIDGE_CUTOFF", "DriftProjectedRError", "ShiftedCrossing", "locate_bridge"]
+__all__ = [
+    "BRIDGE_CUTOFF",
+    "DriftProjectedRError",
+    "PositionFit",
+    "ShiftedCrossing",
+    "locate_bridge",
+    "position_fit",
+    "stencil_fit",
+]
 
 Float = np.float64
 #: Drift-projection cut-off of the bridge mismatch [Hz]: below the bridges' first frequency
@@ -164,12 +175,16 @@ class ShiftedCrossing:
         self._cache[key] = out
         return out
 
-    def residual(self, xi: float, delta: float) -> NDArray[Float]:
-        """Projected per-sample mismatch over the bridge at ``(ξ, δ)`` [m]."""
+    def difference(self, xi: float, delta: float) -> NDArray[Float]:
+        """``d = r_est,1 − r_est,2`` over the bridge at ``(ξ, δ)``, the drift not projected [m]."""
         dv, mf, static = self._state(delta)
         num, den = self.response.wilson.sdof_filters(self.om, xi * self.unit_xi)
         q = np.stack([scipy.signal.lfilter(num[j, 0], den[j], mf[j]) for j in range(self.om.size)])
-        d = dv - (self.base.bridge_term(q) + static)
+        return np.asarray(dv - (self.base.bridge_term(q) + static))
+
+    def residual(self, xi: float, delta: float) -> NDArray[Float]:
+        """Projected per-sample mismatch over the bridge at ``(ξ, δ)`` [m]."""
+        d = self.difference(xi, delta)
         return np.asarray(d - self.q @ (self.q.T @ d))
 
     def error(self, xi: float, delta: float) -> float:
@@ -196,8 +211,8 @@ def locate_bridge(
 
     A scan of ``δ`` at ``step`` spacing with ξ profiled out at each scanned ``δ``
     (:func:`_profile_scan`: the mismatch minimised over ξ, not evaluated at one assumed ξ, whose
-    error picks a wrong ``δ`` when the true ξ is far from it: issue 22), then ``least_squares``
-    in ``(ξ, δ)`` from the best scanned pair.
+    error picks a wrong ``δ`` when the true ξ is far from it: issue 22), then the profile's
+    minimum within a step of the best scanned offset (:func:`_profile_polish`).
     """
     inv = ProfileInversion(record, vehicle, bridge.span, None, opts)
     shifted = ShiftedCrossing(inv, BridgeResponse(inv, bridge, opts), max_offset, cutoff)
@@ -209,21 +224,109 @@ def locate_bridge(
         np.concatenate([np.arange(0.0, lo - 1e-9, -step), np.arange(0.0, hi + 1e-9, step), [lo, hi]])
     )
     d0, xi0, n_profile = _profile_scan(shifted, scan, xi_lo, xi_hi)
+    d, _, n_polish = _profile_polish(shifted, d0, xi0, (max(lo, d0 - step), min(hi, d0 + step)), xi_lo, xi_hi)
+    return d, n_profile + n_polish
 
-    def fun(p: NDArray[Float]) -> NDArray[Float]:
-        return shifted.residual(float(p[0]), float(p[1]))
 
-    res = scipy.optimize.least_squares(
-        fun,
-        np.array([float(np.clip(xi0, xi_lo, xi_hi)), float(np.clip(d0, lo + 1e-6, hi - 1e-6))]),
-        bounds=([xi_lo, lo], [xi_hi, hi]),
-        x_scale=np.array([0.01, 0.1]),
-        diff_step=np.array([1e-4, 1e-5]),
-        xtol=1e-5,
-        ftol=1e-8,
-        max_nfev=12,
-    )
-    return float(res.x[1]), n_profile + 3 * int(res.nfev)
+#: The polish's stages (:func:`_profile_polish`): half-width of the bracket in ``δ`` [m] (the
+#: first: the scan's step), tolerance in ``δ`` [m] and the step of the three-point profile in
+#: ``ln ξ``. ξ moves by up to ~4 % of itself per cm of ``δ`` (the default bridge at 22 m/s, ξ
+#: 2.6 %): the last stage's 0.05 mm keeps the noise-free estimate within 0.1 %; the first stage's
+#: 0.15 covers ξ(δ) over the scan's step (it moves by 10-20 % over 1.5 m on the 35 m bridge).
+_POLISH_STAGES = ((math.nan, 2e-2, 0.15), (0.04, 5e-4, 0.05), (4e-3, 5e-5, 0.02))
+
+
+def _profile_polish(
+    shifted: ShiftedCrossing,
+    d0: float,
+    xi0: float,
+    bracket: tuple[float, float],
+    xi_lo: float,
+    xi_hi: float,
+) -> tuple[float, float, int]:
+    """The offset minimising the mismatch profiled over ξ, ``min_ξ E(ξ, δ)``, within ``bracket``:
+    returns ``(δ [m], its ξ, evaluations)``.
+
+    Bounded Brent in δ of the profile, each value the vertex of the parabola in ``ln ξ`` through
+    ``E`` at three damping ratios (:class:`_ParabolicProfile`): first over ``bracket`` around the
+    scan's ``(δ, ξ)`` to 2 cm, the three moved toward the vertex when it lies outside them (ξ(δ)
+    is steep near the right offset); then twice over a narrower bracket around the last stage's
+    ``(δ, ξ)``, the three fixed around its ξ and closer (a smooth function of δ for Brent, whose
+    error, which moves the minimum by up to a few mm, shrinks with the distance of the centre from
+    the profile's ξ): :data:`_POLISH_STAGES`.
+
+    Not Gauss-Newton on the residual (``least_squares`` in ``(ξ, δ)``, until issue 22's last
+    part): shifting the wheels by δ also shifts the record's noise against the bridge. Its
+    derivative is large (noise up to the low-pass) and enters ``JᵀJ``, while its share of the
+    gradient, ``½ ∂‖noise‖²/∂δ``, is ~0 (the noise's energy does not depend on the shift): the
+    Gauss-Newton steps were a small fraction of the way. At SNR 20 (35 m bridge, 12 m/s, the
+    configured entrance 1 m off) it stopped at −1.46 m after 12 evaluations (−1.34 m after 50),
+    for a profile minimum at −1.00 m, and ξ was 10 % off with an interval of ± 1.6 %.
+    """
+    n_eval = 0
+    d, xi = d0, xi0
+    for width, xatol, h in _POLISH_STAGES:
+        lo, hi = bracket if math.isnan(width) else (max(bracket[0], d - width), min(bracket[1], d + width))
+        if hi - lo <= xatol:
+            continue
+        profile = _ParabolicProfile(shifted, xi, h, xi_lo, xi_hi, adapt=math.isnan(width))
+        profile(d)
+        scipy.optimize.minimize_scalar(profile, bounds=(lo, hi), method="bounded", options={"xatol": xatol})
+        n_eval += profile.n_eval
+        _, d, xi = profile.best
+    return float(d), float(xi), n_eval
+
+
+#: The first stage's moves of its three damping ratios toward the vertex (at most, each at most
+#: ``_JUMP`` steps): ξ(δ) is steep where the offset is right (noise-free, 0.2 → 2.6 % over 0.25 m).
+_MOVES, _JUMP = 6, 8.0
+
+
+class _ParabolicProfile:
+    """``min_ξ E(ξ, δ)`` as the vertex of the parabola in ``ln ξ`` through ``E`` at three damping
+    ratios ``h`` apart (:func:`_profile_polish`). ``adapt``: the three are moved to the last
+    vertex whenever it falls outside them (the first stage, where ξ(δ) may move far); else fixed
+    (a smooth function of δ)."""
+
+    def __init__(
+        self, shifted: ShiftedCrossing, xi: float, h: float, xi_lo: float, xi_hi: float, *, adapt: bool
+    ) -> None:
+        self.shifted, self.h, self.adapt = shifted, h, adapt
+        self.u_lo, self.u_hi = math.log(xi_lo) + h, math.log(xi_hi) - h
+        self.u0 = self._clip(math.log(xi))
+        self.n_eval = 0
+        self.best = (math.inf, math.nan, xi)
+
+    def _clip(self, u: float) -> float:
+        return min(max(u, self.u_lo), self.u_hi)
+
+    def _vertex(self, d: float) -> tuple[float, float, float]:
+        """(value, ln ξ, the vertex's offset from the centre in steps h)."""
+        us = self.u0 + self.h * np.array([-1.0, 0.0, 1.0])
+        e = np.array([self.shifted.error(math.exp(float(x)), d) for x in us])
+        self.n_eval += 3
+        den = e[0] - 2.0 * e[1] + e[2]
+        if den > 0.0:
+            t = 0.5 * float(e[0] - e[2]) / float(den)
+            if abs(t) <= 1.0 or not self.adapt:  # within the three: the vertex
+                t = float(np.clip(t, -2.0, 2.0))
+                return float(e[1] - 0.25 * (e[0] - e[2]) * t), self.u0 + t * self.h, t
+            k = int(np.argmin(e))  # outside them: the smallest of the three, and where to go
+            return float(e[k]), self.u0 + float(np.clip(t, -_JUMP, _JUMP)) * self.h, t
+        k = int(np.argmin(e))
+        return float(e[k]), float(us[k]) + (k - 1) * self.h, float(k - 1) * 2.0
+
+    def __call__(self, d: float) -> float:
+        val, u, t = self._vertex(d)
+        for _ in range(_MOVES):
+            if not self.adapt or abs(t) <= 1.0 or self._clip(u) == self.u0:
+                break
+            self.u0 = self._clip(u)
+            val, u, t = self._vertex(d)
+        u = min(max(u, self.u_lo - self.h), self.u_hi + self.h)
+        if val < self.best[0]:
+            self.best = (val, float(d), math.exp(u))
+        return val
 
 
 #: Damping ratios at which the position scan evaluates the mismatch at each offset (log-spaced
@@ -276,3 +379,134 @@ def _profile_scan(
         if e < best[0]:
             best = (e, dd, math.exp(float(x)))
     return best[1], best[2], n_eval
+
+
+#: Half-width [m] of the stencil in ``δ`` of :func:`position_fit`. The likelihood's band
+#: (≤ 30 Hz) makes ℓ smooth in δ over ``v / 30 Hz`` (0.4-1 m), wider than this; its offsets
+#: scatter by 1-3 cm at SNR 20 on the 35 m bridge (``docs/intervals.md``).
+POSITION_STENCIL = 0.05
+#: The largest step [m] in δ taken from the stencil's quadratic (its reach).
+MAX_POSITION_STEP = 0.2
+#: The largest share of ln ξ's variance given to the position, ``ρ²`` (``1/(1 − ρ²)`` = 100×
+#: the noise's variance): also when ℓ does not rise in δ (the position undetermined).
+MAX_POSITION_SHARE = 0.99
+
+
+@dataclass(frozen=True)
+class PositionFit:
+    """The likelihood ℓ around ``(ξ̂, δ̂)`` as a quadratic in ``(ln ξ, δ)`` (:func:`position_fit`).
+
+    Attributes
+    ----------
+    correlation : float
+        ``ρ² = H_uδ²/(H_uu H_δδ)`` [-], the squared correlation of ``ln ξ`` and δ: the marginal
+        variance of ``ln ξ`` is ``1/(1 − ρ²)`` times the one with δ known.
+    delta_step : float
+        Newton step in δ to ℓ's joint minimum [m] (within ± :data:`MAX_POSITION_STEP`).
+    delta_std : float
+        Marginal standard error of δ under ℓ [m] (its over-dispersion and sandwich factors taken
+        from ξ's interval).
+    """
+
+    correlation: float
+    delta_step: float
+    delta_std: float
+
+
+def position_fit(
+    objective: object,
+    inv: ProfileInversion,
+    response: BridgeResponse,
+    xi: float,
+    *,
+    h_delta: float = POSITION_STENCIL,
+    cutoff: float = BRIDGE_CUTOFF,
+) -> PositionFit | None:
+    """The likelihood ℓ of a located crossing as a quadratic in ``(u, δ)``, ``u = ln ξ``: how
+    much of ξ's variance comes from not knowing where the bridge is, and where ℓ puts the bridge.
+
+    For ℓ quadratic in ``(u, δ)`` with Hessian ``H``, the interval with δ known is that of
+    ``H_uu``; with δ estimated too, the profile likelihood ``min_δ ℓ(u, δ)`` has curvature
+    ``H_uu − H_uδ²/H_δδ = H_uu (1 − ρ²)``, ``ρ² = H_uδ²/(H_uu H_δδ)``: the marginal variance of
+    ``u`` is ``1/(1 − ρ²)`` times the conditional one (the Schur complement). ``H`` and the
+    gradient are taken by central differences of ℓ on a 3 × 3 stencil around ``(ξ, δ̂)`` (``h_u``
+    the conditional standard error of ``ln ξ``, within 0.005-0.1; ``h_δ``
+    :data:`POSITION_STENCIL`), the wheels shifted as the position search shifts them
+    (:class:`ShiftedCrossing`). ``ρ²`` is scale-free: the over-dispersion and sandwich factors of
+    ℓ, common to both directions, cancel.
+
+    Parameters
+    ----------
+    objective : WhittleLikelihood
+        The crossing's likelihood (with :meth:`~.likelihood.WhittleLikelihood.nll_of_differences`;
+        any other objective: None), after its ``uncertainty()`` (its ``noise_std`` sets ``h_u``).
+    inv, response
+        Its steps 1-4, the wheels at the located offset δ̂.
+    xi : float
+        ξ̂ [-].
+    h_delta : float
+        ``h_δ`` [m], narrowed to what the record allows.
+    cutoff : float
+        Drift-projection cut-off of :class:`ShiftedCrossing` [Hz] (not used by ℓ).
+
+    Returns
+    -------
+    PositionFit or None
+        ``correlation`` :data:`MAX_POSITION_SHARE` and no step when ℓ does not rise in δ; None when
+        it cannot be computed (another objective, no room to shift, ℓ not convex in ``u``).
+    """
+    nll_of = getattr(objective, "nll_of_differences", None)
+    std = float(getattr(objective, "noise_std", math.nan))
+    if nll_of is None or not (math.isfinite(xi) and xi > 0.0):
+        return None
+    shifted = ShiftedCrossing(inv, response, 2.0 * h_delta, cutoff)
+    lo, hi = shifted.limits
+    hd = min(h_delta, -lo, hi)
+    if hd < 1e-3:
+        return None
+    hu = float(np.clip(std / xi, 0.005, 0.1)) if math.isfinite(std) else 0.02
+    us = math.log(xi) + hu * np.array([-1.0, 0.0, 1.0])
+    e = np.array(
+        [nll_of(np.stack([shifted.difference(math.exp(float(u)), dd) for u in us])) for dd in (-hd, 0.0, hd)]
+    )
+    return stencil_fit(e, hu, hd, conditional_var=(std / xi) ** 2 if math.isfinite(std) else math.nan)
+
+
+def stencil_fit(
+    e: NDArray[Float], hu: float, hd: float, *, conditional_var: float = math.nan
+) -> PositionFit | None:
+    """:class:`PositionFit` of the quadratic through ℓ on a 3 × 3 stencil (:func:`position_fit`).
+
+    Parameters
+    ----------
+    e : ndarray, shape (3, 3)
+        ``ℓ(u₀ + j h_u, δ₀ + i h_δ)`` at ``e[i + 1, j + 1]``, ``i, j ∈ {−1, 0, 1}``.
+    hu, hd : float
+        The stencil's steps in ``u = ln ξ`` [-] and δ [m].
+    conditional_var : float
+        Variance of ``u`` with δ known [-] (sets ℓ's scale for ``delta_std``; NaN: not known).
+
+    Returns
+    -------
+    PositionFit or None
+        None when ℓ is not convex in ``u``; ``correlation`` :data:`MAX_POSITION_SHARE` and no step
+        when the quadratic has no minimum in δ.
+    """
+    h_uu = (e[1, 2] - 2.0 * e[1, 1] + e[1, 0]) / hu**2
+    h_dd = (e[2, 1] - 2.0 * e[1, 1] + e[0, 1]) / hd**2
+    h_ud = (e[2, 2] - e[2, 0] - e[0, 2] + e[0, 0]) / (4.0 * hu * hd)
+    g_u = (e[1, 2] - e[1, 0]) / (2.0 * hu)
+    g_d = (e[2, 1] - e[0, 1]) / (2.0 * hd)
+    if not (h_uu > 0.0):
+        return None
+    det = h_uu * h_dd - h_ud**2
+    if not (h_dd > 0.0 and det > 0.0):
+        return PositionFit(MAX_POSITION_SHARE, 0.0, math.inf)
+    rho2 = min(h_ud**2 / (h_uu * h_dd), MAX_POSITION_SHARE)
+    step = (h_ud * g_u - h_uu * g_d) / det
+    scale = conditional_var * h_uu  # c κ: var(u | δ) = c κ / H_uu
+    return PositionFit(
+        correlation=float(rho2),
+        delta_step=float(np.clip(step, -MAX_POSITION_STEP, MAX_POSITION_STEP)),
+        delta_std=float(math.sqrt(scale * h_uu / det)) if scale > 0 else math.nan,
+    )
