@@ -30,7 +30,7 @@ from .calibration_result import VehicleCalibration
 from .inversion import ProfileInversion
 from .likelihood import CrossingUncertainty
 from .objectives import Objective, make_objective
-from .options import IdentificationOptions
+from .options import PAPER_GRID, IdentificationOptions
 from .record import AxleRecord
 from .response import BridgeResponse
 from .uncertainty import LikelihoodCurve
@@ -227,7 +227,7 @@ def _estimate(
     if unc is not None and opts.refine:
         # the likelihood's own wide grid and fine minimum (the paper grid only shows the curve)
         xi_ref = unc.damping
-        at_edge = not (grid[0] <= xi_ref <= grid[-1])
+        at_edge = _at_likelihood_edge(unc, xi_ref, grid)
     if at_edge:
         reasons.append(f"minimum at the grid edge ({100 * (xi_grid if unc is None else xi_ref):.2f} %)")
     if depth < opts.min_depth:
@@ -263,6 +263,22 @@ def _estimate(
     if unc is None:
         return est
     return dataclasses.replace(est, std=unc.std, interval=unc.interval, noise=unc.noise, likelihood=unc.curve)
+
+
+def _at_likelihood_edge(unc: CrossingUncertainty, xi: float, grid: NDArray[Float]) -> bool:
+    """Whether the likelihood's minimum ``xi`` is at the edge of what was searched.
+
+    The likelihood searches its own grid (0.2-10 %, :data:`~.options.LIKELIHOOD_GRID`): a minimum
+    on its first or last point is at the edge. The paper's grid (0.5-6 %, and every second value of
+    it in the calibrated chain) only shows the curve there: its 6 % is the paper's study range, not
+    a bound on real bridges (issue 22: a true ξ of 7.3 % was found, and flagged ``low_confidence``
+    at "the grid edge"). A grid with other ends, configured by the user, still bounds the estimate.
+    """
+    xs = unc.curve.xi
+    edge = not (float(xs[0]) < xi < float(xs[-1]))
+    if (float(grid[0]), float(grid[-1])) != (PAPER_GRID[0], PAPER_GRID[-1]):
+        edge = edge or not (grid[0] <= xi <= grid[-1])
+    return edge
 
 
 def _uncertainty(objective: Objective) -> CrossingUncertainty | None:
