@@ -12,7 +12,7 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
    step, then the minimum of that profile in δ.
 3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error`` (the
    default objective, the likelihood: the wheels moved to its joint minimum in ``(ξ, δ)`` and
-   the position's share of ξ's variance in the interval, :func:`~.location.position_fit`).
+   the position's share of ξ's variance in the interval, :func:`~.position_share.position_fit`).
 4. Misfit check: ``bridge_rms / sqrt(noise_floor² + (1e-3 · signal_rms)²)`` above
    ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason.
 
@@ -42,11 +42,12 @@ from .calibration_result import VehicleCalibration, calibrated_inputs
 from .calibration_uncertainty import calibration_variance, wald_critical, wald_statistic
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
-from .location import DriftProjectedRError, locate_bridge, position_fit
+from .location import DriftProjectedRError, locate_bridge
 from .noise import estimate_noise_sigma
 from .objectives import Objective, make_objective
 from .odometry import smooth_record
 from .options import PAPER_GRID, IdentificationOptions
+from .position_share import position_fit
 from .record import AxleRecord
 from .response import BridgeResponse
 from .stiffness import Stage, refit_bridge_stiffness
@@ -266,7 +267,7 @@ def _identify_calibrated(
         own joint minimum in (ξ, δ) (one Newton step from the search's δ, which minimises the
         projected r_error: a noisier estimate of δ, 3-20 cm off at SNR 20 on the 35 m bridge where
         the likelihood's is 1-3 cm), and ξ's interval carries the position's share of its
-        variance (:func:`~.location.position_fit`, docs/intervals.md)."""
+        variance (:func:`~.position_share.position_fit`, docs/intervals.md)."""
         objective, est = first_estimate(st)
         pos = None
         if search is not None and math.isfinite(est.std):
@@ -277,7 +278,7 @@ def _identify_calibrated(
         _, inv, response, projected = st
         if math.isfinite(est.std):
             # the variance ξ̂ owes to the calibration (:mod:`.calibration_uncertainty`) and to the
-            # located position (:func:`~.location.position_correlation`), as shares of the noise's
+            # located position (:func:`~.position_share.position_fit`), as shares of the noise's
             # own, before the model-form floor (which the likelihood adds again, in quadrature,
             # after this widening): docs/intervals.md
             std = getattr(objective, "noise_std", est.std)

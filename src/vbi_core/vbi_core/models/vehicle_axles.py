@@ -27,9 +27,9 @@ from numpy.typing import NDArray
 
 from .._validate import one_of, positive
 from ..parameters import check
-from .linear_ode import modal_response, tyre_contact
-from .vehicle import STANDARD_GRAVITY, HalfCar, _integrate, _mix, _wheel_displacement
-from .vehicle_model import WheelMotion, register_vehicle_model
+from .axle_inversion import AxleInversion
+from .vehicle import STANDARD_GRAVITY, HalfCar
+from .vehicle_model import register_vehicle_model
 
 __all__ = ["SENSOR_PLACES", "HalfCarAxles"]
 
@@ -40,7 +40,7 @@ SENSOR_PLACES: tuple[str, ...] = ("axle", "body")
 
 
 @dataclass(frozen=True)
-class HalfCarAxles:
+class HalfCarAxles(AxleInversion):
     """Half-car with axle masses on tyres (see the module docstring).
 
     Parameters
@@ -91,16 +91,16 @@ class HalfCarAxles:
     n_dof: ClassVar[int] = 4
     #: What the approach-road calibration may fit: its names → the fields they scale.
     calibration_fields: ClassVar[Mapping[str, str]] = MappingProxyType(
-        {
-            "k1": "k1",
-            "k2": "k2",
-            "c1": "c1",
-            "c2": "c2",
-            "inertia": "pitch_inertia",
-            "kt1": "kt1",
-            "kt2": "kt2",
-            "mass": "body_mass",
-        }
+        dict(
+            k1="k1",
+            k2="k2",
+            c1="c1",
+            c2="c2",
+            inertia="pitch_inertia",
+            kt1="kt1",
+            kt2="kt2",
+            mass="body_mass",
+        )
     )
     #: Fitted by default: the suspension, the pitch inertia and the tyres (whose stiffness
     #: changes with pressure and temperature).
@@ -227,31 +227,6 @@ class HalfCarAxles:
             tau = max(tau, self.c1 / self.k1, self.c2 / self.k2)
         return 10.0 * tau
 
-    def noise_transfer(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
-        """Steps 1-3 in the Laplace domain, (n_f, 2, 2): ``W_i = Σ_j G_ij(s) a_j`` (what the
-        likelihood's noise spectrum needs). Axle sensors: ``Y_a = a/s²``, the body
-        ``Q_b = H(s) Y_a`` (``H`` of the suspension-driven body), ``S = (K + C s)(T H − I) Y_a``;
-        body sensors: ``Z = a/s²``, ``S = −T⁻ᵀ M_b T⁻¹ a``, ``Y_a = Z − S/(K + C s)``; both:
-        ``F_t = S − M_a s² Y_a``, ``W = Y_a − F_t/(K_t + C_t s)``."""
-        t = self.contact_matrix
-        eye = np.eye(2)[None]
-        sc = s[:, None, None]
-        ks = np.diag([self.k1, self.k2])[None] + sc * np.diag([self.c1, self.c2])[None]  # K + C s
-        kt = np.diag([self.kt1, self.kt2])[None] + sc * np.diag([self.ct1, self.ct2])[None]
-        ma = np.diag([self.axle_mass1, self.axle_mass2])[None]
-        if self.sensors == "axle":
-            ya = eye / sc**2
-            # M_b s² Q + Tᵀ (K + C s) T Q = Tᵀ (K + C s) Y_a
-            mb = self.body_mass_matrix[None] * sc**2
-            h = np.linalg.solve(mb + t.T[None] @ ks @ t[None], t.T[None] @ ks)
-            susp = ks @ (t[None] @ h - eye) @ ya
-        else:
-            a_b = np.linalg.solve(t.T, self.body_mass_matrix @ np.linalg.inv(t))
-            susp = -np.broadcast_to(a_b[None], ks.shape)
-            ya = eye / sc**2 - np.linalg.solve(ks, susp)
-        tyre = susp - ma * sc**2 @ ya
-        return np.asarray(ya - np.linalg.solve(kt, tyre))
-
     def static_axle_loads(self, g: float = STANDARD_GRAVITY) -> tuple[float, float]:
         """``P1 = m_s g D2/L + m_a1 g``, ``P2 = m_s g D1/L + m_a2 g`` [N]."""
         g = positive("g", g)
@@ -286,133 +261,6 @@ class HalfCarAxles:
         if self.sensors == "axle":
             return np.ascontiguousarray(q_acc[:, 2:4])
         return q_acc[:, :2] @ self.contact_matrix.T
-
-    # --- steps 1-3 ------------------------------------------------------------------------------
-    def wheel_motion(
-        self, acceleration: NDArray[Float], dt: float, initial_state: NDArray[Float], gravity: float
-    ) -> WheelMotion:
-        """Steps 1-3 for this model (module docstring).
-
-        Parameters
-        ----------
-        acceleration : ndarray, shape (..., n, 2)
-            The two accelerometers [m/s²], front then rear, gravity removed.
-        dt : float
-            Sampling interval [s].
-        initial_state : ndarray, shape (8,)
-            ``(q, q̇)`` at the first sample.
-        gravity : float
-            ``g`` [m/s²] for the static loads.
-
-        Returns
-        -------
-        WheelMotion
-            ``body_state`` is ``(q, q̇)`` (..., n, 8).
-        """
-        acc = [acceleration[..., 0], acceleration[..., 1]]
-        q0, v0 = np.asarray(initial_state[:4], dtype=Float), np.asarray(initial_state[4:], dtype=Float)
-        if self.sensors == "axle":
-            motion = [_integrate(acc[i], dt, float(q0[2 + i]), float(v0[2 + i])) for i in range(2)]
-            ya, ya_rate = [m[0] for m in motion], [m[1] for m in motion]
-            qb, qb_rate = self._body_response(ya, ya_rate, dt, q0[:2], v0[:2])
-            t = self.contact_matrix
-            z, z_rate = _mix(t, qb), _mix(t, qb_rate)
-            susp = [
-                k * (z[i] - ya[i]) + c * (z_rate[i] - ya_rate[i])
-                for i, (k, c) in enumerate(((self.k1, self.c1), (self.k2, self.c2)))
-            ]
-            ya_acc = acc
-        else:
-            ya, ya_rate, ya_acc, susp, qb, qb_rate = self._axles_from_body(acc, dt, q0, v0)
-        tyre = [susp[0] - self.axle_mass1 * ya_acc[0], susp[1] - self.axle_mass2 * ya_acc[1]]
-        w_v = [
-            tyre_contact(kt, ct, ya[i], ya_rate[i], tyre[i], dt)
-            for i, (kt, ct) in enumerate(((self.kt1, self.ct1), (self.kt2, self.ct2)))
-        ]
-        loads = self.static_axle_loads(gravity)
-        body = [*qb, ya[0], ya[1], *qb_rate, ya_rate[0], ya_rate[1]]
-        return WheelMotion(
-            np.stack(tyre, axis=-1),
-            np.stack([loads[0] - tyre[0], loads[1] - tyre[1]], axis=-1),
-            np.stack(body, axis=-1),
-            np.stack(w_v, axis=-1),
-        )
-
-    def transient_basis(self, n: int, dt: float) -> tuple[NDArray[Float], NDArray[Float]]:
-        """What the unknown initial body state adds to the wheel displacements and to the tyre
-        forces, (k, n, 2) each [m, N per unit state]: the response of :meth:`wheel_motion` to each
-        unit initial body state (``y_s``, ``θ_s``, ``ẏ_s``, ``θ̇_s``) with the axles at rest and no
-        acceleration, which decays to zero (the affine drift of a wrong initial axle state is the
-        linear correction's). ``k = 4`` with axle sensors (the body's free vibration does not
-        settle within a record), ``0`` with body sensors (a wrong initial state only adds an
-        affine drift, and the suspension's ODE settles)."""
-        if self.sensors != "axle":
-            return np.zeros((0, n, 2)), np.zeros((0, n, 2))
-        # the body's free vibration in closed form, x(t) = Re(V e^{Λt} V⁻¹ x0), axles at rest
-        a_mat, _ = self._body_state_space()
-        lam, vec = np.linalg.eig(a_mat)
-        modes = np.exp(np.outer(np.arange(n) * dt, lam))  # (n, 4)
-        x = np.real(np.einsum("rj,nj,jk->knr", vec, modes, np.linalg.inv(vec)))  # (4 states, n, 4)
-        t = self.contact_matrix
-        z, z_rate = x[..., :2] @ t.T, x[..., 2:] @ t.T
-        force = z * np.array([self.k1, self.k2]) + z_rate * np.array([self.c1, self.c2])  # S = F_t
-        w = np.stack(
-            [
-                tyre_contact(kt, ct, np.zeros((4, n)), np.zeros((4, n)), force[..., i], dt)
-                for i, (kt, ct) in enumerate(((self.kt1, self.ct1), (self.kt2, self.ct2)))
-            ],
-            axis=-1,
-        )
-        return np.ascontiguousarray(w), np.ascontiguousarray(force)
-
-    def _body_response(
-        self,
-        ya: list[NDArray[Float]],
-        ya_rate: list[NDArray[Float]],
-        dt: float,
-        qb0: NDArray[Float],
-        vb0: NDArray[Float],
-    ) -> tuple[list[NDArray[Float]], list[NDArray[Float]]]:
-        """The body's ``q_b, q̇_b`` (2 channels each, (..., n)) driven through its suspension by the
-        axle motion: ``ẋ = A x + B u``, ``x = (q_b, q̇_b)``, ``u = (y_a, ẏ_a)``."""
-        a_mat, b_mat = self._body_state_space()
-        x = modal_response(
-            a_mat, b_mat, [ya[0], ya[1], ya_rate[0], ya_rate[1]], dt, np.concatenate([qb0, vb0])
-        )
-        return [x[0], x[1]], [x[2], x[3]]
-
-    def _body_state_space(self) -> tuple[NDArray[Float], NDArray[Float]]:
-        t = self.contact_matrix
-        ks, cs = np.diag([self.k1, self.k2]), np.diag([self.c1, self.c2])
-        minv = np.linalg.inv(self.body_mass_matrix)
-        a = np.block([[np.zeros((2, 2)), np.eye(2)], [-minv @ t.T @ ks @ t, -minv @ t.T @ cs @ t]])
-        b = np.block([[np.zeros((2, 4))], [minv @ t.T @ ks, minv @ t.T @ cs]])
-        return a, b
-
-    def _axles_from_body(
-        self, acc: list[NDArray[Float]], dt: float, q0: NDArray[Float], v0: NDArray[Float]
-    ) -> tuple[list[NDArray[Float]], ...]:
-        """Body sensors: the body's motion, the suspension forces and the axles' motion."""
-        t = self.contact_matrix
-        t_inv = np.asarray(np.linalg.inv(t), dtype=Float)
-        z0, z_rate0 = t @ q0[:2], t @ v0[:2]
-        z, z_rate = zip(
-            *(_integrate(acc[i], dt, float(z0[i]), float(z_rate0[i])) for i in range(2)), strict=True
-        )
-        # Tᵀ S = −M_b q̈_b with q̈_b = T⁻¹ a: S = −T⁻ᵀ M_b T⁻¹ a
-        susp = [-f for f in _mix(t_inv.T @ self.body_mass_matrix @ t_inv, acc)]
-        ya, ya_rate, ya_acc = [], [], []
-        for i, (k, c) in enumerate(((self.k1, self.c1), (self.k2, self.c2))):
-            # the suspension deflection s = z − y_a of C ṡ + K s = S: y_a = z − s
-            y = _wheel_displacement(k, c, z[i], z_rate[i], susp[i], dt)
-            s = z[i] - y
-            s_rate = (susp[i] - k * s) / c
-            s_acc = (np.gradient(susp[i], dt, axis=-1) - k * s_rate) / c
-            ya.append(y)
-            ya_rate.append(z_rate[i] - s_rate)
-            ya_acc.append(acc[i] - s_acc)
-        qb, qb_rate = _mix(t_inv, list(z)), _mix(t_inv, list(z_rate))
-        return ya, ya_rate, ya_acc, susp, qb, qb_rate
 
 
 register_vehicle_model(
