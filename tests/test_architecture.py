@@ -195,6 +195,22 @@ def test_core_layers_import_only_downwards_and_never_ros() -> None:
     assert not bad, bad
 
 
+def test_the_nodes_import_no_scipy_submodule_before_they_listen() -> None:
+    """The core takes scipy's submodules on first use (``import scipy``; ``scipy.signal.…``
+    loads them lazily): ``scipy.signal`` and ``scipy.stats`` alone took 0.5 s of a restarted
+    identifier's 1.3 s of imports, before it could listen."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, vbi_identify_node.node, vbi_tools.recorder, vbi_sim_node.node; "
+        "print(sorted(m for m in sys.modules if m.split('.')[:2] in "
+        "[['scipy', s] for s in ('signal', 'stats', 'optimize', 'interpolate', 'linalg', 'sparse')]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    assert out.stdout.strip() == "[]", out.stdout[:500]
+
+
 def test_no_source_file_is_over_400_lines() -> None:
     long = {
         str(p.relative_to(ROOT)): n

@@ -5,6 +5,10 @@ Simulate with :func:`simulate_crossing`, identify with :func:`identify_damping`.
 Models of the paper "Identification of damping in a bridge using a moving instrumented vehicle"
 (see ``shared/seed-paper.md``): the half-car, the FE beam, road profiles, Wilson-θ and the
 iterative vehicle-bridge interaction.
+
+The modules take scipy's submodules on first use (``import scipy``, then ``scipy.signal.lfilter``:
+scipy imports a submodule when it is first accessed), so that a node imports none of them
+before it listens (``scipy.signal`` and ``scipy.stats`` alone took 0.5 s of a restart).
 """
 
 from __future__ import annotations

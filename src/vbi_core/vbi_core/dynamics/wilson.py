@@ -23,8 +23,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, in_closed_interval, positive

@@ -36,7 +36,7 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.stats
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from ..models.vehicle import HalfCar

@@ -13,8 +13,7 @@ displacement under each wheel, and the geometry of the two wheels' comparison (s
 from __future__ import annotations
 
 import numpy as np
-import scipy.interpolate
-import scipy.signal
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, positive

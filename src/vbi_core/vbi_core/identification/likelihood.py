@@ -33,8 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.interpolate
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 from ..errors import DataError

@@ -21,8 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.optimize
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 from ..errors import DataError

@@ -28,8 +28,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import scipy.signal
-import scipy.stats
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, positive

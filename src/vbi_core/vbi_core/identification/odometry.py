@@ -26,8 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.interpolate
-import scipy.linalg
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, non_negative

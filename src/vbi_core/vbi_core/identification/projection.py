@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 __all__ = ["cubic_at", "drift_basis", "first_order", "integrate_body"]

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import TypeAlias
 
 import numpy as np
-import scipy.optimize
+import scipy
 
 from ..models.bridge import Bridge
 from .inversion import ProfileInversion

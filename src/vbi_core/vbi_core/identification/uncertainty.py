@@ -34,9 +34,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from statistics import NormalDist
 
 import numpy as np
-import scipy.stats
+import scipy
 from numpy.typing import NDArray
 
 __all__ = [
@@ -51,10 +52,11 @@ __all__ = [
 
 Float = np.float64
 
-#: χ²₁ quantile of the two-sided 90 % interval.
-CHI2_90: float = float(scipy.stats.chi2.ppf(0.90, 1))
 #: Standard normal 95 % quantile (half-width of a 90 % interval in standard errors).
-Z_95: float = float(scipy.stats.norm.ppf(0.95))
+Z_95: float = NormalDist().inv_cdf(0.95)
+#: χ²₁ quantile of the two-sided 90 % interval: the square of :data:`Z_95` (χ²₁ is a squared
+#: standard normal; computed without scipy.stats, which a node imports only on first use).
+CHI2_90: float = Z_95**2
 #: Relative accuracy credited to the models: of the bridge displacement in the misfit check
 #: (:mod:`.calibrated`), and of ξ in every interval (the model-form floor, module docstring).
 MODEL_TOLERANCE: float = 1e-3

@@ -8,7 +8,7 @@ Butterworth filter, so it shifts no feature in time; order 4 → an effective or
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, positive, positive_int

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-import scipy.interpolate
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, non_negative, positive

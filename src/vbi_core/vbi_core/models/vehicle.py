@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 from .._validate import positive

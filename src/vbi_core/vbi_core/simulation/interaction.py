@@ -20,7 +20,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 from ..config.scenario import Scenario
