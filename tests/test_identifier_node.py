@@ -227,3 +227,37 @@ def test_a_nice_value_that_is_not_permitted_is_a_warning_and_the_thread_keeps_th
         assert node._status()[2]["identification_nice"] == ""
     finally:
         node.destroy_node()
+
+
+def test_the_warm_up_runs_at_the_process_priority_then_the_thread_at_its_nice_value(
+    context: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """At the identification's nice (-10) a restarted identifier's warm-up took the CPU from the
+    streams of its session for its 2-18 s (a busy 2-core machine: the simulator's publish calls
+    held for up to 5 s): it runs at the process's priority, the identifications at theirs."""
+    import os
+    import threading
+
+    from rclpy.parameter import Parameter
+
+    import vbi_identify_node.node as node_module
+
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    want = max(base - 5, -20)
+    if os.geteuid() != 0:
+        pytest.skip("a thread's priority above the process's needs CAP_SYS_NICE")
+    seen: list[int] = []
+
+    def warm_up(cfg: Any) -> None:
+        seen.append(os.getpriority(os.PRIO_PROCESS, threading.get_native_id()))
+
+    monkeypatch.setattr(node_module, "warm_up", warm_up)
+    node = node_module.IdentifyNode(
+        context=context, parameter_overrides=[Parameter("identification_nice", value=want)]
+    )
+    try:
+        assert _thread_nice(node) == want  # after the warm-up: one thread, in order
+        assert seen == [base]
+        assert node.identification_nice == want
+    finally:
+        node.destroy_node()

@@ -149,9 +149,8 @@ class IdentifyNode(Node):
             f"on {', '.join(topics)}"
         )
         # listening first (a restarted node must hear the next crossing), then the warm-up on the
-        # identification thread, while the messages wait in the subscriptions' queues; a failure
-        # stays in its future (the first crossing pays)
-        self._pool.submit(warm_up, cfg)
+        # identification thread, while the messages wait in the subscriptions' queues
+        self._pool.submit(self._warm_up, cfg)
 
     def _set_priority(self) -> None:
         """The identification thread's initializer: its nice value (``identification_nice``)."""
@@ -163,6 +162,26 @@ class IdentifyNode(Node):
         except (OSError, AttributeError) as err:  # EACCES without CAP_SYS_NICE; no setpriority
             msg = f"could not give the identification thread nice {want} ({err}): it keeps the process's"
             self.get_logger().warning(f"{msg} (grant CAP_SYS_NICE, or set identification_nice 0)")
+
+    def _warm_up(self, cfg: PipelineConfig) -> None:
+        """:func:`warm_up`, on the identification thread but with no more priority than the
+        process's: it is no crossing's latency, and at ``identification_nice`` a restarted
+        identifier's warm-up (2-18 s on a busy 2-core machine) took the CPU from the streams,
+        holding the simulator's publish calls for seconds. A failure stays in its future (the
+        first crossing pays)."""
+        try:
+            tid, own = threading.get_native_id(), os.getpriority(os.PRIO_PROCESS, os.getpid())
+        except (OSError, AttributeError):  # no thread priorities here
+            warm_up(cfg)
+            return
+        if self.identification_nice is None or self.identification_nice >= own:
+            warm_up(cfg)
+            return
+        os.setpriority(os.PRIO_PROCESS, tid, own)  # less priority: always permitted
+        try:
+            warm_up(cfg)
+        finally:
+            self._set_priority()  # back to identification_nice (or a warning)
 
     def _apply(self, cfg: PipelineConfig) -> None:
         """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
