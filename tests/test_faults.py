@@ -50,14 +50,17 @@ def _stop_recorder_mid_stream(
     ros_env: dict[str, str], tmp_path: Path, stop: Callable[[subprocess.Popen[bytes]], int | None]
 ) -> tuple[Path, int | None]:
     """Record a 3.7 s drive, stop the recorder with ``stop`` once the front axle is on the bridge
-    (2.4 s into it); (bag, its exit code)."""
+    (2.4 s into it); (bag, its exit code). The drive starts once the recorder listens and has
+    matched (the simulator waits for it, however long its start takes)."""
     bag = tmp_path / "bag"
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     sim = None
     try:
+        assert wait_for_line(tmp_path / "rec.log", "recording", 60), (tmp_path / "rec.log").read_text()
+        params = {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True}
         sim = spawn(
             "vbi_sim_node.node",
-            {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True},
+            {**params, "subscribers": 1, "startup_wait": 60.0},
             ros_env,
             tmp_path / "sim.log",
         )
