@@ -113,7 +113,7 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                     restart_s.append(readers.start(victim))
                 if sim.wait(timeout=120) != 0:
                     raise RuntimeError(log.read_text())
-                n, wall, data, h = _paced(log)  # h: publish calls stalled over 1.5 s
+                n, wall, data, _, h = _paced(log)  # h: publish calls stalled over 1.5 s
                 published += n
                 paces[drive].append(wall / data)
                 held.append(h)

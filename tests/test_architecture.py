@@ -198,7 +198,7 @@ def test_core_layers_import_only_downwards_and_never_ros() -> None:
 def test_the_nodes_import_no_scipy_submodule_before_they_listen() -> None:
     """The core takes scipy's submodules on first use (``import scipy``; ``scipy.signal.…``
     loads them lazily): ``scipy.signal`` and ``scipy.stats`` alone took 0.5 s of a restarted
-    identifier's 1.3 s of imports, before it could listen."""
+    identifier's 1.1 s of imports, before it could listen."""
     import subprocess
     import sys
 

@@ -171,28 +171,32 @@ def _drive(ros_env: dict[str, str], log: Path, *, subscribers: int, start_stamp:
     return spawn("vbi_sim_node.node", params, ros_env, log)
 
 
-def _paced(log: Path) -> tuple[int, float, float, int]:
-    """(samples per axle, wall time [s], data time [s], publish calls that stalled over 1.5 s)
-    of the simulator's crossing, from its log."""
-    out = r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*held [\d.]+ s, (\d+) stalled"
+def _paced(log: Path) -> tuple[int, float, float, float, int]:
+    """(samples per axle, wall time [s], data time [s], time held in publish calls over 0.1 s
+    [s], publish calls that stalled over 1.5 s) of the simulator's crossing, from its log."""
+    out = r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*held ([\d.]+) s, (\d+) stalled"
     m = wait_for_line(log, out, 1)
     assert m is not None, log.read_text()
     pub = wait_for_line(log, r"published (\d+) samples per axle", 1)
     assert pub is not None, log.read_text()
     assert int(pub.group(1)) == int(m.group(1)), log.read_text()
-    return int(m.group(1)), float(m.group(2)), float(m.group(3)), int(m.group(4))
+    return int(m.group(1)), float(m.group(2)), float(m.group(3)), float(m.group(4)), int(m.group(5))
+
+
+#: The most a crossing's publish calls may be held in all [s]. A reader killed holding its Fast
+#: DDS shared-memory port's mutex held every call (2 x 1 s, the mutex's timeout) until its lease
+#: ran out: 25-130 s. A busy machine holds single calls: at a load of 20 on 2 cores, 0.2x real
+#: time, one call took 1.7 s and all calls over 0.1 s 3.0 s.
+HELD_MAX_S = 10.0
 
 
 def _kept_pace(log: Path) -> int:
-    """The simulator's crossing went out, never held by a dead reader: with Fast DDS's
-    shared-memory transport a reader killed holding its port's mutex stalled each publish call
-    (2 x 1 s, the mutex's timeout) until its lease ran out, 25-130 s in all. A busy machine
-    slows the whole pace (to 0.3x on 2 cores running 6 other jobs) and a reader (re)joining
-    holds the writer once for up to 0.7 s, but neither stalls a call for 1.5 s: so the bounds
-    are no stalled call and ten times the data's duration; the pace itself is measured by
-    ``benchmarks/fault_pipeline.py``. Returns the samples per axle it published."""
-    n, wall, data, stalls = _paced(log)
-    assert stalls == 0, log.read_text()
+    """The simulator's crossing went out, never held by a dead reader (:data:`HELD_MAX_S`), in
+    less than ten times the data's duration (a busy machine slows the whole pace: 0.17x here with
+    20 jobs on 2 cores); the pace itself is measured by ``benchmarks/fault_pipeline.py``.
+    Returns the samples per axle it published."""
+    n, wall, data, held, _ = _paced(log)
+    assert held < HELD_MAX_S, log.read_text()
     assert wall < 10.0 * data, log.read_text()
     return n
 
