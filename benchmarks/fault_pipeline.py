@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
-import os
 import re
 import signal
 import subprocess
@@ -34,7 +33,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from rosutil import reap, spawn, spawn_script, wait_for_line
+from rosutil import reap, reserved_domain, spawn, spawn_script, wait_for_line
 from test_faults import ECHO, SLOW, _bag, _paced
 
 READY = {"identifier": "watching", "recorder": "recording", "subscriber": "listening"}
@@ -175,10 +174,10 @@ def main() -> None:
     rows = []
     try:
         for victim in args.victims:
-            with tempfile.TemporaryDirectory() as tmp:
+            with tempfile.TemporaryDirectory() as tmp, reserved_domain() as domain:
                 env = {
                     "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                    "ROS_DOMAIN_ID": str(150 + os.getpid() % 50),
+                    "ROS_DOMAIN_ID": str(domain),
                     "ROS_LOG_DIR": str(Path(tmp) / "log"),
                 }
                 profiles: dict[str, str] = {}

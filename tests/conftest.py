@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -22,24 +20,28 @@ def short_scenario() -> Scenario:
 
 
 @pytest.fixture
-def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
-    """Isolated ROS graph: localhost discovery, a domain id of its own, logs in tmp; Fast DDS
-    with the bringup's profiles (history limits at the QoS depths, its transport and heartbeat),
-    as the launch file and the demo run the nodes: without them a reader holds 5000 samples,
-    which in-process nodes sharing one executor overflow."""
+def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
+    """Isolated ROS graph: localhost discovery, a domain id of its own (reserved against every
+    other test and benchmark running on the machine: :func:`rosutil.reserved_domain`), logs in
+    tmp; Fast DDS with the bringup's profiles (history limits at the QoS depths, its transport
+    and heartbeat), as the launch file and the demo run the nodes: without them a reader holds
+    5000 samples, which in-process nodes sharing one executor overflow."""
+    from rosutil import reserved_domain
+
     from vbi_bringup.fastdds import use_profiles
 
-    env = {
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-        "ROS_DOMAIN_ID": str(100 + (os.getpid() + time.monotonic_ns() // 1000) % 100),
-        "ROS_LOG_DIR": str(tmp_path / "roslog"),
-    }
-    profiles: dict[str, str] = {}
-    use_profiles(profiles)
-    env.update(profiles)
-    for k, v in env.items():
-        monkeypatch.setenv(k, v)
-    return env
+    with reserved_domain() as domain:
+        env = {
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+            "ROS_DOMAIN_ID": str(domain),
+            "ROS_LOG_DIR": str(tmp_path / "roslog"),
+        }
+        profiles: dict[str, str] = {}
+        use_profiles(profiles)
+        env.update(profiles)
+        for k, v in env.items():
+            monkeypatch.setenv(k, v)
+        yield env
 
 
 @pytest.fixture

@@ -2,12 +2,45 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
+import random
 import re
 import subprocess
 import sys
+import tempfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+#: The ROS domain ids a test's or benchmark's graph may take: ROS 2's safe range on Linux (a
+#: domain over 101 may take ports of the ephemeral range) without 0, every stock tool's default.
+DOMAIN_IDS = (*range(1, 102), *range(215, 233))
+#: Where the reservations are held (one lock file per domain id, shared by every clone).
+DOMAIN_LOCKS = Path(tempfile.gettempdir()) / "vbi_ros_domains"
+
+
+@contextmanager
+def reserved_domain(ids: Sequence[int] = DOMAIN_IDS) -> Iterator[int]:
+    """A ROS domain id that no other holder of a reservation has, until the block ends (an
+    exclusive ``flock`` on its lock file in :data:`DOMAIN_LOCKS`; a process that dies releases
+    it). Tests and benchmarks running at once on one machine then never share a graph: a
+    random id once gave a fault test's recorder 11061 samples of another test's simulator."""
+    DOMAIN_LOCKS.mkdir(exist_ok=True)
+    for domain in random.sample(list(ids), len(ids)):
+        lock = (DOMAIN_LOCKS / f"{domain}.lock").open("a")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:  # another holder has it
+            lock.close()
+            continue
+        try:
+            yield domain
+        finally:
+            lock.close()
+        return
+    raise RuntimeError(f"every ROS domain id of {len(ids)} is reserved (lock files in {DOMAIN_LOCKS})")
 
 
 def spawn(

@@ -553,3 +553,23 @@ def test_a_publisher_of_the_wrong_type_on_a_pipeline_topic_is_named(context: Any
     assert any(want in c for c in ident.type_watch.conflicts)
     assert any(want in c for c in rec.type_watch.conflicts)
     assert ident.received == [0, 0, 0]  # nothing of it reached the identifier
+
+
+def test_a_reserved_domain_id_is_never_given_to_another_graph_until_released(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Tests and benchmarks running at once each get a graph of their own (a random id once gave
+    a fault test's recorder another test's samples)."""
+    import rosutil
+
+    monkeypatch.setattr(rosutil, "DOMAIN_LOCKS", tmp_path / "locks")
+    with rosutil.reserved_domain((7, 8)) as first:
+        with rosutil.reserved_domain((7, 8)) as second:
+            assert {first, second} == {7, 8}
+            with (
+                pytest.raises(RuntimeError, match="every ROS domain id of 2 is reserved"),
+                rosutil.reserved_domain((7, 8)),
+            ):
+                pass
+        with rosutil.reserved_domain((first, second)) as again:  # released at the end of its block
+            assert again == second
