@@ -233,7 +233,7 @@ def test_the_warm_up_runs_at_the_process_priority_then_the_thread_at_its_nice_va
     context: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """At the identification's nice (-10) a restarted identifier's warm-up took the CPU from the
-    streams of its session for its 2-18 s (a busy 2-core machine: the simulator's publish calls
+    streams of its session for up to 18 s (a busy 2-core machine: the simulator's publish calls
     held for up to 5 s): it runs at the process's priority, the identifications at theirs."""
     import os
     import threading

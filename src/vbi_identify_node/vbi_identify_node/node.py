@@ -166,7 +166,7 @@ class IdentifyNode(Node):
     def _warm_up(self, cfg: PipelineConfig) -> None:
         """:func:`warm_up`, on the identification thread but with no more priority than the
         process's: it is no crossing's latency, and at ``identification_nice`` a restarted
-        identifier's warm-up (2-18 s on a busy 2-core machine) took the CPU from the streams,
+        identifier's warm-up (up to 18 s on a busy 2-core machine) took the CPU from the streams,
         holding the simulator's publish calls for seconds. A failure stays in its future (the
         first crossing pays)."""
         try:
