@@ -105,12 +105,12 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                 sim = spawn("vbi_sim_node.node", params, env, log)
                 stamp += 100.0
                 if drive == "killed":
-                    if wait_for_line(log, "front axle on the bridge", 60) is None:
+                    if wait_for_line(log, "front axle on the bridge", 300) is None:  # a busy machine: minutes
                         raise RuntimeError(log.read_text())
                     readers.procs[victim].kill()
                     readers.procs[victim].wait(timeout=10)
                     restart_s.append(readers.start(victim))
-                if sim.wait(timeout=120) != 0:
+                if sim.wait(timeout=300) != 0:
                     raise RuntimeError(log.read_text())
                 n, wall, data, _, h = _paced(log)  # h: publish calls stalled over 1.5 s
                 published += n

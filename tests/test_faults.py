@@ -26,6 +26,10 @@ from vbi_ros.qos import SENSOR_QOS
 
 SETTINGS: dict[str, Any] = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0}
 DT_NS = 1e9 / 8192
+#: How long a test waits for an event (a node listening, a drive reaching the bridge or its
+#: end) before it fails [s]: a safety net, never a pace; at a load of 30 on 2 cores a drive's
+#: start and crossing took over 60 s.
+WAIT_S = 180.0
 
 
 def _bag(path: Path) -> dict[str, list[bytes]]:
@@ -56,7 +60,7 @@ def _stop_recorder_mid_stream(
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     sim = None
     try:
-        assert wait_for_line(tmp_path / "rec.log", "recording", 60), (tmp_path / "rec.log").read_text()
+        assert wait_for_line(tmp_path / "rec.log", "recording", WAIT_S), (tmp_path / "rec.log").read_text()
         params = {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True}
         sim = spawn(
             "vbi_sim_node.node",
@@ -64,7 +68,7 @@ def _stop_recorder_mid_stream(
             ros_env,
             tmp_path / "sim.log",
         )
-        assert wait_for_line(tmp_path / "sim.log", r"front axle on the bridge", timeout=60)
+        assert wait_for_line(tmp_path / "sim.log", r"front axle on the bridge", timeout=WAIT_S)
         rc = stop(rec)  # mid-stream: 2.4 s of the drive's 3.7 s are out
     finally:
         reap(rec, sim)
@@ -183,20 +187,22 @@ def _paced(log: Path) -> tuple[int, float, float, float, int]:
     return int(m.group(1)), float(m.group(2)), float(m.group(3)), float(m.group(4)), int(m.group(5))
 
 
-#: The most a crossing's publish calls may be held in all [s]. A reader killed holding its Fast
-#: DDS shared-memory port's mutex held every call (2 x 1 s, the mutex's timeout) until its lease
-#: ran out: 25-130 s. A busy machine holds single calls: at a load of 20 on 2 cores, 0.2x real
-#: time, one call took 1.7 s and all calls over 0.1 s 3.0 s.
-HELD_MAX_S = 10.0
+#: The most publish calls of a crossing that may stall over 1.5 s. A reader killed holding its
+#: Fast DDS shared-memory port's mutex stalled every call (2 x 1 s, the mutex's timeout) until
+#: its lease ran out: 12 or more, 25-130 s. On UDPv4, a reader killed, or killed and restarted,
+#: stalled 1-2 calls of the crossing at loads of 18-34 on 2 cores (1.6-6.2 s each; none in the
+#: crossings without a kill, benchmarks/soak_pipeline.py): room for a leave and a join of each
+#: Imu writer.
+STALLS_MAX = 4
 
 
 def _kept_pace(log: Path) -> int:
-    """The simulator's crossing went out, never held by a dead reader (:data:`HELD_MAX_S`), in
-    less than ten times the data's duration (a busy machine slows the whole pace: 0.17x here with
-    20 jobs on 2 cores); the pace itself is measured by ``benchmarks/fault_pipeline.py``.
+    """The simulator's crossing went out, never held by a dead reader (:data:`STALLS_MAX`), in
+    less than ten times the data's duration (a busy machine slows the whole pace: 0.14x here with
+    30 jobs on 2 cores); the pace itself is measured by ``benchmarks/fault_pipeline.py``.
     Returns the samples per axle it published."""
-    n, wall, data, held, _ = _paced(log)
-    assert held < HELD_MAX_S, log.read_text()
+    n, wall, data, _, stalls = _paced(log)
+    assert stalls <= STALLS_MAX, log.read_text()
     assert wall < 10.0 * data, log.read_text()
     return n
 
@@ -223,10 +229,10 @@ def test_a_killed_identifier_neither_stalls_the_streams_nor_leaves_shared_memory
     first = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident1.log")
     second = sim1 = sim2 = None
     try:
-        assert wait_for_line(tmp_path / "rec.log", "recording", 60)
-        assert wait_for_line(tmp_path / "ident1.log", "watching", 60)
+        assert wait_for_line(tmp_path / "rec.log", "recording", WAIT_S)
+        assert wait_for_line(tmp_path / "ident1.log", "watching", WAIT_S)
         sim1 = _drive(ros_env, tmp_path / "sim1.log", subscribers=2)
-        assert wait_for_line(tmp_path / "sim1.log", "front axle on the bridge", 60), (
+        assert wait_for_line(tmp_path / "sim1.log", "front axle on the bridge", WAIT_S), (
             tmp_path / "sim1.log"
         ).read_text()
         left = _shm_owned(first.pid)
@@ -234,16 +240,16 @@ def test_a_killed_identifier_neither_stalls_the_streams_nor_leaves_shared_memory
         first.kill()
         first.wait(timeout=10)
         second = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident2.log")
-        assert sim1.wait(timeout=60) == 0, (tmp_path / "sim1.log").read_text()
+        assert sim1.wait(timeout=WAIT_S) == 0, (tmp_path / "sim1.log").read_text()
         published = _kept_pace(tmp_path / "sim1.log")
-        assert wait_for_line(tmp_path / "ident2.log", "watching", 60), (tmp_path / "ident2.log").read_text()
+        assert wait_for_line(tmp_path / "ident2.log", "watching", WAIT_S), _text(tmp_path / "ident2.log")
         assert not [p for p in left if p.exists()]  # removed before the restarted one's participant
         # the next drive starts once the recorder and the restarted identifier have matched
         sim2 = _drive(ros_env, tmp_path / "sim2.log", subscribers=2, start_stamp=100.0)
-        assert sim2.wait(timeout=60) == 0, (tmp_path / "sim2.log").read_text()
+        assert sim2.wait(timeout=WAIT_S) == 0, (tmp_path / "sim2.log").read_text()
         published += _kept_pace(tmp_path / "sim2.log")
         ok = r"crossing \d+: ok, xi = ([\d.]+) %"
-        found = wait_for_line(tmp_path / "ident2.log", ok, 60)
+        found = wait_for_line(tmp_path / "ident2.log", ok, WAIT_S)
         assert found is not None, (tmp_path / "ident2.log").read_text()
         rec.send_signal(signal.SIGINT)
         second.send_signal(signal.SIGINT)
@@ -275,17 +281,17 @@ def test_a_reader_killed_mid_crossing_neither_stalls_the_streams_nor_costs_the_o
     sim = None
     try:
         for log, line in (("rec.log", "recording"), ("ident.log", "watching"), ("echo.log", "listening")):
-            assert wait_for_line(tmp_path / log, line, 60), (tmp_path / log).read_text()
+            assert wait_for_line(tmp_path / log, line, WAIT_S), (tmp_path / log).read_text()
         sim = _drive(ros_env, tmp_path / "sim.log", subscribers=3)
-        assert wait_for_line(tmp_path / "sim.log", "front axle on the bridge", 60), (
+        assert wait_for_line(tmp_path / "sim.log", "front axle on the bridge", WAIT_S), (
             tmp_path / "sim.log"
         ).read_text()
         killed = rec if victim == "recorder" else echo
         killed.kill()
         killed.wait(timeout=10)
-        assert sim.wait(timeout=60) == 0, (tmp_path / "sim.log").read_text()
+        assert sim.wait(timeout=WAIT_S) == 0, (tmp_path / "sim.log").read_text()
         published = _kept_pace(tmp_path / "sim.log")
-        found = wait_for_line(tmp_path / "ident.log", r"crossing \d+: (\w+), xi = ([\d.na]+) %", 60)
+        found = wait_for_line(tmp_path / "ident.log", r"crossing \d+: (\w+), xi = ([\d.na]+) %", WAIT_S)
         assert found is not None, (tmp_path / "ident.log").read_text()
         assert found.group(1) == "ok", (tmp_path / "ident.log").read_text()  # a sample missing: rejected
         assert float(found.group(2)) == pytest.approx(3.0, abs=0.05)
