@@ -402,6 +402,13 @@ def sample_memory(
         time.sleep(5.0)
 
 
+def _lost_per_crossing(timeline: Timeline, received: np.ndarray) -> np.ndarray:
+    """Samples of each published crossing missing from ``received`` (sample numbers)."""
+    have = np.zeros(timeline.total, dtype=bool)
+    have[received[received >= 0]] = True
+    return np.add.reduceat(~have, timeline.offset[:-1]) if timeline.total else np.zeros(0, dtype=np.int64)
+
+
 def _busy() -> None:
     while True:
         pass
@@ -520,48 +527,46 @@ def report(
         f"({'one core busy' if args.load else 'no load of its own'}); {len(crossings)} crossings published "
         f"whole, {timeline.total} samples per axle\n"
     )
-    # the holes of each reader's stream, matched to its kills in order
+    # per crossing: the samples each reader lost (front / rear), and the kill in it
+    lost = {name: [_lost_per_crossing(timeline, axle) for axle in axles] for name, axles in streams.items()}
+    holes = {name: max(len(timeline.holes(axle)) for axle in axles) for name, axles in streams.items()}
     print(
         "| # | victim | at [s] | in crossing | its publish calls stalled | down [s] | published while down "
-        "(kill to ready) | lost: its hole (crossing, samples front / rear) | hole − published while down [s of data] |"
+        "(kill to ready) | its loss in that crossing and the next (front / rear) | loss − published while down "
+        "[s of data] |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
-    holes = {name: [timeline.holes(axle) for axle in axles] for name, axles in streams.items()}
-    used = {name: 0 for name in streams}
     for i, kill in enumerate(kills):
-        victim = kill["victim"]
+        victim, k = kill["victim"], kill["crossing"] - 1
         own, extra = "identified: below", ""
         missed = published_between(witness[victim], kill["kill"], kill["ready"])
-        if victim in holes:
-            j = used[victim]
-            used[victim] += 1
-            got = [hs[j] if j < len(hs) else None for hs in holes[victim]]
-            own = (
-                "none"
-                if got[0] is None
-                else f"crossing {timeline.crossing_of(got[0][0]) + 1}, "
-                + " / ".join(str(h[1] - h[0] + 1) if h else "0" for h in got)
-            )
-            if got[0] is not None and missed is not None:
-                extra = f"{(got[0][1] - got[0][0] + 1 - missed) / RATE:+.2f}"
-        stalled = crossings[kill["crossing"] - 1][3] if kill["crossing"] <= len(crossings) else "—"
+        if victim in lost and k < len(crossings):
+            got = [int(axle[k : k + 2].sum()) for axle in lost[victim]]
+            own = " / ".join(map(str, got))
+            extra = "" if missed is None else f"{(max(got) - missed) / RATE:+.2f}"
+        stalled = crossings[k][3] if k < len(crossings) else "—"
         print(
-            f"| {i + 1} | {victim} | {kill['at']:.0f} | {kill['crossing']} | {stalled} | {kill['down']:.2f} | "
+            f"| {i + 1} | {victim} | {kill['at']:.0f} | {k + 1} | {stalled} | {kill['down']:.2f} | "
             f"{'?' if missed is None else missed} | {own} | {extra} |"
         )
     print()
-    n_kills = {v: sum(k["victim"] == v for k in kills) for v in VICTIMS}
-    print("| reader | kills | holes front / rear | samples lost front / rear | holes beyond one per kill |")
+    killed = {(k["victim"], c) for k in kills for c in (k["crossing"], k["crossing"] + 1)}
+    print(
+        "| reader | kills | holes | samples lost front / rear | of them in crossings without its kill (crossings) |"
+    )
     print("|---|---|---|---|---|")
-    for name, hs in holes.items():
-        lost = [sum(b - a + 1 for a, b in h) for h in hs]
-        extra = max(len(h) for h in hs) - n_kills[name]
-        print(f"| {name} | {n_kills[name]} | {len(hs[0])} / {len(hs[1])} | {lost[0]} / {lost[1]} | {extra} |")
-        for axle, h in enumerate(hs):
-            for a, b in h:
-                print(
-                    f"|   | hole | axle {axle} | crossing {timeline.crossing_of(a) + 1}, samples {a}-{b} ({b - a + 1}) | |"
-                )
+    for name, by_axle in lost.items():
+        n_kills = sum(k["victim"] == name for k in kills)
+        other = [
+            i + 1
+            for i in range(len(crossings))
+            if by_axle[0][i] + by_axle[1][i] and (name, i + 1) not in killed
+        ]
+        beyond = [int(sum(p[i - 1] for i in other)) for p in by_axle]
+        print(
+            f"| {name} | {n_kills} | {holes[name]} | {int(by_axle[0].sum())} / {int(by_axle[1].sum())} | "
+            f"{beyond[0]} / {beyond[1]} ({', '.join(map(str, other)) or 'none'}) |"
+        )
     print()
     # the identifier: every crossing ok but the ones its kills cut
     ident_kills = [k for k in kills if k["victim"] == "identifier"]

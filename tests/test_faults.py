@@ -189,10 +189,9 @@ def _paced(log: Path) -> tuple[int, float, float, float, int]:
 
 #: The most publish calls of a crossing that may stall over 1.5 s. A reader killed holding its
 #: Fast DDS shared-memory port's mutex stalled every call (2 x 1 s, the mutex's timeout) until
-#: its lease ran out: 12 or more, 25-130 s. On UDPv4, a reader killed, or killed and restarted,
-#: stalled 1-2 calls of the crossing at loads of 18-34 on 2 cores (1.6-6.2 s each; none in the
-#: crossings without a kill, benchmarks/soak_pipeline.py): room for a leave and a join of each
-#: Imu writer.
+#: its lease ran out: 12 or more, 25-130 s. On UDPv4, at loads of 18-34 on 2 cores, at most 2
+#: calls of a crossing stalled (1.6-6.2 s each; 63 crossings of benchmarks/soak_pipeline.py, 17
+#: with a kill: 10 stalls there, 17 in the 46 without).
 STALLS_MAX = 4
 
 
