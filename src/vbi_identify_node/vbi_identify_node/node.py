@@ -148,40 +148,25 @@ class IdentifyNode(Node):
             f"watching {cfg.scenario.bridge.span:g} m bridge at odom x = {cfg.bridge_start:g} m "
             f"on {', '.join(topics)}"
         )
-        # listening first (a restarted node must hear the next crossing), then the warm-up on the
-        # identification thread, while the messages wait in the subscriptions' queues
-        self._pool.submit(self._warm_up, cfg)
+        self._pool.submit(self._warm_up, cfg)  # after listening: the messages wait in the queues
 
     def _set_priority(self) -> None:
         """The identification thread's initializer: its nice value (``identification_nice``)."""
         want = int(self.get_parameter("identification_nice").value)
         try:
-            tid = threading.get_native_id()
-            os.setpriority(os.PRIO_PROCESS, tid, want)
+            os.setpriority(os.PRIO_PROCESS, tid := threading.get_native_id(), want)
             self.identification_nice = os.getpriority(os.PRIO_PROCESS, tid)
         except (OSError, AttributeError) as err:  # EACCES without CAP_SYS_NICE; no setpriority
             msg = f"could not give the identification thread nice {want} ({err}): it keeps the process's"
             self.get_logger().warning(f"{msg} (grant CAP_SYS_NICE, or set identification_nice 0)")
 
     def _warm_up(self, cfg: PipelineConfig) -> None:
-        """:func:`warm_up`, on the identification thread but with no more priority than the
-        process's: it is no crossing's latency, and at ``identification_nice`` a restarted
-        identifier's warm-up (up to 18 s on a busy 2-core machine) took the CPU from the streams,
-        holding the simulator's publish calls for seconds. A failure stays in its future (the
-        first crossing pays)."""
-        try:
-            tid, own = threading.get_native_id(), os.getpriority(os.PRIO_PROCESS, os.getpid())
-        except (OSError, AttributeError):  # no thread priorities here
-            warm_up(cfg)
-            return
-        if self.identification_nice is None or self.identification_nice >= own:
-            warm_up(cfg)
-            return
-        os.setpriority(os.PRIO_PROCESS, tid, own)  # less priority: always permitted
-        try:
-            warm_up(cfg)
-        finally:
-            self._set_priority()  # back to identification_nice (or a warning)
+        """:func:`warm_up` at no more priority than the process's (at -10 it starved the streams)."""
+        tid, nice = threading.get_native_id(), self.identification_nice  # nice None: not settable
+        if nice is not None and nice < (pid_nice := os.getpriority(os.PRIO_PROCESS, os.getpid())):
+            os.setpriority(os.PRIO_PROCESS, tid, pid_nice)  # less priority: always permitted
+        warm_up(cfg)  # a failure: the thread keeps the process's priority, the error its future
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) if nice is None else nice)
 
     def _apply(self, cfg: PipelineConfig) -> None:
         """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
@@ -239,9 +224,8 @@ class IdentifyNode(Node):
         with self._lock:
             front, rear, odom = self._front, self._rear, self._odom
             self._front, self._rear, self._odom = [], [], []
-        self.received[0] += len(front)
-        self.received[1] += len(rear)
-        self.received[2] += len(odom)
+        for i, batch in enumerate((front, rear, odom)):
+            self.received[i] += len(batch)
         self.peak_batch = max(self.peak_batch, len(front), len(rear))
         now = time.monotonic()
         if front or rear or odom:
