@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
-import os
 import re
 import signal
 import subprocess
@@ -34,7 +33,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from rosutil import reap, spawn, spawn_script, wait_for_line
+from rosutil import reap, reserved_domain, spawn, spawn_script, wait_for_line
 from test_faults import ECHO, SLOW, _bag, _paced
 
 READY = {"identifier": "watching", "recorder": "recording", "subscriber": "listening"}
@@ -106,14 +105,14 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                 sim = spawn("vbi_sim_node.node", params, env, log)
                 stamp += 100.0
                 if drive == "killed":
-                    if wait_for_line(log, "front axle on the bridge", 60) is None:
+                    if wait_for_line(log, "front axle on the bridge", 300) is None:  # a busy machine: minutes
                         raise RuntimeError(log.read_text())
                     readers.procs[victim].kill()
                     readers.procs[victim].wait(timeout=10)
                     restart_s.append(readers.start(victim))
-                if sim.wait(timeout=120) != 0:
+                if sim.wait(timeout=300) != 0:
                     raise RuntimeError(log.read_text())
-                n, wall, data, h = _paced(log)  # h: publish calls stalled over 1.5 s
+                n, wall, data, _, h = _paced(log)  # h: publish calls stalled over 1.5 s
                 published += n
                 paces[drive].append(wall / data)
                 held.append(h)
@@ -175,10 +174,10 @@ def main() -> None:
     rows = []
     try:
         for victim in args.victims:
-            with tempfile.TemporaryDirectory() as tmp:
+            with tempfile.TemporaryDirectory() as tmp, reserved_domain() as domain:
                 env = {
                     "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                    "ROS_DOMAIN_ID": str(150 + os.getpid() % 50),
+                    "ROS_DOMAIN_ID": str(domain),
                     "ROS_LOG_DIR": str(Path(tmp) / "log"),
                 }
                 profiles: dict[str, str] = {}

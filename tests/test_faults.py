@@ -26,6 +26,10 @@ from vbi_ros.qos import SENSOR_QOS
 
 SETTINGS: dict[str, Any] = {"approach": 15.0, "bridge.preset": "25m", "speed": 25.0}
 DT_NS = 1e9 / 8192
+#: How long a test waits for an event (a node listening, a drive reaching the bridge or its
+#: end) before it fails [s]: a safety net, never a pace; at a load of 30 on 2 cores a drive's
+#: start and crossing took over 60 s.
+WAIT_S = 180.0
 
 
 def _bag(path: Path) -> dict[str, list[bytes]]:
@@ -50,18 +54,21 @@ def _stop_recorder_mid_stream(
     ros_env: dict[str, str], tmp_path: Path, stop: Callable[[subprocess.Popen[bytes]], int | None]
 ) -> tuple[Path, int | None]:
     """Record a 3.7 s drive, stop the recorder with ``stop`` once the front axle is on the bridge
-    (2.4 s into it); (bag, its exit code)."""
+    (2.4 s into it); (bag, its exit code). The drive starts once the recorder listens and has
+    matched (the simulator waits for it, however long its start takes)."""
     bag = tmp_path / "bag"
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
     sim = None
     try:
+        assert wait_for_line(tmp_path / "rec.log", "recording", WAIT_S), (tmp_path / "rec.log").read_text()
+        params = {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True}
         sim = spawn(
             "vbi_sim_node.node",
-            {**SETTINGS, "approach": 60.0, "real_time_factor": 1.0, "exit_when_done": True},
+            {**params, "subscribers": 1, "startup_wait": 60.0},
             ros_env,
             tmp_path / "sim.log",
         )
-        assert wait_for_line(tmp_path / "sim.log", r"front axle on the bridge", timeout=60)
+        assert wait_for_line(tmp_path / "sim.log", r"front axle on the bridge", timeout=WAIT_S)
         rc = stop(rec)  # mid-stream: 2.4 s of the drive's 3.7 s are out
     finally:
         reap(rec, sim)
@@ -168,28 +175,33 @@ def _drive(ros_env: dict[str, str], log: Path, *, subscribers: int, start_stamp:
     return spawn("vbi_sim_node.node", params, ros_env, log)
 
 
-def _paced(log: Path) -> tuple[int, float, float, int]:
-    """(samples per axle, wall time [s], data time [s], publish calls that stalled over 1.5 s)
-    of the simulator's crossing, from its log."""
-    out = r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*held [\d.]+ s, (\d+) stalled"
+def _paced(log: Path) -> tuple[int, float, float, float, int]:
+    """(samples per axle, wall time [s], data time [s], time held in publish calls over 0.1 s
+    [s], publish calls that stalled over 1.5 s) of the simulator's crossing, from its log."""
+    out = r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*held ([\d.]+) s, (\d+) stalled"
     m = wait_for_line(log, out, 1)
     assert m is not None, log.read_text()
     pub = wait_for_line(log, r"published (\d+) samples per axle", 1)
     assert pub is not None, log.read_text()
     assert int(pub.group(1)) == int(m.group(1)), log.read_text()
-    return int(m.group(1)), float(m.group(2)), float(m.group(3)), int(m.group(4))
+    return int(m.group(1)), float(m.group(2)), float(m.group(3)), float(m.group(4)), int(m.group(5))
+
+
+#: The most publish calls of a crossing that may stall over 1.5 s. A reader killed holding its
+#: Fast DDS shared-memory port's mutex stalled every call (2 x 1 s, the mutex's timeout) until
+#: its lease ran out: 12 or more, 25-130 s. On UDPv4, at loads of 18-34 on 2 cores, at most 2
+#: calls of a crossing stalled (1.6-6.2 s each; 63 crossings of benchmarks/soak_pipeline.py, 17
+#: with a kill: 10 stalls there, 17 in the 46 without).
+STALLS_MAX = 4
 
 
 def _kept_pace(log: Path) -> int:
-    """The simulator's crossing went out, never held by a dead reader: with Fast DDS's
-    shared-memory transport a reader killed holding its port's mutex stalled each publish call
-    (2 x 1 s, the mutex's timeout) until its lease ran out, 25-130 s in all. A busy machine
-    slows the whole pace (to 0.3x on 2 cores running 6 other jobs) and a reader (re)joining
-    holds the writer once for up to 0.7 s, but neither stalls a call for 1.5 s: so the bounds
-    are no stalled call and ten times the data's duration; the pace itself is measured by
-    ``benchmarks/fault_pipeline.py``. Returns the samples per axle it published."""
-    n, wall, data, stalls = _paced(log)
-    assert stalls == 0, log.read_text()
+    """The simulator's crossing went out, never held by a dead reader (:data:`STALLS_MAX`), in
+    less than ten times the data's duration (a busy machine slows the whole pace: 0.14x here with
+    30 jobs on 2 cores); the pace itself is measured by ``benchmarks/fault_pipeline.py``.
+    Returns the samples per axle it published."""
+    n, wall, data, _, stalls = _paced(log)
+    assert stalls <= STALLS_MAX, log.read_text()
     assert wall < 10.0 * data, log.read_text()
     return n
 
@@ -216,10 +228,10 @@ def test_a_killed_identifier_neither_stalls_the_streams_nor_leaves_shared_memory
     first = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident1.log")
     second = sim1 = sim2 = None
     try:
-        assert wait_for_line(tmp_path / "rec.log", "recording", 60)
-        assert wait_for_line(tmp_path / "ident1.log", "watching", 60)
+        assert wait_for_line(tmp_path / "rec.log", "recording", WAIT_S)
+        assert wait_for_line(tmp_path / "ident1.log", "watching", WAIT_S)
         sim1 = _drive(ros_env, tmp_path / "sim1.log", subscribers=2)
-        assert wait_for_line(tmp_path / "sim1.log", "front axle on the bridge", 60), (
+        assert wait_for_line(tmp_path / "sim1.log", "front axle on the bridge", WAIT_S), (
             tmp_path / "sim1.log"
         ).read_text()
         left = _shm_owned(first.pid)
@@ -227,16 +239,16 @@ def test_a_killed_identifier_neither_stalls_the_streams_nor_leaves_shared_memory
         first.kill()
         first.wait(timeout=10)
         second = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident2.log")
-        assert sim1.wait(timeout=60) == 0, (tmp_path / "sim1.log").read_text()
+        assert sim1.wait(timeout=WAIT_S) == 0, (tmp_path / "sim1.log").read_text()
         published = _kept_pace(tmp_path / "sim1.log")
-        assert wait_for_line(tmp_path / "ident2.log", "watching", 60), (tmp_path / "ident2.log").read_text()
+        assert wait_for_line(tmp_path / "ident2.log", "watching", WAIT_S), _text(tmp_path / "ident2.log")
         assert not [p for p in left if p.exists()]  # removed before the restarted one's participant
         # the next drive starts once the recorder and the restarted identifier have matched
         sim2 = _drive(ros_env, tmp_path / "sim2.log", subscribers=2, start_stamp=100.0)
-        assert sim2.wait(timeout=60) == 0, (tmp_path / "sim2.log").read_text()
+        assert sim2.wait(timeout=WAIT_S) == 0, (tmp_path / "sim2.log").read_text()
         published += _kept_pace(tmp_path / "sim2.log")
         ok = r"crossing \d+: ok, xi = ([\d.]+) %"
-        found = wait_for_line(tmp_path / "ident2.log", ok, 60)
+        found = wait_for_line(tmp_path / "ident2.log", ok, WAIT_S)
         assert found is not None, (tmp_path / "ident2.log").read_text()
         rec.send_signal(signal.SIGINT)
         second.send_signal(signal.SIGINT)
@@ -268,17 +280,17 @@ def test_a_reader_killed_mid_crossing_neither_stalls_the_streams_nor_costs_the_o
     sim = None
     try:
         for log, line in (("rec.log", "recording"), ("ident.log", "watching"), ("echo.log", "listening")):
-            assert wait_for_line(tmp_path / log, line, 60), (tmp_path / log).read_text()
+            assert wait_for_line(tmp_path / log, line, WAIT_S), (tmp_path / log).read_text()
         sim = _drive(ros_env, tmp_path / "sim.log", subscribers=3)
-        assert wait_for_line(tmp_path / "sim.log", "front axle on the bridge", 60), (
+        assert wait_for_line(tmp_path / "sim.log", "front axle on the bridge", WAIT_S), (
             tmp_path / "sim.log"
         ).read_text()
         killed = rec if victim == "recorder" else echo
         killed.kill()
         killed.wait(timeout=10)
-        assert sim.wait(timeout=60) == 0, (tmp_path / "sim.log").read_text()
+        assert sim.wait(timeout=WAIT_S) == 0, (tmp_path / "sim.log").read_text()
         published = _kept_pace(tmp_path / "sim.log")
-        found = wait_for_line(tmp_path / "ident.log", r"crossing \d+: (\w+), xi = ([\d.na]+) %", 60)
+        found = wait_for_line(tmp_path / "ident.log", r"crossing \d+: (\w+), xi = ([\d.na]+) %", WAIT_S)
         assert found is not None, (tmp_path / "ident.log").read_text()
         assert found.group(1) == "ok", (tmp_path / "ident.log").read_text()  # a sample missing: rejected
         assert float(found.group(2)) == pytest.approx(3.0, abs=0.05)
@@ -546,3 +558,23 @@ def test_a_publisher_of_the_wrong_type_on_a_pipeline_topic_is_named(context: Any
     assert any(want in c for c in ident.type_watch.conflicts)
     assert any(want in c for c in rec.type_watch.conflicts)
     assert ident.received == [0, 0, 0]  # nothing of it reached the identifier
+
+
+def test_a_reserved_domain_id_is_never_given_to_another_graph_until_released(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Tests and benchmarks running at once each get a graph of their own (a random id once gave
+    a fault test's recorder another test's samples)."""
+    import rosutil
+
+    monkeypatch.setattr(rosutil, "DOMAIN_LOCKS", tmp_path / "locks")
+    with rosutil.reserved_domain((7, 8)) as first:
+        with rosutil.reserved_domain((7, 8)) as second:
+            assert {first, second} == {7, 8}
+            with (
+                pytest.raises(RuntimeError, match="every ROS domain id of 2 is reserved"),
+                rosutil.reserved_domain((7, 8)),
+            ):
+                pass
+        with rosutil.reserved_domain((first, second)) as again:  # released at the end of its block
+            assert again == second

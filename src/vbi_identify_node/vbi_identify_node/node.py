@@ -1,13 +1,11 @@
 """vbi_identify_node: buffers each bridge crossing and publishes its damping estimate.
 
 In its namespace (``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` says otherwise),
-raw (undeserialised) subscriptions take both axle Imu streams (``axle_front/imu``,
-``axle_rear/imu``) and the odometry (``odom``); a 20 Hz steady timer decodes what arrived and feeds
-a :class:`vbi_core.io.assembler.CrossingAssembler` (the same code as the offline
-``vbi identify BAG``). Each complete crossing is identified on a worker thread, off the executor,
-at nice ``identification_nice`` (-10: it takes a core from the simulator, the recorder and other
-work of the same session while it runs, so that its latency is its CPU time; below 0 needs
-CAP_SYS_NICE or root, else a warning), and published latched:
+raw subscriptions take both axle Imu streams (``axle_front/imu``, ``axle_rear/imu``) and the
+odometry (``odom``); a 20 Hz timer decodes what arrived into a
+:class:`vbi_core.io.assembler.CrossingAssembler` (as ``vbi identify BAG`` does). Each complete
+crossing is identified on a worker thread at nice ``identification_nice`` (-10: its latency is
+its CPU time; below 0 needs CAP_SYS_NICE or root, else a warning), and published latched:
 
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
@@ -151,9 +149,8 @@ class IdentifyNode(Node):
         self.type_watch = TypeWatch(self, dict(zip(topics, (IMU_TYPE, IMU_TYPE, ODOM_TYPE), strict=True)))
         self.get_logger().info(f"watching {watching(cfg)} on {', '.join(topics)}")
         # listening first (a restarted node must hear the next crossing), then the warm-up on the
-        # identification thread, while the messages wait in the subscriptions' queues; a failure
-        # stays in its future (the first crossing pays)
-        self._pool.submit(warm_up, cfg)
+        # identification thread, while the messages wait in the subscriptions' queues
+        self._pool.submit(self._warm_up, cfg)
 
     @property
     def fusion(self) -> Fusion:  # the fused estimate of the bridge crossed last
@@ -163,12 +160,19 @@ class IdentifyNode(Node):
         """The identification thread's initializer: its nice value (``identification_nice``)."""
         want = int(self.get_parameter("identification_nice").value)
         try:
-            tid = threading.get_native_id()
-            os.setpriority(os.PRIO_PROCESS, tid, want)
+            os.setpriority(os.PRIO_PROCESS, tid := threading.get_native_id(), want)
             self.identification_nice = os.getpriority(os.PRIO_PROCESS, tid)
         except (OSError, AttributeError) as err:  # EACCES without CAP_SYS_NICE; no setpriority
             msg = f"could not give the identification thread nice {want} ({err}): it keeps the process's"
             self.get_logger().warning(f"{msg} (grant CAP_SYS_NICE, or set identification_nice 0)")
+
+    def _warm_up(self, cfg: PipelineConfig) -> None:
+        """:func:`warm_up` at no more priority than the process's (at -10 it starved the streams)."""
+        tid, nice = threading.get_native_id(), self.identification_nice  # nice None: not settable
+        if nice is not None and nice < (pid_nice := os.getpriority(os.PRIO_PROCESS, os.getpid())):
+            os.setpriority(os.PRIO_PROCESS, tid, pid_nice)  # less priority: always permitted
+        warm_up(cfg)  # a failure: the thread keeps the process's priority, the error its future
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) if nice is None else nice)
 
     def _apply(self, cfg: PipelineConfig) -> None:
         """A run-time change (:data:`RUNTIME`): the next identification (and the fused estimate,
@@ -226,9 +230,8 @@ class IdentifyNode(Node):
         with self._lock:
             front, rear, odom = self._front, self._rear, self._odom
             self._front, self._rear, self._odom = [], [], []
-        self.received[0] += len(front)
-        self.received[1] += len(rear)
-        self.received[2] += len(odom)
+        for i, batch in enumerate((front, rear, odom)):
+            self.received[i] += len(batch)
         self.peak_batch = max(self.peak_batch, len(front), len(rear))
         now = time.monotonic()
         if front or rear or odom:

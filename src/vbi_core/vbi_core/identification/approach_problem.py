@@ -4,7 +4,7 @@ half-car's with analytic sensitivities, any registered model's by forward differ
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 from ..errors import DataError

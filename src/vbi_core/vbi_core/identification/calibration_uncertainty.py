@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.stats
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from ..models.vehicle_model import VehicleModel, with_factors

@@ -26,8 +26,7 @@ Electroacoust. 15(2). Brillinger, D. R. (1981), *Time Series: Data Analysis and 
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
-import scipy.stats
+import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import finite_array, positive

@@ -5,7 +5,7 @@ first-order contact relation. Vectorised over leading axes (..., n)."""
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 from .vehicle import _wheel_displacement

@@ -14,7 +14,7 @@ from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
-import scipy.signal
+import scipy
 from numpy.typing import NDArray
 
 from .._validate import positive
