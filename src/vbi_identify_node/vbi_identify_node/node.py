@@ -67,11 +67,9 @@ IDLE_CLOSE_S = 3.0
 #: Parameters applied at run time (``ros2 param set``): the next identification uses them.
 RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
 #: How long an identification has the process to itself [s]: the executor takes no messages (they
-#: wait in the queues: 2 s at 8192 Hz with the bringup's Fast DDS profiles, 0.6 s without), so
-#: that reception does not halve the identification's share of the GIL; then both share it again.
+#: wait in the queues: 2 s at 8192 Hz with the bringup's profiles), then both share the GIL again.
 PRIORITY_S = 0.4
-#: Default nice value of the identification thread: its latency is then its CPU time, 2-3× less
-#: on a busy 2-core machine (``benchmarks/bench_pipeline.py``).
+#: Default nice value of the identification thread (latency = CPU time; bench_pipeline.py).
 IDENTIFICATION_NICE = -10
 _MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
 
