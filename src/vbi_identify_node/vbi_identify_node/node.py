@@ -62,12 +62,11 @@ from vbi_ros.type_watch import TypeWatch
 from .bridges import BridgeFusions, GnssFeed, watching
 from .messages import bridge_id, bridge_message, publish_profiles, to_message
 
-#: Seconds without any message after which an open crossing is closed (as incomplete if it is).
+#: Seconds without a message after which an open crossing is closed (incomplete if it is).
 IDLE_CLOSE_S = 3.0
 #: Parameters applied at run time (``ros2 param set``): the next identification uses them.
 RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
-#: How long an identification has the process to itself [s]: the executor takes no messages (they
-#: wait in the queues: 2 s at 8192 Hz with the bringup's profiles), then both share the GIL again.
+#: How long an identification has the process to itself [s] (messages wait in the queues).
 PRIORITY_S = 0.4
 #: Default nice value of the identification thread (latency = CPU time; bench_pipeline.py).
 IDENTIFICATION_NICE = -10
