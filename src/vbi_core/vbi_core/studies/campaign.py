@@ -20,6 +20,7 @@ from ..errors import ConfigError
 from .cases import Result
 from .definitions import Study
 from .kinds import STUDY_KINDS
+from .provenance import commit
 from .report import summarise
 from .runner import Backend, ProgressBar, ResultCache, execute
 
@@ -66,5 +67,6 @@ def run_study(
         png = folder / f"{study.name}.png"
         STUDY_KINDS[study.kind].plot(study, results, png, title)
     summary = summarise(study, results, wall=run.wall, computed=run.computed, cached=run.cached)
+    summary["commit"] = commit()
     (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary

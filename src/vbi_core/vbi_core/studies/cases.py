@@ -332,6 +332,9 @@ class SurfaceResult:
     damping: float
     stiffness_factor: float
     error: tuple[tuple[float, ...], ...]
+    default_damping: float = math.nan
+    default_stiffness_factor: float = math.nan
+    default_least_error: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -339,6 +342,9 @@ class SurfaceResult:
             "damping": self.damping,
             "stiffness_factor": self.stiffness_factor,
             "error": [list(r) for r in self.error],
+            "default_damping": self.default_damping,
+            "default_stiffness_factor": self.default_stiffness_factor,
+            "default_least_error": self.default_least_error,
         }
 
     @classmethod
@@ -348,6 +354,9 @@ class SurfaceResult:
             damping=float(data["damping"]),
             stiffness_factor=float(data["stiffness_factor"]),
             error=tuple(tuple(float(v) for v in r) for r in data["error"]),
+            default_damping=float(data.get("default_damping", math.nan)),
+            default_stiffness_factor=float(data.get("default_stiffness_factor", math.nan)),
+            default_least_error=float(data.get("default_least_error", math.nan)),
         )
 
     def row(self) -> dict[str, object]:
@@ -362,27 +371,45 @@ class SurfaceResult:
             damping_at_minimum=self.damping,
             stiffness_factor_at_minimum=self.stiffness_factor,
             least_error=float(np.min(self.error)),
+            default_damping_at_minimum=self.default_damping,
+            default_stiffness_factor_at_minimum=self.default_stiffness_factor,
+            default_least_error=self.default_least_error,
         )
         return out
 
 
 def run_surface(case: SurfaceCase) -> SurfaceResult:
-    """Simulate the crossing and compute its error surface (:func:`~vbi_core.identify.error_surface`)."""
+    """Simulate the crossing and compute its error surface (:func:`~vbi_core.identify.error_surface`)
+    of the paper's ``r_error`` and, for the bridge's EJ, the minimum of the default objective's."""
     model, record, (state0, _) = _measure(case.crossing)
     c = case.crossing
-    surf = error_surface(
-        record,
-        model.vehicle,
-        model.bridge,
-        kind=case.search,
-        stiffness_grid=case.stiffness_grid,
-        damping_grid=case.damping_grid,
-        initial_state=state0 if c.initial_conditions == "known" else None,
-        options=_options(c),
-    )
+
+    def surface(objective: str) -> Any:
+        return error_surface(
+            record,
+            model.vehicle,
+            model.bridge,
+            kind=case.search,
+            stiffness_grid=case.stiffness_grid,
+            damping_grid=case.damping_grid,
+            initial_state=state0 if c.initial_conditions == "known" else None,
+            options=_options(c),
+            objective=objective,
+        )
+
+    surf = surface("r_error")
+    default = (math.nan, math.nan, math.nan)
+    if case.search == "bridge" and DEFAULT_OBJECTIVE != "r_error":
+        d = surface(DEFAULT_OBJECTIVE)
+        default = (d.damping, d.stiffness_factor, float(np.min(d.error)))
+    elif case.search == "bridge":
+        default = (surf.damping, surf.stiffness_factor, float(np.min(surf.error)))
     return SurfaceResult(
         case=case,
         damping=surf.damping,
         stiffness_factor=surf.stiffness_factor,
         error=tuple(tuple(float(v) for v in r) for r in surf.error),
+        default_damping=default[0],
+        default_stiffness_factor=default[1],
+        default_least_error=default[2],
     )

@@ -44,27 +44,54 @@ def plot_crossings(results: Sequence[CaseResult], path: str | Path, *, title: st
         labels = [f"{a:g}-{b:g}" for a, b in itertools.pairwise(ERROR_BINS)]
         labels[-1] = f">{ERROR_BINS[-2]:g}"
         for ax, span in zip(axes[0], spans, strict=True):
-            e = np.array([r.error_percent for r in results if r.case.span == span])
-            e = np.where(np.isfinite(e), e, 1e9)
-            counts, _ = np.histogram(np.clip(e, 0.0, ERROR_BINS[-1] - 1e-9), bins=ERROR_BINS)
-            ax.bar(centers, 100.0 * counts / max(e.size, 1), color="tab:blue")
+            sel = [r for r in results if r.case.span == span]
+            shares = []
+            both = (
+                ("r_error", [r.reference_error_percent for r in sel]),
+                ("default", [r.error_percent for r in sel]),
+            )
+            for k, (label, errors) in enumerate(both):
+                e = np.array(errors)
+                e = np.where(np.isfinite(e), e, 1e9)
+                counts, _ = np.histogram(np.clip(e, 0.0, ERROR_BINS[-1] - 1e-9), bins=ERROR_BINS)
+                ax.bar(centers + 0.4 * (k - 0.5), 100.0 * counts / max(e.size, 1), 0.4, label=label)
+                shares.append(100 * np.mean(e < 10))
             ax.set_xticks(centers, labels, rotation=45, fontsize=8)
             ax.set_xlabel("absolute error of ξ [%]")
             ax.set_ylabel("runs [%]")
-            ax.set_title(f"{span}: {100 * np.mean(e < 10):.0f} % of {e.size} runs within 10 %", fontsize=9)
+            ax.legend(fontsize=7)
+            ax.set_title(
+                f"{span}, {len(sel)} runs within 10 %: r_error {shares[0]:.0f} %, default {shares[1]:.0f} %",
+                fontsize=8,
+            )
     else:
         fig, axes = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
         xi_true = 100.0 * dampings[0]
         for span in spans:
             rs = sorted((r for r in results if r.case.span == span), key=lambda r: r.case.speed)
             v = [r.case.speed for r in rs]
-            axes[0].plot(v, [100.0 * r.damping_refined for r in rs], "o-", ms=4, label=span)
-            axes[1].plot(v, [r.error_percent for r in rs], "o-", ms=4, label=span)
+            line = axes[0].plot(
+                v, [100.0 * r.damping_refined for r in rs], "o-", ms=4, label=f"{span} default"
+            )
+            c = line[0].get_color()
+            axes[0].plot(
+                v, [100.0 * r.damping_reference for r in rs], "x--", ms=4, color=c, label=f"{span} r_error"
+            )
+            axes[1].plot(v, [r.error_percent for r in rs], "o-", ms=4, color=c, label=f"{span} default")
+            axes[1].plot(
+                v, [r.reference_error_percent for r in rs], "x--", ms=4, color=c, label=f"{span} r_error"
+            )
+            if any(r.case.snr > 0 for r in rs):
+                lo = [100.0 * r.interval[0] for r in rs]
+                hi = [100.0 * r.interval[1] for r in rs]
+                axes[0].fill_between(v, lo, hi, color=c, alpha=0.15, lw=0)
         axes[0].axhline(xi_true, color="k", lw=0.8, ls="--", label="true")
         axes[0].set_ylabel("identified ξ [%]")
         axes[1].set_ylabel("absolute error [%]")
         axes[1].set_xlabel("vehicle speed [m/s]")
-        axes[0].legend(fontsize=8, ncol=4)
+        axes[0].legend(fontsize=7, ncol=4)
+        if any(r.case.snr > 0 for r in results):
+            axes[0].set_title("shaded: the default estimator's 90 % interval", fontsize=8)
         for ax in axes:
             ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
@@ -74,7 +101,7 @@ def plot_crossings(results: Sequence[CaseResult], path: str | Path, *, title: st
 
 def plot_surfaces(results: Sequence[SurfaceResult], path: str | Path, *, title: str) -> Path:
     """Contours of ``log10(r_error / min)`` over (stiffness change [%], damping [%]), one panel
-    per crossing; x marks the least error, o the truth."""
+    per crossing; x marks the least ``r_error``, + the default objective's minimum, o the truth."""
     plt = _pyplot()
     n = len(results)
     fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 3.8), squeeze=False)
@@ -86,7 +113,18 @@ def plot_surfaces(results: Sequence[SurfaceResult], path: str | Path, *, title: 
         if k.size > 1 and d.size > 1:
             cs = ax.contourf(k, d, z, levels=20, cmap="viridis")
             fig.colorbar(cs, ax=ax, label="log10(error / min)")
-        ax.plot(100.0 * (r.stiffness_factor - 1.0), 100.0 * r.damping, "rx", ms=10, mew=2, label="minimum")
+        ax.plot(
+            100.0 * (r.stiffness_factor - 1.0), 100.0 * r.damping, "rx", ms=10, mew=2, label="r_error min"
+        )
+        if np.isfinite(r.default_damping):
+            ax.plot(
+                100.0 * (r.default_stiffness_factor - 1.0),
+                100.0 * r.default_damping,
+                "m+",
+                ms=12,
+                mew=2,
+                label="default min",
+            )
         ax.plot(0.0, 100.0 * r.case.crossing.damping, "wo", mfc="none", ms=10, mew=1.5, label="truth")
         what = "EJ" if r.case.search == "bridge" else "K1"
         ax.set_xlabel(f"{what} change [%]")
@@ -106,7 +144,7 @@ def plot_surfaces(results: Sequence[SurfaceResult], path: str | Path, *, title: 
 def plot_traces(case: Case, path: str | Path, *, title: str) -> Path:
     """One crossing step by step: road and estimated profiles (Figs. 4, 8), axle accelerations
     (Fig. 5), contact forces (Fig. 6), bridge midspan displacement (Fig. 7), error curve (Fig. 9)."""
-    from ..identification import PAPER_GRID, IdentificationOptions, estimated_profiles, identify_damping
+    from ..identification import IdentificationOptions, estimated_profiles, identify_damping
     from ..identification.record import AxleRecord
     from ..simulation.interaction import simulate_crossing
 
@@ -116,6 +154,13 @@ def plot_traces(case: Case, path: str | Path, *, title: str) -> Path:
     record, state0 = AxleRecord.from_crossing(cr)
     opts = IdentificationOptions()
     est = identify_damping(record, sc.vehicle, sc.bridge, initial_state=state0, options=opts)
+    ref = identify_damping(
+        record,
+        sc.vehicle,
+        sc.bridge,
+        initial_state=state0,
+        options=IdentificationOptions(objective="r_error"),
+    )
     profiles = {
         xi: estimated_profiles(record, sc.vehicle, sc.bridge, xi, initial_state=state0, options=opts)
         for xi in (0.01, case.damping, 0.05)
@@ -156,13 +201,12 @@ def plot_traces(case: Case, path: str | Path, *, title: str) -> Path:
     ax.set_ylabel("midspan displacement [mm] (up +)")
     ax.set_title("bridge midspan displacement (Fig. 7)", fontsize=9)
     ax = axes[2, 0]
-    ax.semilogy(100.0 * np.array(PAPER_GRID), est.error, "o-", ms=3)
+    for e, name, c in ((ref, "r_error", "tab:blue"), (est, f"default ({opts.objective})", "tab:red")):
+        ax.semilogy(100.0 * np.array(e.grid), e.error / np.min(e.error), "o-", ms=3, color=c, label=name)
+        ax.axvline(100.0 * e.damping_refined, color=c, lw=0.8, label=f"→ {100 * e.damping_refined:.3f} %")
     ax.axvline(100.0 * case.damping, color="k", ls="--", lw=0.8, label="true")
-    ax.axvline(
-        100.0 * est.damping_refined, color="r", lw=0.8, label=f"identified {100 * est.damping_refined:.2f} %"
-    )
     ax.set_xlabel("damping ratio ξ [%]")
-    ax.set_ylabel("r_error [m²]")
+    ax.set_ylabel("objective / its minimum")
     ax.set_title("error curve (Fig. 9)", fontsize=9)
     ax.legend(fontsize=7)
     ax = axes[2, 1]
@@ -176,8 +220,8 @@ def plot_traces(case: Case, path: str | Path, *, title: str) -> Path:
     ax.set_title("difference of the two profile estimates over the bridge (eq. 9)", fontsize=9)
     ax.legend(fontsize=7)
     title = (
-        f"{title}\nidentified: grid {100 * est.damping:.1f} %, refined {100 * est.damping_refined:.3f} % "
-        f"(true {100 * case.damping:g} %), depth {est.depth:.3f}, {est.status}"
+        f"{title}\nidentified: r_error {100 * ref.damping_refined:.3f} %, default "
+        f"{100 * est.damping_refined:.3f} % (true {100 * case.damping:g} %), {est.status}"
     )
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()

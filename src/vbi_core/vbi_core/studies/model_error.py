@@ -1,7 +1,9 @@
 """The model-error study of issue 11 (``vbi study model-error`` and its ``-fine`` twin): data
-from a perturbed vehicle, bridge or odometry, identified with the configured (nominal) models,
-before (the paper's method, :func:`~vbi_core.identification.identify_damping`) and after the
-approach-road calibration (:func:`~vbi_core.identification.identify_calibrated`).
+from a perturbed vehicle, bridge or odometry, identified with the configured (nominal) models:
+by the paper's method (``r_error``, :func:`~vbi_core.identification.identify_damping`; the
+``reference`` column), by the default objective without calibration (``before``) and by the
+default chain, after the approach-road calibration
+(:func:`~vbi_core.identification.identify_calibrated`, ``after``).
 
 A perturbation is a name and a signed size, e.g. ``k1+3`` (K1 × 1.03), ``c2-30``, ``mass+3``,
 ``inertia-3``, ``ej+3`` (the bridge's EJ), ``distance+1`` (true distance = 1.01 × odometry),
@@ -18,7 +20,7 @@ import dataclasses
 import math
 import re
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -112,6 +114,8 @@ class ModelErrorResult:
     misfit_ratio: float
     calibration_status: str
     seconds: float
+    reference: float = math.nan  # the paper's method: r_error, configured vehicle, no calibration
+    reference_status: str = ""
 
     def _err(self, xi: float) -> float:
         return abs(xi / self.case.damping - 1.0) * 100.0 if math.isfinite(xi) else math.inf
@@ -125,6 +129,11 @@ class ModelErrorResult:
         """|ξ error| after calibration [%]."""
         return self._err(self.after)
 
+    @property
+    def error_reference(self) -> float:
+        """|ξ error| of the paper's method (``r_error``, no calibration) [%]."""
+        return self._err(self.reference)
+
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
@@ -132,6 +141,7 @@ class ModelErrorResult:
         out: dict[str, object] = dict(asdict(self.case))
         out.update({k: v for k, v in asdict(self).items() if k not in ("case", "factors")})
         out.update(dict(zip(("k1", "k2", "c1", "c2", "inertia", "distance"), self.factors, strict=True)))
+        out["error_reference_percent"] = self.error_reference
         out["error_before_percent"] = self.error_before
         out["error_after_percent"] = self.error_percent
         return out
@@ -213,12 +223,8 @@ def run_model_error(case: ModelErrorCase) -> ModelErrorResult:
     long = _odometry(case, long)
     short = _trimmed_to_pre_roll(long, 0.25 * case.speed)
     opts = IdentificationOptions(lowpass=100.0 if case.snr > 0 else 0.0, gravity=sc.gravity)
-    xi_b, st_b = math.nan, "rejected"
-    try:
-        before = identify_damping(short, vehicle, bridge, options=opts)
-        xi_b, st_b = before.damping_refined, str(before.status)
-    except DataError as err:  # a run the paper's method cannot identify is a result
-        st_b = f"rejected: {err}"
+    xi_b, st_b = _uncalibrated(short, vehicle, bridge, opts)
+    xi_r, st_r = _uncalibrated(short, vehicle, bridge, dataclasses.replace(opts, objective="r_error"))
     t0 = time.perf_counter()
     after = identify_calibrated(long, vehicle, bridge, options=opts)
     seconds = time.perf_counter() - t0
@@ -235,7 +241,20 @@ def run_model_error(case: ModelErrorCase) -> ModelErrorResult:
         misfit_ratio=c.misfit_ratio,
         calibration_status=c.status,
         seconds=seconds,
+        reference=xi_r,
+        reference_status=st_r,
     )
+
+
+def _uncalibrated(
+    record: AxleRecord, vehicle: HalfCar, bridge: Bridge, opts: IdentificationOptions
+) -> tuple[float, str]:
+    """ξ and status identified with the configured vehicle (NaN, "rejected: …" if it cannot be)."""
+    try:
+        est = identify_damping(record, vehicle, bridge, options=opts)
+    except DataError as err:  # a run the method cannot identify is a result
+        return math.nan, f"rejected: {err}"
+    return est.damping_refined, str(est.status)
 
 
 def _trimmed_to_pre_roll(record: AxleRecord, before: float) -> AxleRecord:
@@ -275,12 +294,19 @@ def _plot(study: Study, results: Sequence[Result], path: Path, title: str) -> No
 
     rs = [r for r in results if isinstance(r, ModelErrorResult)]
     names = list(dict.fromkeys(r.case.perturbation for r in rs))
-    before = [np.mean([min(r.error_before, 100.0) for r in rs if r.case.perturbation == n]) for n in names]
-    after = [np.mean([min(r.error_percent, 100.0) for r in rs if r.case.perturbation == n]) for n in names]
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.35 * len(names)), 4.0))
+
+    def mean(n: str, err: Callable[[ModelErrorResult], float]) -> float:
+        return float(np.mean([min(err(r), 100.0) for r in rs if r.case.perturbation == n]))
+
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(names)), 4.0))
     pos = np.arange(len(names))
-    ax.bar(pos - 0.2, before, 0.4, label="before (configured vehicle)")
-    ax.bar(pos + 0.2, after, 0.4, label="after calibration")
+    bars = (
+        ("paper's method (r_error, configured vehicle)", lambda r: r.error_reference),
+        ("default objective, configured vehicle", lambda r: r.error_before),
+        ("default chain (calibrated)", lambda r: r.error_percent),
+    )
+    for k, (label, err) in enumerate(bars):
+        ax.bar(pos + 0.27 * (k - 1), [mean(n, err) for n in names], 0.27, label=label)
     ax.axhline(3.0, color="k", lw=0.8, ls="--")
     ax.set_xticks(pos, names, rotation=70, fontsize=8)
     ax.set_ylabel("mean |ξ error| [%] (capped at 100)")
@@ -299,10 +325,13 @@ def summary(results: Sequence[Result]) -> dict[str, Any]:
     rs = [r for r in results if isinstance(r, ModelErrorResult)]
 
     def stats(sel: list[ModelErrorResult]) -> dict[str, Any]:
+        er = np.array([r.error_reference for r in sel])
         eb = np.array([r.error_before for r in sel])
         ea = np.array([r.error_percent for r in sel])
         return {
             "runs": len(sel),
+            "reference_mean": float(np.mean(np.minimum(er, 100.0))),
+            "reference_within3": float(100 * np.mean(er < 3)),
             "before_mean": float(np.mean(np.minimum(eb, 100.0))),
             "before_within3": float(100 * np.mean(eb < 3)),
             "after_mean": float(np.mean(np.minimum(ea, 100.0))),
@@ -325,13 +354,19 @@ def summary(results: Sequence[Result]) -> dict[str, Any]:
 def table(s: dict[str, Any]) -> list[str]:
     """Markdown table of :func:`summary`."""
     lines = [
-        "| perturbation | runs | before: mean abs. ξ error | within 3 % | after: mean | max | within 3 % "
-        "| ok and > 10 % off | model_mismatch | median time [s] |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| perturbation | runs | paper's method (r_error, uncalibrated): mean abs. ξ error | within 3 % "
+        "| default objective, uncalibrated: mean | within 3 % | default chain (calibrated): mean | max "
+        "| within 3 % | ok and > 10 % off | model_mismatch | median time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for n, st in s.items():
+        ref = (
+            f"{st['reference_mean']:.2f} % | {st['reference_within3']:.0f} %"
+            if "reference_mean" in st
+            else "– | –"
+        )
         lines.append(
-            f"| {n} | {st['runs']} | {st['before_mean']:.2f} % | {st['before_within3']:.0f} % | "
+            f"| {n} | {st['runs']} | {ref} | {st['before_mean']:.2f} % | {st['before_within3']:.0f} % | "
             f"{st['after_mean']:.2f} % | {st['after_max']:.2f} % | {st['after_within3']:.0f} % | "
             f"{st['ok_over10']} | {st['mismatch']} | {st['seconds_median']:.2f} |"
         )

@@ -14,8 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from ..identification.options import DEFAULT_OBJECTIVE
 from .cases import CaseResult, Result, SurfaceResult
 from .definitions import PAPER_STUDIES, Study
+from .provenance import provenance_lines, read_provenance
 from .uncertainty_studies import fusion_table, noise_table
 
 __all__ = ["PAPER", "render_report", "summarise"]
@@ -37,6 +39,17 @@ PAPER: dict[str, Any] = {
     "fig18": {"15m": (3.2, 0.1)},
     "fig19": {"15m": (3.0, 0.0)},
 }
+
+#: The report's legend (after what made it).
+LEGEND: tuple[str, ...] = (
+    "",
+    "Absolute error = |ξ identified (refined) / ξ true − 1| in %. Paper numbers: SPEC §3. Every "
+    "crossing is identified twice: by the paper's objective `r_error` (its grid 0.5-6 %, refined) and "
+    f"by the default estimator (`{DEFAULT_OBJECTIVE}`, the whitened likelihood, with its 90 % "
+    "interval); coverage = share of runs whose interval holds the true ξ. Every table is made by "
+    "the command above from the `results.csv` beside it; `tests/test_committed_results.py` "
+    "recomputes a seeded subset of every study and compares it with the committed rows.",
+)
 
 #: Why our numbers differ from the paper's, per study (the inverse-crime twin explains the rest).
 NOTES: dict[str, str] = {
@@ -99,6 +112,7 @@ def _base(name: str) -> str:
 
 def _error_stats(results: Sequence[CaseResult]) -> dict[str, Any]:
     e = np.array([r.error_percent for r in results])
+    ref = np.array([r.reference_error_percent for r in results])
     return {
         "mean": float(np.mean(e)),
         "sd": float(np.std(e)),
@@ -108,7 +122,13 @@ def _error_stats(results: Sequence[CaseResult]) -> dict[str, Any]:
         "over30": int(np.sum(e > 30)),
         "runs": int(e.size),
         "ok": sum(1 for r in results if r.status == "ok"),
-        "reference_mean": float(np.mean([r.reference_error_percent for r in results])),
+        "coverage": float(100 * np.mean([r.covered for r in results])),
+        "reference_mean": float(np.mean(ref)),
+        "reference_sd": float(np.std(ref)),
+        "reference_max": float(np.max(ref)),
+        "reference_within10": float(100 * np.mean(ref < 10)),
+        "reference_within1": float(100 * np.mean(ref < 1)),
+        "reference_over30": int(np.sum(ref > 30)),
     }
 
 
@@ -128,6 +148,7 @@ def summarise(
     }
     cases = [r for r in results if isinstance(r, CaseResult)]
     surfaces = [r for r in results if isinstance(r, SurfaceResult)]
+    out["noisy"] = any(snr > 0 for snr in study.snrs)
     if cases:
         spans: dict[str, Any] = {}
         for span in study.spans:
@@ -140,7 +161,12 @@ def summarise(
         if study.kind == "fusion":
             out["fusion"] = fusion_table(cases)
         if study.kind == "traces":
-            out["estimate"] = {"grid": 100 * cases[0].damping_grid, "refined": 100 * cases[0].damping_refined}
+            c0 = cases[0]
+            out["estimate"] = {
+                "grid": 100 * c0.damping_grid,
+                "refined": 100 * c0.damping_refined,
+                "reference": 100 * c0.damping_reference,
+            }
     if study.kind == "model_error":
         from .model_error import summary
 
@@ -152,6 +178,14 @@ def summarise(
                 "speed": r.case.crossing.speed,
                 "damping": 100 * r.damping,
                 "stiffness_change": 100 * (r.stiffness_factor - 1.0),
+                **(
+                    {
+                        "default_damping": 100 * r.default_damping,
+                        "default_stiffness_change": 100 * (r.default_stiffness_factor - 1.0),
+                    }
+                    if np.isfinite(r.default_damping)
+                    else {}
+                ),
             }
             for r in surfaces
         ]
@@ -178,6 +212,108 @@ def _twin_comparison(s: dict[str, Any], base: dict[str, Any] | None) -> str:
     return ""
 
 
+def _paper_mean(pv: Any) -> str:
+    if pv is None:
+        return "–"
+    return f"{pv[0]:g} %" + (f" ({pv[1]:g})" if pv[1] is not None else "")
+
+
+def _crossings_table(s: dict[str, Any], paper: dict[str, Any]) -> list[str]:
+    noisy = bool(s.get("noisy"))
+    head = (
+        "| span | paper: mean abs. error (sd) | r_error (paper's objective): mean (sd) | max | within 10 % "
+        f"| default ({DEFAULT_OBJECTIVE}): mean (sd) | max | within 10 % | status ok |"
+        + (" coverage of its 90 % interval |" if noisy else "")
+        + " runs |"
+    )
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for span, st in s["spans"].items():
+        cov = f" {st['coverage']:.0f} % |" if noisy else ""
+        lines.append(
+            f"| {span} | {_paper_mean(paper.get(span))} "
+            f"| {st['reference_mean']:.2f} % ({st['reference_sd']:.2f}) | {st['reference_max']:.2f} % "
+            f"| {st['reference_within10']:.0f} % "
+            f"| {st['mean']:.2f} % ({st['sd']:.2f}) | {st['max']:.2f} % | {st['within10']:.0f} % "
+            f"| {st['ok']} |{cov} {st['runs']} |"
+        )
+    return lines
+
+
+def _fig11_table(s: dict[str, Any], paper: dict[str, Any]) -> list[str]:
+    w10 = paper["within10"]
+    lines = [
+        "| span | paper: within 10 % | r_error: within 10 % | within 1 % | > 30 % "
+        f"| default ({DEFAULT_OBJECTIVE}): within 10 % | within 1 % | > 30 % | runs |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for span, st in s["spans"].items():
+        pv = f"{w10[span]:g} %" if span in w10 else "–"
+        lines.append(
+            f"| {span} | {pv} | {st['reference_within10']:.1f} % | {st['reference_within1']:.1f} % "
+            f"| {st['reference_over30']} | {st['within10']:.1f} % | {st['within1']:.1f} % "
+            f"| {st['over30']} | {st['runs']} |"
+        )
+    return [
+        *lines,
+        "",
+        f"Paper, all spans: {paper['within1']:g} % within 1 %, {paper['over30']} runs above 30 %.",
+    ]
+
+
+def _noise_table(s: dict[str, Any]) -> list[str]:
+    lines = [
+        "| span | SNR | runs | paper | r_error (paper's objective): mean abs. error "
+        f"| default ({DEFAULT_OBJECTIVE}): mean abs. error | coverage of its 90 % interval "
+        "| median rel. width | ok | ok within 10 % |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in s["noise"]:
+        lines.append(
+            f"| {r['span']} | {r['snr']:g} | {r['runs']} | – | {r['mae_reference']:.2f} % | {r['mae']:.2f} % "
+            f"| {r['coverage']:.0f} % | {r['width']:.1f} % | {r['ok']:.0f} % | {r['ok_within10']:.0f} % |"
+        )
+    return lines
+
+
+def _fusion_table(s: dict[str, Any]) -> list[str]:
+    lines = [
+        "| span | N | paper | r_error: mean abs. error of the mean of N estimates "
+        f"| default ({DEFAULT_OBJECTIVE}), fused: mean abs. error | median rel. width of its 90 % "
+        "| coverage | outliers |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in s["fusion"]:
+        if r["n"] == 0:
+            lines.append(f"| {r['span']} | width ∝ N^p | | | p = {r['exponent']:.2f} | | | |")
+        else:
+            ref = r.get("mae_reference", float("nan"))
+            lines.append(
+                f"| {r['span']} | {r['n']} | – | {ref:.2f} % | {r['mae']:.2f} % | {r['width']:.2f} % "
+                f"| {r['coverage']:.0f} % | {r['outliers']:.2f} |"
+            )
+    return lines
+
+
+def _surface_table(s: dict[str, Any], paper: dict[str, Any]) -> list[str]:
+    lines = [
+        "| span | speed [m/s] | paper: minimum ξ / stiffness | r_error (paper's objective) "
+        f"| default ({DEFAULT_OBJECTIVE}) |",
+        "|---|---|---|---|---|",
+    ]
+    for m in s["minima"]:
+        pv = paper.get(m["span"])
+        ptxt = "–" if pv is None else f"{pv[0]:g} % / {pv[1]:+g} %"
+        if "default_damping" in m:
+            dtxt = f"{m['default_damping']:.1f} % / {m['default_stiffness_change']:+.1f} %"
+        else:
+            dtxt = "– (the suspension search is of r_error only)"
+        lines.append(
+            f"| {m['span']} | {m['speed']:g} | {ptxt} "
+            f"| {m['damping']:.1f} % / {m['stiffness_change']:+.1f} % | {dtxt} |"
+        )
+    return lines
+
+
 def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any] | None = None) -> list[str]:
     name = s["name"]
     base = _base(name)
@@ -192,82 +328,26 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
         lines.append("")
     if s["kind"] == "traces":
         est = s["estimate"]
+        ref = est.get("reference", float("nan"))
         lines += [
-            "| | paper | ours |",
-            "|---|---|---|",
-            f"| error-curve minimum | {paper.get('15m', 3.0):g} % "
-            f"| grid {est['grid']:.1f} %, refined {est['refined']:.3f} % |",
+            f"| | paper | r_error (paper's objective) | default estimator ({DEFAULT_OBJECTIVE}) |",
+            "|---|---|---|---|",
+            f"| error-curve minimum | {paper.get('15m', 3.0):g} % | {ref:.3f} % | {est['refined']:.3f} % |",
         ]
     elif s["kind"] == "crossings" and base == "fig11":
-        w10 = paper["within10"]
-        lines += [
-            "| span | paper within 10 % | ours within 10 % | ours within 1 % | ours > 30 % | runs |",
-            "|---|---|---|---|---|---|",
-        ]
-        for span, st in s["spans"].items():
-            pv = f"{w10[span]:g} %" if span in w10 else "–"
-            lines.append(
-                f"| {span} | {pv} | {st['within10']:.1f} % | {st['within1']:.1f} % "
-                f"| {st['over30']} | {st['runs']} |"
-            )
-        lines += [
-            "",
-            f"Paper, all spans: {paper['within1']:g} % within 1 %, {paper['over30']} runs above 30 %.",
-        ]
+        lines += _fig11_table(s, paper)
     elif s["kind"] == "noise":
-        lines += [
-            "| span | SNR | runs | mean abs. error | r_error (paper's objective) | coverage of 90 % "
-            "| median rel. width | ok | ok within 10 % |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for r in s["noise"]:
-            lines.append(
-                f"| {r['span']} | {r['snr']:g} | {r['runs']} | {r['mae']:.2f} % | {r['mae_reference']:.2f} % "
-                f"| {r['coverage']:.0f} % | {r['width']:.1f} % | {r['ok']:.0f} % | {r['ok_within10']:.0f} % |"
-            )
+        lines += _noise_table(s)
     elif s["kind"] == "fusion":
-        lines += [
-            "| span | N | mean abs. error | median rel. width of 90 % | coverage | outliers |",
-            "|---|---|---|---|---|---|",
-        ]
-        for r in s["fusion"]:
-            if r["n"] == 0:
-                lines.append(f"| {r['span']} | width ∝ N^p | p = {r['exponent']:.2f} | | | |")
-            else:
-                lines.append(
-                    f"| {r['span']} | {r['n']} | {r['mae']:.2f} % | {r['width']:.2f} % "
-                    f"| {r['coverage']:.0f} % | {r['outliers']:.2f} |"
-                )
+        lines += _fusion_table(s)
     elif s["kind"] == "model_error":
         from .model_error import table
 
         lines += table(s["model_error"])
     elif s["kind"] == "crossings":
-        lines += [
-            "| span | paper mean abs. error (sd) | ours mean (sd) | ours max | within 10 % "
-            "| status ok | runs | paper's r_error, ours |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for span, st in s["spans"].items():
-            pv = paper.get(span)
-            ptxt = "–" if pv is None else f"{pv[0]:g} %" + (f" ({pv[1]:g})" if pv[1] is not None else "")
-            lines.append(
-                f"| {span} | {ptxt} | {st['mean']:.2f} % ({st['sd']:.2f}) | {st['max']:.2f} % | "
-                f"{st['within10']:.0f} % | {st['ok']} | {st['runs']} "
-                f"| {st.get('reference_mean', float('nan')):.2f} % |"
-            )
+        lines += _crossings_table(s, paper)
     else:
-        lines += [
-            "| span | speed [m/s] | paper minimum ξ / stiffness | ours |",
-            "|---|---|---|---|",
-        ]
-        for m in s["minima"]:
-            pv = paper.get(m["span"])
-            ptxt = "–" if pv is None else f"{pv[0]:g} % / {pv[1]:+g} %"
-            lines.append(
-                f"| {m['span']} | {m['speed']:g} | {ptxt} "
-                f"| {m['damping']:.1f} % / {m['stiffness_change']:+.1f} % |"
-            )
+        lines += _surface_table(s, paper)
     lines.append("")
     if base == name and name in NOTES:
         lines += [NOTES[name], ""]
@@ -283,8 +363,11 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
 
 
 def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
-    """Write ``out_dir/report.md`` from every ``out_dir/*/summary.json`` (paper order first)."""
+    """Write ``out_dir/report.md`` from every ``out_dir/*/summary.json`` (paper order first),
+    headed by what made it (``out_dir/provenance.json``, when there) and ``header``."""
     root = Path(out_dir)
+    facts = read_provenance(root)
+    header = [*(provenance_lines(facts) if facts else []), *header, *LEGEND]
     summaries: dict[str, dict[str, Any]] = {}
     for p in sorted(root.glob("*/summary.json")):
         s = json.loads(p.read_text())
@@ -297,8 +380,8 @@ def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
         "",
         "## Time per study",
         "",
-        "| study | figure | runs | computed | from cache | wall [s] |",
-        "|---|---|---|---|---|---|",
+        "| study | figure | runs | computed | from cache | wall [s] | commit |",
+        "|---|---|---|---|---|---|---|",
     ]
     total = 0.0
     for n in order:
@@ -306,9 +389,9 @@ def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
         total += s["wall_s"]
         lines.append(
             f"| [{n}](#{n.replace('.', '')}) | {s['figure'] or '–'} | {s['runs']} | {s['computed']} | "
-            f"{s['cached']} | {s['wall_s']:.1f} |"
+            f"{s['cached']} | {s['wall_s']:.1f} | `{str(s.get('commit', '–'))[:12]}` |"
         )
-    lines += [f"| **total** | | | | | **{total:.1f}** |", ""]
+    lines += [f"| **total** | | | | | **{total:.1f}** | |", ""]
     for n in order:
         png = root / n / f"{n}.png"
         twin_of = summaries.get(_base(n)) if _base(n) != n else None

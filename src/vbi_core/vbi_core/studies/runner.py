@@ -27,7 +27,7 @@ from .cases import Job, Result, run_job
 __all__ = ["Backend", "ProgressBar", "ResultCache", "RunSummary", "execute", "job_key"]
 
 #: Bump when a change of the physics or identification changes results (invalidates caches).
-RESULTS_VERSION = 5
+RESULTS_VERSION = 6
 
 Backend = Literal["serial", "local", "dask"]
 

@@ -65,9 +65,10 @@ def noise_table(results: Sequence[Result]) -> list[dict[str, Any]]:
 
 def fusion_table(results: Sequence[Result], *, draws: int = 200, seed: int = 2024) -> list[dict[str, Any]]:
     """Per span and N: mean absolute error [%] of the fused estimate, median relative width of
-    its 90 % interval [%], coverage [%], mean outliers left out, over ``draws`` seeded random sets
-    of N distinct speeds (one run per speed, drawn among its seeds); plus the fitted exponent of
-    width ∝ N^p (row with ``n = 0``)."""
+    its 90 % interval [%], coverage [%], mean outliers left out and the mean absolute error [%] of
+    the mean of the same crossings' ``r_error`` estimates (``mae_reference``), over ``draws``
+    seeded random sets of N distinct speeds (one run per speed, drawn among its seeds); plus the
+    fitted exponent of width ∝ N^p (row with ``n = 0``)."""
     rows: list[dict[str, Any]] = []
     cases = [r for r in _cases(results) if r.likelihood_curve() is not None]
     rng = np.random.default_rng(seed)
@@ -80,7 +81,7 @@ def fusion_table(results: Sequence[Result], *, draws: int = 200, seed: int = 202
         sizes = [n for n in FUSION_SIZES if n <= len(speeds)]
         widths = []
         for n in sizes:
-            err, width, cov, outl = [], [], [], []
+            err, width, cov, outl, ref = [], [], [], [], []
             for _ in range(draws if n < len(speeds) or len(speeds) > 1 else 1):
                 pick = rng.choice(len(speeds), size=n, replace=False)
                 runs = [by_speed[speeds[i]][int(rng.integers(len(by_speed[speeds[i]])))] for i in pick]
@@ -89,6 +90,7 @@ def fusion_table(results: Sequence[Result], *, draws: int = 200, seed: int = 202
                 truth = runs[0].case.damping
                 lo, hi = f.interval
                 err.append(100 * abs(f.damping / truth - 1))
+                ref.append(100 * abs(np.mean([r.damping_reference for r in runs]) / truth - 1))
                 width.append((hi - lo) / f.damping)
                 cov.append(lo <= truth <= hi)
                 outl.append(len(f.outliers))
@@ -98,6 +100,7 @@ def fusion_table(results: Sequence[Result], *, draws: int = 200, seed: int = 202
                     "span": span,
                     "n": n,
                     "mae": float(np.mean(err)),
+                    "mae_reference": float(np.mean(ref)),
                     "width": 100 * widths[-1],
                     "coverage": float(100 * np.mean(cov)),
                     "outliers": float(np.mean(outl)),
@@ -147,8 +150,15 @@ def _plot_fusion(study: Study, results: Sequence[Result], path: Path, title: str
     for span in sorted({r["span"] for r in rows}, key=lambda s: float(s.rstrip("m"))):
         sel = [r for r in rows if r["span"] == span]
         n = [r["n"] for r in sel]
-        axes[0].plot(n, [r["mae"] for r in sel], "o-", label=span)
-        axes[1].plot(n, [r["width"] for r in sel], "o-", label=span)
+        line = axes[0].plot(n, [r["mae"] for r in sel], "o-", label=f"{span} fused likelihood")[0]
+        axes[0].plot(
+            n,
+            [r["mae_reference"] for r in sel],
+            "x--",
+            color=line.get_color(),
+            label=f"{span} mean of r_error",
+        )
+        axes[1].plot(n, [r["width"] for r in sel], "o-", color=line.get_color(), label=span)
     if rows:
         sizes = np.array(FUSION_SIZES, dtype=float)
         axes[1].plot(sizes, rows[0]["width"] / np.sqrt(sizes), "k:", label="∝ 1/√N")
