@@ -31,7 +31,7 @@ def _study_parser(sub: Any) -> None:
 def _cmd_study(args: argparse.Namespace) -> int:
     from ..studies.campaign import run_study
     from ..studies.definitions import PAPER_STUDIES, select
-    from ..studies.provenance import provenance, write_provenance
+    from ..studies.provenance import commit, provenance, write_provenance
     from ..studies.report import render_report
     from ..studies.runner import Backend, ResultCache
 
@@ -50,6 +50,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     out = Path(args.out)
     cache = None if args.no_cache else ResultCache(args.cache or out / ".cache")
     t0 = time.perf_counter()
+    made_at = commit()  # the code that runs: what the checkout holds when it starts
     for st in studies:
         summary = run_study(
             st,
@@ -60,13 +61,16 @@ def _cmd_study(args: argparse.Namespace) -> int:
             dask_address=args.dask,
             progress=not args.no_progress,
             figures=not args.no_figures,
+            made_at=made_at,
         )
         print(f"{st.name}: {summary['runs']} runs ({summary['cached']} cached) in {summary['wall_s']:.1f} s")
     facts = provenance(
         command=[*args.names, *(["--reduced"] if args.reduced else [])],
+        studies=[st.name for st in studies],
         backend=backend,
         workers=args.workers,
         wall=time.perf_counter() - t0,
+        made_at=made_at,
     )
     write_provenance(out, facts)
     report = render_report(out)

@@ -50,8 +50,12 @@ def run_study(
     dask_address: str | None = None,
     progress: bool = True,
     figures: bool = True,
+    made_at: str | None = None,
 ) -> dict[str, Any]:
-    """Run (or resume) the study, write its table, figure and summary; returns the summary."""
+    """Run (or resume) the study, write its table, figure and summary; returns the summary.
+
+    ``made_at`` is the commit of the code that runs (default: the checkout's now), recorded in
+    the summary."""
     jobs = study.jobs()
     if not jobs:
         raise ConfigError(f"study {study.name} has no runs")
@@ -67,6 +71,6 @@ def run_study(
         png = folder / f"{study.name}.png"
         STUDY_KINDS[study.kind].plot(study, results, png, title)
     summary = summarise(study, results, wall=run.wall, computed=run.computed, cached=run.cached)
-    summary["commit"] = commit()
+    summary["commit"] = made_at if made_at is not None else commit()
     (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary

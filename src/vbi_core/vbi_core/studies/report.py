@@ -20,7 +20,7 @@ from .definitions import PAPER_STUDIES, Study
 from .provenance import provenance_lines, read_provenance
 from .uncertainty_studies import fusion_table, noise_table
 
-__all__ = ["PAPER", "render_report", "summarise"]
+__all__ = ["PAPER", "render_report", "study_table", "summarise"]
 
 #: The paper's results (SPEC §3): mean absolute error [%] and its sd per span; Fig. 11 shares;
 #: surface minima as (damping [%], stiffness change [%]).
@@ -42,13 +42,13 @@ PAPER: dict[str, Any] = {
 
 #: The report's legend (after what made it).
 LEGEND: tuple[str, ...] = (
-    "",
     "Absolute error = |ξ identified (refined) / ξ true − 1| in %. Paper numbers: SPEC §3. Every "
     "crossing is identified twice: by the paper's objective `r_error` (its grid 0.5-6 %, refined) and "
     f"by the default estimator (`{DEFAULT_OBJECTIVE}`, the whitened likelihood, with its 90 % "
     "interval); coverage = share of runs whose interval holds the true ξ. Every table is made by "
-    "the command above from the `results.csv` beside it; `tests/test_committed_results.py` "
-    "recomputes a seeded subset of every study and compares it with the committed rows.",
+    "the command above that made its study, from the `results.csv` beside it (a commit ending in "
+    "`+`: with uncommitted changes to src/ or benchmarks/); `tests/test_committed_results.py` "
+    "recomputes a seeded subset of every committed study and compares it with the committed rows.",
 )
 
 #: Why our numbers differ from the paper's, per study (the inverse-crime twin explains the rest).
@@ -314,10 +314,35 @@ def _surface_table(s: dict[str, Any], paper: dict[str, Any]) -> list[str]:
     return lines
 
 
+def study_table(s: dict[str, Any]) -> list[str]:
+    """The markdown table of a study's summary (:func:`summarise`), as the report shows it."""
+    paper = PAPER.get(_base(s["name"]), {})
+    if s["kind"] == "traces":
+        est = s["estimate"]
+        ref = est.get("reference", float("nan"))
+        return [
+            f"| | paper | r_error (paper's objective) | default estimator ({DEFAULT_OBJECTIVE}) |",
+            "|---|---|---|---|",
+            f"| error-curve minimum | {paper.get('15m', 3.0):g} % | {ref:.3f} % | {est['refined']:.3f} % |",
+        ]
+    if s["kind"] == "crossings" and _base(s["name"]) == "fig11":
+        return _fig11_table(s, paper)
+    if s["kind"] == "noise":
+        return _noise_table(s)
+    if s["kind"] == "fusion":
+        return _fusion_table(s)
+    if s["kind"] == "model_error":
+        from .model_error import table
+
+        return table(s["model_error"])
+    if s["kind"] in ("crossings", "traces"):
+        return _crossings_table(s, paper)
+    return _surface_table(s, paper)
+
+
 def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any] | None = None) -> list[str]:
     name = s["name"]
     base = _base(name)
-    paper = PAPER.get(base, {})
     lines = [f"## {name}: {s['title']}", ""]
     if s["figure"]:
         lines.append(
@@ -326,28 +351,7 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
             + "."
         )
         lines.append("")
-    if s["kind"] == "traces":
-        est = s["estimate"]
-        ref = est.get("reference", float("nan"))
-        lines += [
-            f"| | paper | r_error (paper's objective) | default estimator ({DEFAULT_OBJECTIVE}) |",
-            "|---|---|---|---|",
-            f"| error-curve minimum | {paper.get('15m', 3.0):g} % | {ref:.3f} % | {est['refined']:.3f} % |",
-        ]
-    elif s["kind"] == "crossings" and base == "fig11":
-        lines += _fig11_table(s, paper)
-    elif s["kind"] == "noise":
-        lines += _noise_table(s)
-    elif s["kind"] == "fusion":
-        lines += _fusion_table(s)
-    elif s["kind"] == "model_error":
-        from .model_error import table
-
-        lines += table(s["model_error"])
-    elif s["kind"] == "crossings":
-        lines += _crossings_table(s, paper)
-    else:
-        lines += _surface_table(s, paper)
+    lines += study_table(s)
     lines.append("")
     if base == name and name in NOTES:
         lines += [NOTES[name], ""]
@@ -366,8 +370,7 @@ def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
     """Write ``out_dir/report.md`` from every ``out_dir/*/summary.json`` (paper order first),
     headed by what made it (``out_dir/provenance.json``, when there) and ``header``."""
     root = Path(out_dir)
-    facts = read_provenance(root)
-    header = [*(provenance_lines(facts) if facts else []), *header, *LEGEND]
+    header = [*provenance_lines(read_provenance(root) or []), *header, *LEGEND]
     summaries: dict[str, dict[str, Any]] = {}
     for p in sorted(root.glob("*/summary.json")):
         s = json.loads(p.read_text())
