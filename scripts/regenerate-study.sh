@@ -8,6 +8,6 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-rm -rf docs/study/*/
+rm -rf docs/study/*/ docs/study/provenance.json docs/study/report.md
 nice -n 10 .venv/bin/vbi study all --out docs/study --no-cache --no-progress "$@"
 .venv/bin/python -m vbi_core.studies.doc_tables docs/study README.md docs/*.md
