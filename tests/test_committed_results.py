@@ -215,3 +215,24 @@ def test_the_docs_tables_made_by_a_study_equal_its_committed_summary(doc: Path) 
     for name, _, _ in marked_tables(doc.read_text().splitlines()):
         assert name in COMMITTED, f"{doc.name}: the study-table {name} is not in docs/study"
     assert not stale_tables(doc, STUDY_DIR), "regenerate: scripts/regenerate-study.sh"
+
+
+def test_a_partial_rerun_replaces_only_its_studies_in_the_provenance(tmp_path: Path) -> None:
+    from vbi_core.studies.provenance import provenance, provenance_lines, read_provenance, write_provenance
+
+    def run(command: list[str], studies: list[str]) -> None:
+        facts = provenance(command=command, studies=studies, backend="serial", workers=None, wall=1.0)
+        write_provenance(tmp_path, facts)
+
+    run(["all"], ["fig10"])
+    run(["all"], ["fig10", "fig13"])  # the same invocation, one study later: replaces its entry
+    run(["fig13"], ["fig13"])  # a later partial rerun
+    runs = read_provenance(tmp_path)
+    assert runs is not None
+    assert [(r["command"], r["studies"]) for r in runs] == [
+        ("vbi study all", ["fig10"]),
+        ("vbi study fig13", ["fig13"]),
+    ]
+    text = "\n".join(provenance_lines(runs))
+    assert "made fig10: commit" in text
+    assert "cores (" in text and "wall time of the invocation 1 s" in text

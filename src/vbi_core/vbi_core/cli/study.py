@@ -51,6 +51,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     cache = None if args.no_cache else ResultCache(args.cache or out / ".cache")
     t0 = time.perf_counter()
     made_at = commit()  # the code that runs: what the checkout holds when it starts
+    done: list[str] = []
     for st in studies:
         summary = run_study(
             st,
@@ -64,15 +65,17 @@ def _cmd_study(args: argparse.Namespace) -> int:
             made_at=made_at,
         )
         print(f"{st.name}: {summary['runs']} runs ({summary['cached']} cached) in {summary['wall_s']:.1f} s")
-    facts = provenance(
-        command=[*args.names, *(["--reduced"] if args.reduced else [])],
-        studies=[st.name for st in studies],
-        backend=backend,
-        workers=args.workers,
-        wall=time.perf_counter() - t0,
-        made_at=made_at,
-    )
-    write_provenance(out, facts)
+        done.append(st.name)
+        # after each study, so that an interrupted invocation still says what made what it finished
+        facts = provenance(
+            command=[*args.names, *(["--reduced"] if args.reduced else [])],
+            studies=done,
+            backend=backend,
+            workers=args.workers,
+            wall=time.perf_counter() - t0,
+            made_at=made_at,
+        )
+        write_provenance(out, facts)
     report = render_report(out)
     print(f"report: {report}")
     return 0

@@ -5,6 +5,7 @@ head of the report."""
 from __future__ import annotations
 
 import datetime
+import fcntl
 import json
 import os
 import platform
@@ -106,16 +107,21 @@ def provenance(
 
 def write_provenance(out_dir: str | Path, facts: dict[str, Any]) -> Path:
     """Add an invocation to ``out_dir/provenance.json``: earlier invocations keep the studies
-    it did not rerun (and are dropped when none is left)."""
+    it did not rerun (and are dropped when none is left). ``vbi study`` writes it after each
+    study (the same invocation with one study more replaces its previous entry)."""
     p = Path(out_dir) / "provenance.json"
     p.parent.mkdir(parents=True, exist_ok=True)
     rerun = set(facts.get("studies", ()))
-    kept = []
-    for old in read_provenance(out_dir) or []:
-        left = [n for n in old.get("studies", ()) if n not in rerun]
-        if left:
-            kept.append({**old, "studies": left})
-    p.write_text(json.dumps({"invocations": [*kept, facts]}, indent=1) + "\n")
+    with (p.parent / ".provenance.lock").open("w") as lock:  # invocations sharing the folder
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        kept = []
+        for old in read_provenance(out_dir) or []:
+            left = [n for n in old.get("studies", ()) if n not in rerun]
+            if left:
+                kept.append({**old, "studies": left})
+        tmp = p.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"invocations": [*kept, facts]}, indent=1) + "\n")
+        os.replace(tmp, p)
     return p
 
 
