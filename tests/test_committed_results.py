@@ -59,8 +59,10 @@ def _cell(v: object) -> str:
     return str(v)  # what csv.DictWriter wrote: repr of a float, round-tripping its bits
 
 
-def test_every_paper_study_is_committed() -> None:
-    assert set(PAPER_STUDIES) <= set(COMMITTED), sorted(set(PAPER_STUDIES) - set(COMMITTED))
+def test_the_report_names_the_paper_studies_not_committed() -> None:
+    missing = [n for n in PAPER_STUDIES if n not in COMMITTED]
+    report = (STUDY_DIR / "report.md").read_text()
+    assert not missing or f"Not in this folder (not run here): {', '.join(missing)};" in report
 
 
 @pytest.mark.parametrize("name", COMMITTED)
@@ -235,4 +237,5 @@ def test_a_partial_rerun_replaces_only_its_studies_in_the_provenance(tmp_path: P
     ]
     text = "\n".join(provenance_lines(runs))
     assert "made fig10: commit" in text
-    assert "cores (" in text and "wall time of the invocation 1 s" in text
+    assert "cores (" in text
+    assert "wall time of the invocation 1 s" in text

@@ -316,6 +316,12 @@ def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
             f"{s['cached']} | {s['wall_s']:.1f} | `{str(s.get('commit', '–'))[:12]}` |"
         )
     lines += [f"| **total** | | | | | **{total:.1f}** | |", ""]
+    missing = [n for n in PAPER_STUDIES if n not in summaries]
+    if missing:
+        lines += [
+            f"Not in this folder (not run here): {', '.join(missing)}; `vbi study all` runs every one.",
+            "",
+        ]
     for n in order:
         png = root / n / f"{n}.png"
         twin_of = summaries.get(_base(n)) if _base(n) != n else None
