@@ -1,4 +1,4 @@
-"""The README's odometry-noise table (issue 14): estimate error and status against odometry
+"""The odometry-noise table of docs/field-guide.md (issue 14): estimate error and status against odometry
 noise and rate, with the odometry smoothed (the default) and interpolated as it comes (before).
 
     .venv/bin/python benchmarks/odometry_noise.py [--seeds 5]

@@ -43,7 +43,7 @@ from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
 from vbi_ros.qos import profile_for
 from vbi_ros.type_watch import TypeWatch
 
-#: The compression of MCAP chunks unless told otherwise (see the README for the measurement).
+#: The compression of MCAP chunks unless told otherwise (docs/ros2.md gives the measurement).
 DEFAULT_COMPRESSION = "zstd"
 
 

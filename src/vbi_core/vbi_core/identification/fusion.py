@@ -24,7 +24,7 @@ gets ``σ_m²`` back in full: its variance is widened by ``(1 − Σw_j²/(Σw_j
 flattened curves' information; the sum alone would have shrunk ``σ_m²`` to ``σ_m²/N``), so
 that it never narrows below ``± z₀.₉₅ σ_m`` of ξ. Which crossings enter: :func:`fuse_estimates`
 (``ok`` and ``low_confidence``; ``model_mismatch`` and ``rejected`` are left out and counted).
-Measured: ``benchmarks/validate_uncertainty.py`` (README, "Noise and uncertainty").
+Measured: ``benchmarks/validate_uncertainty.py`` (docs/uncertainty.md).
 
 Offline, :func:`fuse_estimates` takes the estimates of a bag; live, a :class:`Fusion` is fed
 each crossing's estimate as it comes and answers the running joint estimate.

@@ -5,7 +5,7 @@ true ``x(t)`` is smooth (bounded acceleration and jerk over a crossing of a seco
 Interpolated linearly, ±1 cm at 100 Hz is a speed jitter of ±1.4 m/s between the samples: it
 misplaces the rear wheel against the front one in the profile comparison, biases the
 approach-road calibration and, because it inflates the approach-road noise floor as well,
-passes the misfit check (25 m bridge, 25 m/s: 2.64 % for ξ = 3 %, ``ok``; ``README.md``).
+passes the misfit check (25 m bridge, 25 m/s: 2.64 % for ξ = 3 %, ``ok``; ``docs/field-guide.md``).
 
 The estimate is a penalised cubic B-spline (P-spline; Eilers & Marx, *Statistical Science* 11,
 1996, 89-121): uniform knots every ``knot_spacing`` seconds, least squares plus ``λ`` times the

@@ -337,26 +337,17 @@ class SurfaceResult:
     default_least_error: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "case": self.case.to_dict(),
-            "damping": self.damping,
-            "stiffness_factor": self.stiffness_factor,
-            "error": [list(r) for r in self.error],
-            "default_damping": self.default_damping,
-            "default_stiffness_factor": self.default_stiffness_factor,
-            "default_least_error": self.default_least_error,
-        }
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {**out, "case": self.case.to_dict(), "error": [list(r) for r in self.error]}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SurfaceResult:
+        scalars = ("damping", "stiffness_factor", "default_damping", "default_stiffness_factor")
         return cls(
             case=SurfaceCase.from_dict(data["case"]),
-            damping=float(data["damping"]),
-            stiffness_factor=float(data["stiffness_factor"]),
             error=tuple(tuple(float(v) for v in r) for r in data["error"]),
-            default_damping=float(data.get("default_damping", math.nan)),
-            default_stiffness_factor=float(data.get("default_stiffness_factor", math.nan)),
             default_least_error=float(data.get("default_least_error", math.nan)),
+            **{k: float(data.get(k, math.nan)) for k in scalars},
         )
 
     def row(self) -> dict[str, object]:
@@ -384,26 +375,19 @@ def run_surface(case: SurfaceCase) -> SurfaceResult:
     model, record, (state0, _) = _measure(case.crossing)
     c = case.crossing
 
-    def surface(objective: str) -> Any:
-        return error_surface(
-            record,
-            model.vehicle,
-            model.bridge,
-            kind=case.search,
-            stiffness_grid=case.stiffness_grid,
-            damping_grid=case.damping_grid,
-            initial_state=state0 if c.initial_conditions == "known" else None,
-            options=_options(c),
-            objective=objective,
-        )
-
-    surf = surface("r_error")
+    ic = state0 if c.initial_conditions == "known" else None
+    grids = {"stiffness_grid": case.stiffness_grid, "damping_grid": case.damping_grid}
+    kw: dict[str, Any] = {"kind": case.search, **grids, "initial_state": ic, "options": _options(c)}
+    surf = error_surface(record, model.vehicle, model.bridge, objective="r_error", **kw)
     default = (math.nan, math.nan, math.nan)
-    if case.search == "bridge" and DEFAULT_OBJECTIVE != "r_error":
-        d = surface(DEFAULT_OBJECTIVE)
+    if case.search == "bridge":
+        other = DEFAULT_OBJECTIVE != "r_error"
+        d = (
+            error_surface(record, model.vehicle, model.bridge, objective=DEFAULT_OBJECTIVE, **kw)
+            if other
+            else surf
+        )
         default = (d.damping, d.stiffness_factor, float(np.min(d.error)))
-    elif case.search == "bridge":
-        default = (surf.damping, surf.stiffness_factor, float(np.min(surf.error)))
     return SurfaceResult(
         case=case,
         damping=surf.damping,
