@@ -4,7 +4,8 @@
 # figures, summaries, provenance.json, report.md), then the tables of README.md and docs/*.md
 # marked `<!-- study-table: NAME -->` rewritten from those summaries.
 # tests/test_committed_results.py fails until this has been run after a change of the numbers.
-# Usage: scripts/regenerate-study.sh [vbi study options, e.g. --workers 2]   (≈ 30 min on 2 cores)
+# Usage: scripts/regenerate-study.sh [vbi study options, e.g. --workers 2]
+# (estimated from this session's runs: ~40 CPU-minutes, ~20 min on 2 idle cores; far longer on a loaded machine)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"

@@ -139,10 +139,14 @@ def test_each_committed_summary_is_that_of_its_committed_rows(name: str) -> None
                 after = float(np.mean([min(float(r["error_after_percent"]), 100.0) for r in sel]))
                 assert st["after_mean"] == pytest.approx(after, rel=1e-12, abs=1e-15), (name, pert)
     if "minima" in s:
-        got = [(m["damping"], m["stiffness_change"]) for m in s["minima"]]
+        got = [v for m in s["minima"] for v in (m["damping"], m["stiffness_change"])]
         want = [
-            (100 * float(r["damping_at_minimum"]), 100 * (float(r["stiffness_factor_at_minimum"]) - 1.0))
+            v
             for r in rows
+            for v in (
+                100 * float(r["damping_at_minimum"]),
+                100 * (float(r["stiffness_factor_at_minimum"]) - 1.0),
+            )
         ]
         assert got == pytest.approx(want, rel=1e-12, abs=1e-12), name
 
@@ -155,8 +159,11 @@ def test_the_committed_report_is_rendered_from_the_committed_summaries(tmp_path:
         if (STUDY_DIR / name / f"{name}.png").exists():
             (tmp_path / name / f"{name}.png").write_bytes(b"")
     assert render_report(tmp_path).read_text() == (STUDY_DIR / "report.md").read_text()
-    facts = json.loads((STUDY_DIR / "provenance.json").read_text())
-    assert {"commit", "packages", "cores", "wall_s", "command"} <= set(facts)
+    runs = json.loads((STUDY_DIR / "provenance.json").read_text())["invocations"]
+    for facts in runs:
+        assert {"commit", "packages", "cores", "wall_s", "command", "studies"} <= set(facts)
+    made = [n for facts in runs for n in facts["studies"]]
+    assert sorted(made) == COMMITTED, "provenance.json must name what made each committed study, once"
 
 
 #: Tables of the documentation that describe, not measure (matched by their header line).
