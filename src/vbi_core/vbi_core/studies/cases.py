@@ -332,22 +332,22 @@ class SurfaceResult:
     damping: float
     stiffness_factor: float
     error: tuple[tuple[float, ...], ...]
+    default_damping: float = math.nan
+    default_stiffness_factor: float = math.nan
+    default_least_error: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "case": self.case.to_dict(),
-            "damping": self.damping,
-            "stiffness_factor": self.stiffness_factor,
-            "error": [list(r) for r in self.error],
-        }
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {**out, "case": self.case.to_dict(), "error": [list(r) for r in self.error]}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SurfaceResult:
+        scalars = ("damping", "stiffness_factor", "default_damping", "default_stiffness_factor")
         return cls(
             case=SurfaceCase.from_dict(data["case"]),
-            damping=float(data["damping"]),
-            stiffness_factor=float(data["stiffness_factor"]),
             error=tuple(tuple(float(v) for v in r) for r in data["error"]),
+            default_least_error=float(data.get("default_least_error", math.nan)),
+            **{k: float(data.get(k, math.nan)) for k in scalars},
         )
 
     def row(self) -> dict[str, object]:
@@ -362,27 +362,38 @@ class SurfaceResult:
             damping_at_minimum=self.damping,
             stiffness_factor_at_minimum=self.stiffness_factor,
             least_error=float(np.min(self.error)),
+            default_damping_at_minimum=self.default_damping,
+            default_stiffness_factor_at_minimum=self.default_stiffness_factor,
+            default_least_error=self.default_least_error,
         )
         return out
 
 
 def run_surface(case: SurfaceCase) -> SurfaceResult:
-    """Simulate the crossing and compute its error surface (:func:`~vbi_core.identify.error_surface`)."""
+    """Simulate the crossing and compute its error surface (:func:`~vbi_core.identify.error_surface`)
+    of the paper's ``r_error`` and, for the bridge's EJ, the minimum of the default objective's."""
     model, record, (state0, _) = _measure(case.crossing)
     c = case.crossing
-    surf = error_surface(
-        record,
-        model.vehicle,
-        model.bridge,
-        kind=case.search,
-        stiffness_grid=case.stiffness_grid,
-        damping_grid=case.damping_grid,
-        initial_state=state0 if c.initial_conditions == "known" else None,
-        options=_options(c),
-    )
+
+    ic = state0 if c.initial_conditions == "known" else None
+    grids = {"stiffness_grid": case.stiffness_grid, "damping_grid": case.damping_grid}
+    kw: dict[str, Any] = {"kind": case.search, **grids, "initial_state": ic, "options": _options(c)}
+    surf = error_surface(record, model.vehicle, model.bridge, objective="r_error", **kw)
+    default = (math.nan, math.nan, math.nan)
+    if case.search == "bridge":
+        other = DEFAULT_OBJECTIVE != "r_error"
+        d = (
+            error_surface(record, model.vehicle, model.bridge, objective=DEFAULT_OBJECTIVE, **kw)
+            if other
+            else surf
+        )
+        default = (d.damping, d.stiffness_factor, float(np.min(d.error)))
     return SurfaceResult(
         case=case,
         damping=surf.damping,
         stiffness_factor=surf.stiffness_factor,
         error=tuple(tuple(float(v) for v in r) for r in surf.error),
+        default_damping=default[0],
+        default_stiffness_factor=default[1],
+        default_least_error=default[2],
     )

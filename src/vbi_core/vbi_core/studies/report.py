@@ -14,80 +14,14 @@ from typing import Any
 
 import numpy as np
 
+from ..identification.options import DEFAULT_OBJECTIVE
 from .cases import CaseResult, Result, SurfaceResult
 from .definitions import PAPER_STUDIES, Study
+from .paper_numbers import LEGEND, NOTES, PAPER
+from .provenance import provenance_lines, read_provenance
 from .uncertainty_studies import fusion_table, noise_table
 
-__all__ = ["PAPER", "render_report", "summarise"]
-
-#: The paper's results (SPEC §3): mean absolute error [%] and its sd per span; Fig. 11 shares;
-#: surface minima as (damping [%], stiffness change [%]).
-PAPER: dict[str, Any] = {
-    "fig4-9": {"15m": 3.0},
-    "fig10": {"15m": (8.0, 6.5), "25m": (1.7, 3.2), "35m": (2.0, 1.4)},
-    "fig11": {
-        "within10": {"15m": 68.0, "25m": 96.0, "35m": 100.0, "all": 88.0},
-        "within1": 40.0,
-        "over30": 5,
-    },
-    "fig12": {"15m": (13.0, 13.0), "25m": (0.7, 1.3), "35m": (2.1, 1.4)},
-    "fig13": {"15m": (35.0, 31.0), "25m": (3.8, 3.7), "35m": (2.3, 2.8)},
-    "fig14": {"15m": (8.0, None), "25m": (1.7, None), "35m": (2.0, None)},
-    "fig15-17": {"15m": (2.7, 0.5), "25m": (3.0, 0.0), "35m": (3.0, 0.0)},
-    "fig18": {"15m": (3.2, 0.1)},
-    "fig19": {"15m": (3.0, 0.0)},
-}
-
-#: Why our numbers differ from the paper's, per study (the inverse-crime twin explains the rest).
-NOTES: dict[str, str] = {
-    "fig4-9": (
-        "The error curve has a single sharp minimum at the true damping, as in the paper's Fig. 9; "
-        "with the wrong damping (1 %) the two wheels' profile estimates visibly part over the bridge."
-    ),
-    "fig10": (
-        "Inverse crime: the data come from exactly the identifier's model (same mesh, same Wilson-θ "
-        "step, the interaction converged to 0.01 %), so the identification is almost exact. The paper "
-        "reports 8 % on the 15 m bridge under the same nominal conditions; its simulator's details "
-        "(coupling tolerance, contact interpolation) are not given, so the gap cannot be attributed "
-        "more precisely. Our discretisation is converged (Δt/2 with twice the elements changes the "
-        "axle accelerations by 0.001 % of their peak, benchmarks/verify_simulator.py), so the -fine "
-        "and -newmark twins, whose data come from another discretisation or integrator, stay almost "
-        "as accurate: the paper's 8 % is not explained by discretisation alone."
-    ),
-    "fig11": (
-        "Inverse crime, as Fig. 10: every run lands within 10 %, more than the paper's 88 %. "
-        "See fig10-fine for data that do not come from the identifier's own discretisation."
-    ),
-    "fig12": (
-        "A rougher road (class C) excites the vehicle more but the inversion removes the road exactly "
-        "in the inverse crime; the -fine twin is the honest figure."
-    ),
-    "fig13": (
-        "Noise at SNR 20 then a 100 Hz low-pass: the low-pass removes the noise above 100 Hz but "
-        "also distorts the signal the inversion integrates twice, so the short (15 m) bridge, "
-        "whose crossing is shortest and whose damping leaves the least trace, suffers most, as in "
-        "the paper. Our errors are larger than the paper's (the paper does not say how its noise was "
-        "scaled: we add white noise with RMS = RMS(signal)/SNR per axle, SPEC §1). The -fine twin "
-        "draws its noise on the finer time grid, i.e. another realisation with the same seed, so "
-        "the difference between the two is mostly the scatter of the noise, not the discretisation."
-    ),
-    "fig14": (
-        "The assumed initial state (2 mm bounce, rest zero) is removed by the linear correction of "
-        "the rear wheel's displacement (paper 4.6.3): the results equal Fig. 10's, as in the paper."
-    ),
-    "fig15-17": (
-        "Damping and bridge stiffness trade off along a valley of the error surface; with the inverse "
-        "crime the minimum sits on the truth for every span. The paper finds 2.7 % / +0.5 % on 15 m."
-    ),
-    "fig18": (
-        "A front suspension stiffness error shifts the wheel-displacement estimate of step 3; "
-        "the minimum stays close to the truth."
-    ),
-    "fig19": (
-        "The frequency-matched vehicle plus the pothole excites the 15 m bridge's first mode, "
-        "giving a clear minimum at the true values, as in the paper."
-    ),
-}
+__all__ = ["PAPER", "render_report", "study_table", "summarise"]
 
 
 def _base(name: str) -> str:
@@ -99,6 +33,7 @@ def _base(name: str) -> str:
 
 def _error_stats(results: Sequence[CaseResult]) -> dict[str, Any]:
     e = np.array([r.error_percent for r in results])
+    ref = np.array([r.reference_error_percent for r in results])
     return {
         "mean": float(np.mean(e)),
         "sd": float(np.std(e)),
@@ -108,7 +43,13 @@ def _error_stats(results: Sequence[CaseResult]) -> dict[str, Any]:
         "over30": int(np.sum(e > 30)),
         "runs": int(e.size),
         "ok": sum(1 for r in results if r.status == "ok"),
-        "reference_mean": float(np.mean([r.reference_error_percent for r in results])),
+        "coverage": float(100 * np.mean([r.covered for r in results])),
+        "reference_mean": float(np.mean(ref)),
+        "reference_sd": float(np.std(ref)),
+        "reference_max": float(np.max(ref)),
+        "reference_within10": float(100 * np.mean(ref < 10)),
+        "reference_within1": float(100 * np.mean(ref < 1)),
+        "reference_over30": int(np.sum(ref > 30)),
     }
 
 
@@ -128,6 +69,7 @@ def summarise(
     }
     cases = [r for r in results if isinstance(r, CaseResult)]
     surfaces = [r for r in results if isinstance(r, SurfaceResult)]
+    out["noisy"] = any(snr > 0 for snr in study.snrs)
     if cases:
         spans: dict[str, Any] = {}
         for span in study.spans:
@@ -140,7 +82,12 @@ def summarise(
         if study.kind == "fusion":
             out["fusion"] = fusion_table(cases)
         if study.kind == "traces":
-            out["estimate"] = {"grid": 100 * cases[0].damping_grid, "refined": 100 * cases[0].damping_refined}
+            c0 = cases[0]
+            out["estimate"] = {
+                "grid": 100 * c0.damping_grid,
+                "refined": 100 * c0.damping_refined,
+                "reference": 100 * c0.damping_reference,
+            }
     if study.kind == "model_error":
         from .model_error import summary
 
@@ -156,6 +103,14 @@ def summarise(
                 "speed": r.case.crossing.speed,
                 "damping": 100 * r.damping,
                 "stiffness_change": 100 * (r.stiffness_factor - 1.0),
+                **(
+                    {
+                        "default_damping": 100 * r.default_damping,
+                        "default_stiffness_change": 100 * (r.default_stiffness_factor - 1.0),
+                    }
+                    if np.isfinite(r.default_damping)
+                    else {}
+                ),
             }
             for r in surfaces
         ]
@@ -182,10 +137,141 @@ def _twin_comparison(s: dict[str, Any], base: dict[str, Any] | None) -> str:
     return ""
 
 
+def _paper_mean(pv: Any) -> str:
+    if pv is None:
+        return "–"
+    return f"{pv[0]:g} %" + (f" ({pv[1]:g})" if pv[1] is not None else "")
+
+
+def _crossings_table(s: dict[str, Any], paper: dict[str, Any]) -> list[str]:
+    noisy = bool(s.get("noisy"))
+    head = (
+        "| span | paper: mean abs. error (sd) | r_error (paper's objective): mean (sd) | max | within 10 % "
+        f"| default ({DEFAULT_OBJECTIVE}): mean (sd) | max | within 10 % | status ok |"
+        + (" coverage of its 90 % interval |" if noisy else "")
+        + " runs |"
+    )
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for span, st in s["spans"].items():
+        cov = f" {st['coverage']:.0f} % |" if noisy else ""
+        lines.append(
+            f"| {span} | {_paper_mean(paper.get(span))} "
+            f"| {st['reference_mean']:.2f} % ({st['reference_sd']:.2f}) | {st['reference_max']:.2f} % "
+            f"| {st['reference_within10']:.0f} % "
+            f"| {st['mean']:.2f} % ({st['sd']:.2f}) | {st['max']:.2f} % | {st['within10']:.0f} % "
+            f"| {st['ok']} |{cov} {st['runs']} |"
+        )
+    return lines
+
+
+def _fig11_table(s: dict[str, Any], paper: dict[str, Any]) -> list[str]:
+    w10 = paper["within10"]
+    lines = [
+        "| span | paper: within 10 % | r_error: within 10 % | within 1 % | > 30 % "
+        f"| default ({DEFAULT_OBJECTIVE}): within 10 % | within 1 % | > 30 % | runs |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for span, st in s["spans"].items():
+        pv = f"{w10[span]:g} %" if span in w10 else "–"
+        lines.append(
+            f"| {span} | {pv} | {st['reference_within10']:.1f} % | {st['reference_within1']:.1f} % "
+            f"| {st['reference_over30']} | {st['within10']:.1f} % | {st['within1']:.1f} % "
+            f"| {st['over30']} | {st['runs']} |"
+        )
+    return [
+        *lines,
+        "",
+        f"Paper, all spans: {paper['within1']:g} % within 1 %, {paper['over30']} runs above 30 %.",
+    ]
+
+
+def _noise_table(s: dict[str, Any]) -> list[str]:
+    lines = [
+        "| span | SNR | runs | paper | r_error (paper's objective): mean abs. error "
+        f"| default ({DEFAULT_OBJECTIVE}): mean abs. error | coverage of its 90 % interval "
+        "| median rel. width | ok | ok within 10 % |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in s["noise"]:
+        lines.append(
+            f"| {r['span']} | {r['snr']:g} | {r['runs']} | – | {r['mae_reference']:.2f} % | {r['mae']:.2f} % "
+            f"| {r['coverage']:.0f} % | {r['width']:.1f} % | {r['ok']:.0f} % | {r['ok_within10']:.0f} % |"
+        )
+    return lines
+
+
+def _fusion_table(s: dict[str, Any]) -> list[str]:
+    lines = [
+        "| span | N | paper | r_error: mean abs. error of the mean of N estimates "
+        f"| default ({DEFAULT_OBJECTIVE}), fused: mean abs. error | median rel. width of its 90 % "
+        "| coverage | outliers |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in s["fusion"]:
+        if r["n"] == 0:
+            lines.append(f"| {r['span']} | width ∝ N^p | | | p = {r['exponent']:.2f} | | | |")
+        else:
+            ref = r.get("mae_reference", float("nan"))
+            lines.append(
+                f"| {r['span']} | {r['n']} | – | {ref:.2f} % | {r['mae']:.2f} % | {r['width']:.2f} % "
+                f"| {r['coverage']:.0f} % | {r['outliers']:.2f} |"
+            )
+    return lines
+
+
+def _surface_table(s: dict[str, Any], paper: dict[str, Any]) -> list[str]:
+    lines = [
+        "| span | speed [m/s] | paper: minimum ξ / stiffness | r_error (paper's objective) "
+        f"| default ({DEFAULT_OBJECTIVE}) |",
+        "|---|---|---|---|---|",
+    ]
+    for m in s["minima"]:
+        pv = paper.get(m["span"])
+        ptxt = "–" if pv is None else f"{pv[0]:g} % / {pv[1]:+g} %"
+        if "default_damping" in m:
+            dtxt = f"{m['default_damping']:.1f} % / {m['default_stiffness_change']:+.1f} %"
+        else:
+            dtxt = "– (the suspension search is of r_error only)"
+        lines.append(
+            f"| {m['span']} | {m['speed']:g} | {ptxt} "
+            f"| {m['damping']:.1f} % / {m['stiffness_change']:+.1f} % | {dtxt} |"
+        )
+    return lines
+
+
+def study_table(s: dict[str, Any]) -> list[str]:
+    """The markdown table of a study's summary (:func:`summarise`), as the report shows it."""
+    paper = PAPER.get(_base(s["name"]), {})
+    if s["kind"] == "traces":
+        est = s["estimate"]
+        ref = est.get("reference", float("nan"))
+        return [
+            f"| | paper | r_error (paper's objective) | default estimator ({DEFAULT_OBJECTIVE}) |",
+            "|---|---|---|---|",
+            f"| error-curve minimum | {paper.get('15m', 3.0):g} % | {ref:.3f} % | {est['refined']:.3f} % |",
+        ]
+    if s["kind"] == "crossings" and _base(s["name"]) == "fig11":
+        return _fig11_table(s, paper)
+    if s["kind"] == "noise":
+        return _noise_table(s)
+    if s["kind"] == "fusion":
+        return _fusion_table(s)
+    if s["kind"] == "model_error":
+        from .model_error import table
+
+        return table(s["model_error"])
+    if s["kind"] == "monitoring":
+        from .monitoring_study import table as monitoring_table
+
+        return monitoring_table(s["monitoring"])
+    if s["kind"] in ("crossings", "traces"):
+        return _crossings_table(s, paper)
+    return _surface_table(s, paper)
+
+
 def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any] | None = None) -> list[str]:
     name = s["name"]
     base = _base(name)
-    paper = PAPER.get(base, {})
     lines = [f"## {name}: {s['title']}", ""]
     if s["figure"]:
         lines.append(
@@ -194,88 +280,7 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
             + "."
         )
         lines.append("")
-    if s["kind"] == "traces":
-        est = s["estimate"]
-        lines += [
-            "| | paper | ours |",
-            "|---|---|---|",
-            f"| error-curve minimum | {paper.get('15m', 3.0):g} % "
-            f"| grid {est['grid']:.1f} %, refined {est['refined']:.3f} % |",
-        ]
-    elif s["kind"] == "crossings" and base == "fig11":
-        w10 = paper["within10"]
-        lines += [
-            "| span | paper within 10 % | ours within 10 % | ours within 1 % | ours > 30 % | runs |",
-            "|---|---|---|---|---|---|",
-        ]
-        for span, st in s["spans"].items():
-            pv = f"{w10[span]:g} %" if span in w10 else "–"
-            lines.append(
-                f"| {span} | {pv} | {st['within10']:.1f} % | {st['within1']:.1f} % "
-                f"| {st['over30']} | {st['runs']} |"
-            )
-        lines += [
-            "",
-            f"Paper, all spans: {paper['within1']:g} % within 1 %, {paper['over30']} runs above 30 %.",
-        ]
-    elif s["kind"] == "noise":
-        lines += [
-            "| span | SNR | runs | mean abs. error | r_error (paper's objective) | coverage of 90 % "
-            "| median rel. width | ok | ok within 10 % |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for r in s["noise"]:
-            lines.append(
-                f"| {r['span']} | {r['snr']:g} | {r['runs']} | {r['mae']:.2f} % | {r['mae_reference']:.2f} % "
-                f"| {r['coverage']:.0f} % | {r['width']:.1f} % | {r['ok']:.0f} % | {r['ok_within10']:.0f} % |"
-            )
-    elif s["kind"] == "fusion":
-        lines += [
-            "| span | N | mean abs. error | median rel. width of 90 % | coverage | outliers |",
-            "|---|---|---|---|---|---|",
-        ]
-        for r in s["fusion"]:
-            if r["n"] == 0:
-                lines.append(f"| {r['span']} | width ∝ N^p | p = {r['exponent']:.2f} | | | |")
-            else:
-                lines.append(
-                    f"| {r['span']} | {r['n']} | {r['mae']:.2f} % | {r['width']:.2f} % "
-                    f"| {r['coverage']:.0f} % | {r['outliers']:.2f} |"
-                )
-    elif s["kind"] == "model_error":
-        from .model_error import table
-
-        lines += table(s["model_error"])
-    elif s["kind"] == "monitoring":
-        from .monitoring_study import table as monitoring_table
-
-        lines += monitoring_table(s["monitoring"])
-    elif s["kind"] == "crossings":
-        lines += [
-            "| span | paper mean abs. error (sd) | ours mean (sd) | ours max | within 10 % "
-            "| status ok | runs | paper's r_error, ours |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for span, st in s["spans"].items():
-            pv = paper.get(span)
-            ptxt = "–" if pv is None else f"{pv[0]:g} %" + (f" ({pv[1]:g})" if pv[1] is not None else "")
-            lines.append(
-                f"| {span} | {ptxt} | {st['mean']:.2f} % ({st['sd']:.2f}) | {st['max']:.2f} % | "
-                f"{st['within10']:.0f} % | {st['ok']} | {st['runs']} "
-                f"| {st.get('reference_mean', float('nan')):.2f} % |"
-            )
-    else:
-        lines += [
-            "| span | speed [m/s] | paper minimum ξ / stiffness | ours |",
-            "|---|---|---|---|",
-        ]
-        for m in s["minima"]:
-            pv = paper.get(m["span"])
-            ptxt = "–" if pv is None else f"{pv[0]:g} % / {pv[1]:+g} %"
-            lines.append(
-                f"| {m['span']} | {m['speed']:g} | {ptxt} "
-                f"| {m['damping']:.1f} % / {m['stiffness_change']:+.1f} % |"
-            )
+    lines += study_table(s)
     lines.append("")
     if base == name and name in NOTES:
         lines += [NOTES[name], ""]
@@ -291,8 +296,10 @@ def _section(s: dict[str, Any], figure_file: str | None, twin_of: dict[str, Any]
 
 
 def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
-    """Write ``out_dir/report.md`` from every ``out_dir/*/summary.json`` (paper order first)."""
+    """Write ``out_dir/report.md`` from every ``out_dir/*/summary.json`` (paper order first),
+    headed by what made it (``out_dir/provenance.json``, when there) and ``header``."""
     root = Path(out_dir)
+    header = [*provenance_lines(read_provenance(root) or []), *header, *LEGEND]
     summaries: dict[str, dict[str, Any]] = {}
     for p in sorted(root.glob("*/summary.json")):
         s = json.loads(p.read_text())
@@ -305,8 +312,8 @@ def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
         "",
         "## Time per study",
         "",
-        "| study | figure | runs | computed | from cache | wall [s] |",
-        "|---|---|---|---|---|---|",
+        "| study | figure | runs | computed | from cache | wall [s] | commit |",
+        "|---|---|---|---|---|---|---|",
     ]
     total = 0.0
     for n in order:
@@ -314,9 +321,15 @@ def render_report(out_dir: str | Path, *, header: Sequence[str] = ()) -> Path:
         total += s["wall_s"]
         lines.append(
             f"| [{n}](#{n.replace('.', '')}) | {s['figure'] or '–'} | {s['runs']} | {s['computed']} | "
-            f"{s['cached']} | {s['wall_s']:.1f} |"
+            f"{s['cached']} | {s['wall_s']:.1f} | `{str(s.get('commit', '–'))[:12]}` |"
         )
-    lines += [f"| **total** | | | | | **{total:.1f}** |", ""]
+    lines += [f"| **total** | | | | | **{total:.1f}** | |", ""]
+    missing = [n for n in PAPER_STUDIES if n not in summaries]
+    if missing:
+        lines += [
+            f"Not in this folder (not run here): {', '.join(missing)}; `vbi study all` runs every one.",
+            "",
+        ]
     for n in order:
         png = root / n / f"{n}.png"
         twin_of = summaries.get(_base(n)) if _base(n) != n else None
