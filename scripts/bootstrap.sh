@@ -18,6 +18,7 @@ pick_python() {
 install_inputs() {
   cat "$ROOT/requirements.txt" "$ROOT/scripts/build_interfaces.sh"
   cat "$ROOT"/src/vbi_interfaces/msg/*.msg "$ROOT"/src/vbi_interfaces/CMakeLists.txt
+  cat "$ROOT/scripts/build_batch.sh" "$ROOT"/src/vbi_ros/csrc/*
   for f in "$ROOT"/src/*/pyproject.toml "$ROOT"/src/*/setup.py "$ROOT"/src/*/setup.cfg; do
     if [ -f "$f" ]; then echo "$f"; cat "$f"; fi
   done
@@ -49,6 +50,8 @@ echo "bootstrap: installing pinned dependencies into $VENV (first run takes abou
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$ROOT/requirements.txt"
 echo "bootstrap: building the message package vbi_interfaces" >&2
 bash "$ROOT/scripts/build_interfaces.sh" "$VENV"
+echo "bootstrap: building the batched publish/take extension _vbi_batch" >&2
+bash "$ROOT/scripts/build_batch.sh" "$VENV"
 for pkg in "$ROOT"/src/*/; do
   if [ -f "$pkg/pyproject.toml" ] || [ -f "$pkg/setup.py" ]; then
     "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e "$pkg"

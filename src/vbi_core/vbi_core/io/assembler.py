@@ -23,6 +23,7 @@ from ..identification.record import AxleRecord
 from .checks import acceleration_problems, odometry_problems, sample_problems, unfinished
 from .crossing import AssembledCrossing
 from .messages import decode_imu_lenient, decode_odometry_lenient
+from .packed import decode_imu_packed_lenient
 from .streams import RESTART_NS, Pass, Stream
 
 __all__ = ["AssembledCrossing", "CrossingAssembler"]
@@ -152,6 +153,16 @@ class CrossingAssembler:
             st, x, v, n_bad = decode_odometry_lenient(odometry)
             bad += n_bad
             self.add_odometry(st, x, v)
+        return bad
+
+    def add_imu_packed(self, axle: int, data: bytes | memoryview, offsets: NDArray[np.int64]) -> int:
+        """Serialised Imu messages of axle 0 (front) or 1 (rear) as one packed batch (``data``,
+        ``offsets``: what a batched take returns, :func:`~vbi_core.io.messages.decode_imu_packed`),
+        decoded vectorised and added. Malformed messages are skipped; returns how many."""
+        if len(offsets) < 2:
+            return 0
+        s, a, bad = decode_imu_packed_lenient(data, offsets)
+        self.add_imu(axle, s, a)
         return bad
 
     def held(self) -> int:

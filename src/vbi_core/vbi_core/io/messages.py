@@ -34,6 +34,7 @@ __all__ = [
     "decode_odometry_lenient",
     "definition_difference",
     "encode_imu",
+    "encode_imu_rows",
     "encode_odometry",
     "header_stamp_ns",
     "topic_name",
@@ -163,14 +164,17 @@ def _imu_offsets(frame_len: int) -> tuple[int, int]:
     return start, start + 200
 
 
-def encode_imu(
+def encode_imu_rows(
     stamps_ns: NDArray[np.int64],
     specific_force_z: NDArray[np.float64],
     frame_id: str,
     *,
     variance: float = 0.0,
-) -> list[bytes]:
-    """Serialised ``sensor_msgs/Imu`` (CDR little endian), one per sample.
+) -> NDArray[np.uint8]:
+    """Serialised ``sensor_msgs/Imu`` (CDR little endian), one per sample, as the rows of one
+    contiguous array (every message of a frame id has the same size): row ``i`` is sample
+    ``i``'s message; ``rows.reshape(-1)`` with offsets ``arange(n + 1) * rows.shape[1]`` is the
+    packed form that :func:`decode_imu_packed` reads.
 
     Parameters
     ----------
@@ -181,6 +185,10 @@ def encode_imu(
     frame_id : str
     variance : float
         ``linear_acceleration_covariance`` diagonal [(m/s²)²] (0 = unknown).
+
+    Returns
+    -------
+    ndarray of uint8, shape (n, message size)
     """
     template = typestore().serialize_cdr(_imu_message(frame_id, variance), IMU_TYPE)
     n = stamps_ns.size
@@ -191,7 +199,42 @@ def encode_imu(
     _, acc = _imu_offsets(len(frame_id))
     z = np.ascontiguousarray(specific_force_z, dtype="<f8")
     buf[:, acc + 16 : acc + 24] = z.view(np.uint8).reshape(n, 8)
-    return [row.tobytes() for row in buf]
+    return buf
+
+
+def encode_imu(
+    stamps_ns: NDArray[np.int64],
+    specific_force_z: NDArray[np.float64],
+    frame_id: str,
+    *,
+    variance: float = 0.0,
+) -> list[bytes]:
+    """Serialised ``sensor_msgs/Imu`` (CDR little endian), one per sample: the rows of
+    :func:`encode_imu_rows` (same parameters) as ``bytes``."""
+    return [
+        row.tobytes() for row in encode_imu_rows(stamps_ns, specific_force_z, frame_id, variance=variance)
+    ]
+
+
+def _decode_imu_rows(raw: NDArray[np.uint8], stamps: NDArray[np.int64], acc: NDArray[np.float64]) -> None:
+    """Decode messages of one size, the rows of ``raw``, into ``stamps`` and ``acc`` (same rows)."""
+    size = raw.shape[1]
+    if size < 28 or np.any(raw[:, 1] != 1):
+        raise DataError(f"not a little-endian CDR sensor_msgs/Imu ({size} bytes)")
+    frame_len = raw[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64) - 1
+    # frame ids of different lengths can pad to the same size (axle_front, axle_front1):
+    # each length has its own layout
+    lengths = np.unique(frame_len)
+    for n_frame in lengths:
+        sel = slice(None) if lengths.size == 1 else frame_len == n_frame
+        _, off = _imu_offsets(int(n_frame))
+        if off + 24 + 72 != size:
+            raise DataError(f"not a sensor_msgs/Imu: {size} bytes, expected {off + 96}")
+        rows = raw[sel]
+        sec = rows[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+        nsec = rows[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+        stamps[sel] = sec * 1_000_000_000 + nsec
+        acc[sel] = rows[:, off : off + 24].copy().view("<f8")
 
 
 def decode_imu(
@@ -215,25 +258,16 @@ def decode_imu(
         by_len.setdefault(len(m), []).append(i)
     for size, idx in by_len.items():
         raw = np.frombuffer(b"".join(bytes(messages[i]) for i in idx), dtype=np.uint8).reshape(len(idx), size)
-        if size < 28 or np.any(raw[:, 1] != 1):
-            raise DataError(f"not a little-endian CDR sensor_msgs/Imu ({size} bytes)")
-        frame_len = raw[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64) - 1
-        ii = np.array(idx)
-        # frame ids of different lengths can pad to the same size (axle_front, axle_front1):
-        # each length has its own layout
-        for n_frame in np.unique(frame_len):
-            sel = frame_len == n_frame
-            _, off = _imu_offsets(int(n_frame))
-            if off + 24 + 72 != size:
-                raise DataError(f"not a sensor_msgs/Imu: {size} bytes, expected {off + 96}")
-            rows = raw[sel]
-            sec = rows[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
-            nsec = rows[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
-            stamps[ii[sel]] = sec * 1_000_000_000 + nsec
-            acc[ii[sel]] = rows[:, off : off + 24].copy().view("<f8")
-    if check_finite and not np.all(np.isfinite(acc)):
-        raise DataError(f"{int(np.count_nonzero(~np.isfinite(acc)))} non-finite acceleration value(s)")
+        s, a = np.empty(len(idx), dtype=np.int64), np.empty((len(idx), 3))
+        _decode_imu_rows(raw, s, a)
+        stamps[idx], acc[idx] = s, a
+    _check_finite(acc, check_finite)
     return stamps, acc
+
+
+def _check_finite(acc: NDArray[np.float64], check: bool) -> None:
+    if check and not np.all(np.isfinite(acc)):
+        raise DataError(f"{int(np.count_nonzero(~np.isfinite(acc)))} non-finite acceleration value(s)")
 
 
 def header(stamp_ns: int, frame_id: str) -> Any:

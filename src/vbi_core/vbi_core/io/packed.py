@@ -1,0 +1,54 @@
+"""Packed batches of serialised messages: the messages one after the other in one bytes-like
+``data`` and ``n + 1`` byte offsets (``int64``), message ``i`` being
+``data[offsets[i]:offsets[i + 1]]`` (what the ROS side's batched take returns), decoded
+vectorised without splitting them when they are one stream's (all of one size)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import DataError
+from .messages import _check_finite, _decode_imu_rows, decode_imu, decode_imu_lenient
+
+__all__ = ["decode_imu_packed", "decode_imu_packed_lenient", "split_packed"]
+
+
+def split_packed(data: bytes | memoryview, offsets: NDArray[np.int64]) -> list[memoryview]:
+    """The messages of a packed batch: ``data[offsets[i]:offsets[i + 1]]`` for each ``i``."""
+    view = memoryview(data)
+    bounds = np.asarray(offsets, dtype=np.int64).tolist()
+    return [view[a:b] for a, b in itertools.pairwise(bounds)]
+
+
+def decode_imu_packed(
+    data: bytes | memoryview, offsets: NDArray[np.int64], *, check_finite: bool = True
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """:func:`decode_imu` of a packed batch: the messages ``data[offsets[i]:offsets[i + 1]]``
+    (``offsets``: n + 1 byte offsets, as a batched take returns them). Messages of one size,
+    one after the other (one stream), are decoded in place without splitting them."""
+    off = np.asarray(offsets, dtype=np.int64)
+    n = off.size - 1
+    if n < 0:
+        raise DataError("offsets of a packed batch hold n + 1 values (got none)")
+    sizes = np.diff(off)
+    if n > 0 and off[0] == 0 and off[-1] == len(data) and np.all(sizes == sizes[0]) and sizes[0] > 0:
+        raw = np.frombuffer(data, dtype=np.uint8).reshape(n, int(sizes[0]))
+        stamps, acc = np.empty(n, dtype=np.int64), np.empty((n, 3))
+        _decode_imu_rows(raw, stamps, acc)
+        _check_finite(acc, check_finite)
+        return stamps, acc
+    return decode_imu(split_packed(data, off), check_finite=check_finite)
+
+
+def decode_imu_packed_lenient(
+    data: bytes | memoryview, offsets: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.float64], int]:
+    """:func:`decode_imu_lenient` of a packed batch (see :func:`decode_imu_packed`)."""
+    try:
+        s, a = decode_imu_packed(data, offsets, check_finite=False)
+        return s, a, 0
+    except DataError:
+        return decode_imu_lenient(split_packed(data, offsets))
