@@ -2,12 +2,16 @@
 
     .venv/bin/python benchmarks/bench_pipeline.py [--crossings 10] [--rtf 1 3 0] [--nice -10 0]
         [--approach 60] [--load] [--fastdds-profiles] [--discovery-range LOCALHOST]
+        [--paths batched python]
 
 For each real-time factor and identification-thread nice value (``identification_nice``):
 samples published vs received by the identifier and in the bag (lost), wall time vs simulated
 time, latency from a crossing being complete to its estimate and the identification's CPU time
 (the identifier's diagnostics), the cores each node used while publishing (its CPU time over
-the wall time) and its peak RSS. Scenario: 25 m bridge, 25 m/s, 60 m approach (3.56 s of data
+the wall time), its cores per real-time second (its CPU time over the seconds of data published:
+what a vehicle computer must give it at real time) and its peak RSS. ``--paths`` runs each case
+on the batched path (the C extension ``_vbi_batch``, :mod:`vbi_ros.batch`) and/or rclpy's
+per-message path (``VBI_BATCH=python``), A/B in the same run. Scenario: 25 m bridge, 25 m/s, 60 m approach (3.56 s of data
 per crossing: the 45 m the identifier keeps before the entrance, so the approach calibration
 runs, as in the default chain), ξ = 3 %, class A. ``--load`` runs a busy loop in another
 process meanwhile (one core kept busy, as another job on the machine would).
@@ -63,12 +67,19 @@ def cpu_s(pid: int) -> float:
 
 
 def run(
-    rtf: float, crossings: int, work: Path, domain: int, nice: int = -10, discovery_range: str = "LOCALHOST"
+    rtf: float,
+    crossings: int,
+    work: Path,
+    domain: int,
+    nice: int = -10,
+    discovery_range: str = "LOCALHOST",
+    path: str = "batched",
 ) -> dict[str, Any]:
     env = {
         "ROS_AUTOMATIC_DISCOVERY_RANGE": discovery_range,
         "ROS_DOMAIN_ID": str(domain),
         "ROS_LOG_DIR": str(work / "log"),
+        "VBI_BATCH": "python" if path == "python" else "",
     }
     bag = work / f"bag_rtf{rtf:g}"
     params = {**SETTINGS, "crossings": crossings}
@@ -149,6 +160,7 @@ def run(
     data_s = crossings * (SETTINGS["approach"] + 25 + 3 + 1) / SETTINGS["speed"]
     return {
         "rtf": rtf,
+        "path": path,
         "nice": nice,
         "applied_nice": max((str(s.get("identification_nice", "")) for s in status), default=""),
         "published": published,
@@ -168,6 +180,8 @@ def run(
         "rss": rss,
         # cores used while publishing (CPU time over wall time, from the first crossing on)
         "cores": {k: (cpu1[k] - cpu0[k]) / (t_cpu[1] - t_cpu[0]) for k in cpu1} if cpu1 else {},
+        # cores per real-time second: CPU time over the seconds of data published meanwhile
+        "per_data_s": {k: (cpu1[k] - cpu0[k]) / data_s for k in cpu1} if cpu1 else {},
     }
 
 
@@ -179,6 +193,13 @@ def main() -> None:
     ap.add_argument("--approach", type=float, default=SETTINGS["approach"], help="road before the bridge [m]")
     ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     ap.add_argument("--fastdds-profiles", action="store_true", help="the bringup's Fast DDS profiles")
+    ap.add_argument(
+        "--paths",
+        nargs="+",
+        default=["batched"],
+        choices=["batched", "python"],
+        help="the batched path (C extension) and/or rclpy's per-message path (VBI_BATCH=python)",
+    )
     ap.add_argument(
         "--discovery-range",
         default="LOCALHOST",
@@ -195,27 +216,28 @@ def main() -> None:
         print(f"Fast DDS profiles: {use_profiles()}")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        runs = [(rtf, nice) for rtf in args.rtf for nice in args.nice]
-        for i, (rtf, nice) in enumerate(runs):
+        runs = [(rtf, nice, path) for rtf in args.rtf for nice in args.nice for path in args.paths]
+        for i, (rtf, nice, path) in enumerate(runs):
             work = Path(tmp) / f"run{i}"
             work.mkdir()
             domain = 150 + (os.getpid() + i) % 80
-            rows.append(run(rtf, args.crossings, work, domain, nice, args.discovery_range))
+            rows.append(run(rtf, args.crossings, work, domain, nice, args.discovery_range, path))
     print(f"{args.crossings} crossings; 'received' = front-axle samples the identifier got (rear alike)")
     print(
-        "| rtf | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | cores sim / ident / rec | peak RSS sim / ident / rec [MB] |"
+        "| rtf | path | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | cores sim / ident / rec | cores per real-time s sim / ident / rec | peak RSS sim / ident / rec [MB] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        rss, cores = r["rss"], r["cores"]
+        rss, cores, per = r["rss"], r["cores"], r["per_data_s"]
         used = " / ".join(f"{cores.get(k, float('nan')):.2f}" for k in ("sim", "identifier", "recorder"))
+        sized = " / ".join(f"{per.get(k, float('nan')):.3f}" for k in ("sim", "identifier", "recorder"))
         print(
-            f"| {r['rtf']:g} | {r['nice']} ({r['applied_nice'] or '-'}) | {r['published']} | {r['received']} | {r['bag']} | {r['published'] - r['received']} | "
+            f"| {r['rtf']:g} | {r['path']} | {r['nice']} ({r['applied_nice'] or '-'}) | {r['published']} | {r['received']} | {r['bag']} | {r['published'] - r['received']} | "
             f"{r['estimates']} ({r['ok']}) | {r['publishing']:.1f} | {r['data_s']:.1f} | {r['data_s'] / r['publishing']:.2f} | "
-            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {r['cpu_median']:.3f} | {used} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
+            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {r['cpu_median']:.3f} | {used} | {sized} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
         )
     for r in rows:
-        tag = f"rtf {r['rtf']:g}, nice {r['nice']}"
+        tag = f"rtf {r['rtf']:g}, {r['path']}, nice {r['nice']}"
         print(f"{tag}: estimates [%] {r['xi']}")
         print(f"{tag}: latency per crossing [s] {[round(v, 3) for v in r['latencies']]}")
         print(f"{tag}: identification CPU per crossing [s] {[round(v, 3) for v in r['cpus']]}")

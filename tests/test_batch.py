@@ -179,3 +179,81 @@ def test_vbi_batch_python_forces_the_fallback(monkeypatch: pytest.MonkeyPatch) -
     monkeypatch.delenv(batch.ENV)
     monkeypatch.setattr(batch, "_loaded", [])
     assert batch.extension() is not None, "the C extension _vbi_batch is not built (scripts/bootstrap.sh)"
+
+
+def _write_bag(path: Any, packed: bool, compression: str) -> list[tuple[str, int, bytes]]:
+    """Two Imu streams in batches of 400 and odometry between them, per message or packed;
+    returns what was written (topic, log time, message) in the order written."""
+    from vbi_core.io.bag_writer import BagRecorder
+    from vbi_core.io.messages import encode_odometry
+
+    n = 4000
+    stamps, _, front = _rows(n, "axle_front", seed=5)
+    _, _, rear = _rows(n, "axle_rear", seed=6)
+    topics = {"/vbi/axle_front/imu": front, "/vbi/axle_rear/imu": rear}
+    written = []
+    with BagRecorder(path, compression=compression) as rec:
+        for topic in topics:
+            rec.add_topic(topic, "sensor_msgs/msg/Imu")
+        rec.add_topic("/vbi/odom", "nav_msgs/msg/Odometry")
+        for k in range(0, n, 400):
+            t = int(stamps[k]) + 17
+            for topic, rows in topics.items():
+                batch = rows[k : k + 400]
+                if packed:
+                    offsets = np.arange(batch.shape[0] + 1, dtype=np.int64) * batch.shape[1]
+                    rec.write_packed(topic, t, batch.tobytes(), offsets)
+                else:
+                    for row in batch:
+                        rec.write(topic, t, row.tobytes())
+                written += [(topic, t, row.tobytes()) for row in batch]
+            odom = encode_odometry(t, 0.01 * k, 20.0)
+            rec.write("/vbi/odom", t, odom)
+            written.append(("/vbi/odom", t, odom))
+    return written
+
+
+@pytest.mark.parametrize("compression", ["none", "zstd", "lz4"])
+def test_a_bag_written_by_batches_reads_back_as_one_written_per_message(
+    tmp_path: Any, compression: str
+) -> None:
+    from rosbags.highlevel import AnyReader
+
+    from vbi_core.io.messages import typestore
+
+    got = {}
+    for packed in (False, True):
+        written = _write_bag(tmp_path / f"bag{packed}", packed, compression)
+        with AnyReader([tmp_path / f"bag{packed}"], default_typestore=typestore()) as reader:
+            got[packed] = [(c.topic, t, bytes(d)) for c, t, d in reader.messages()]
+            counts = {c.topic: c.msgcount for c in reader.connections}
+        assert sorted(got[packed]) == sorted(written)
+        assert counts == {"/vbi/axle_front/imu": 4000, "/vbi/axle_rear/imu": 4000, "/vbi/odom": 10}
+    assert got[True] == got[False]  # the same order too (by log time, then as written)
+
+
+def test_a_bag_written_by_batches_and_cut_short_salvages_to_its_last_complete_chunk(tmp_path: Any) -> None:
+    from vbi_core.io.mcap_salvage import McapSalvage
+
+    written = _write_bag(tmp_path / "bag", True, "zstd")
+    mcap = tmp_path / "bag" / "bag.mcap"
+    data = mcap.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) * 2 // 3])  # a recorder killed mid-file
+    salvaged = [(topic, t, bytes(d)) for topic, _, t, d in McapSalvage(cut).messages()]
+    assert 0 < len(salvaged) < len(written)
+    kept = set(salvaged)
+    assert sorted(salvaged) == sorted(w for w in written if w in kept)
+    per_topic = {t: [w for w in salvaged if w[0] == t] for t in ("/vbi/axle_front/imu", "/vbi/axle_rear/imu")}
+    for topic, msgs in per_topic.items():  # a prefix of each stream: nothing skipped before the cut
+        assert msgs == [w for w in written if w[0] == topic][: len(msgs)]
+
+
+def test_the_demo_reports_the_real_time_factor_the_simulator_achieved() -> None:
+    from vbi_bringup.demo import achieved
+
+    line = achieved([(3.0, 3.1), (3.1, 3.0)], 1.0)  # 6.1 s of data in 6.1 s
+    assert line.startswith("real-time factor achieved: 1.000 (6.10 s of data in 6.10 s; asked 1")
+    assert "+0.0 % of the asked pace" in line
+    assert "-50.0 %" in achieved([(2.0, 2.0)], 2.0)
+    assert "nothing published" in achieved([], 1.0)

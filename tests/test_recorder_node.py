@@ -16,7 +16,7 @@ from vbi_core.io.messages import typestore
 rclpy = pytest.importorskip("rclpy")
 
 
-def test_the_callbacks_only_queue_and_closing_writes_every_message_received(
+def test_the_stream_takes_only_queue_and_closing_writes_every_message_received(
     context: Any, tmp_path: Path, drive: DriveMessages
 ) -> None:
     from rclpy.parameter import Parameter
@@ -26,22 +26,22 @@ def test_the_callbacks_only_queue_and_closing_writes_every_message_received(
 
     rec = RecorderNode(context=context, parameter_overrides=[Parameter("bag", value=str(tmp_path / "bag"))])
     writers: set[str] = set()
-    write = rec.bag.write
+    write = rec.bag.write_packed
 
-    def slow_disk(topic: str, stamp_ns: int, data: bytes | memoryview) -> None:
+    def slow_disk(topic: str, stamp_ns: Any, data: bytes | memoryview, offsets: Any) -> None:
         writers.add(threading.current_thread().name)
-        time.sleep(0.001)
-        write(topic, stamp_ns, data)
+        time.sleep(0.2)
+        write(topic, stamp_ns, data, offsets)
 
-    rec.bag.write = slow_disk  # type: ignore[method-assign]
-    callbacks = {s.topic_name: s.callback for s in rec.subscriptions}
+    rec.bag.write_packed = slow_disk  # type: ignore[method-assign, assignment]
     n = 500
+    for i in range(n):  # as the readers would hold them: one raw message after another
+        rec.streams.feed(0, drive.front[i])
+        rec.streams.feed(1, drive.rear[i])
     t0 = time.monotonic()
-    for i in range(n):  # as the executor would: one raw message after another
-        callbacks["/vbi/axle_front/imu"](drive.front[i])
-        callbacks["/vbi/axle_rear/imu"](drive.rear[i])
+    rec.take_streams()  # the timer: one batch per stream
     took = time.monotonic() - t0
-    assert took < 0.5 * 2 * n * 0.001, f"{took:.3f} s in the callbacks: they wait for the disk"
+    assert took < 0.2, f"{took:.3f} s in the take: it waits for the disk"
     rec.shutdown_gracefully(_NoExecutor())  # Ctrl-C: drain, then close
     assert threading.current_thread().name not in writers
     assert writers == {"vbi_recorder_writer"}
@@ -49,11 +49,9 @@ def test_the_callbacks_only_queue_and_closing_writes_every_message_received(
     rec.destroy_node()
     with AnyReader([tmp_path / "bag"], default_typestore=typestore()) as r:
         counts = {c.topic: c.msgcount for c in r.connections}
-        first = next(
-            iter(r.messages(connections=[c for c in r.connections if c.topic.endswith("front/imu")]))
-        )
+        front = [bytes(d) for c, _, d in r.messages() if c.topic.endswith("front/imu")]
     assert counts["/vbi/axle_front/imu"] == counts["/vbi/axle_rear/imu"] == n
-    assert bytes(first[2]) == drive.front[0]
+    assert front == drive.front[:n]
 
 
 class _NoExecutor:

@@ -34,6 +34,19 @@ def _overrides(args: argparse.Namespace) -> list[Any]:
     return out
 
 
+def achieved(paces: list[tuple[float, float]], asked: float) -> str:
+    """The real-time factor the simulator achieved: data [s] over the wall time [s] its samples
+    took to go out (per crossing ``(data, wall)``, the next crossing's simulation excluded)."""
+    data_s, wall_s = sum(p[0] for p in paces), sum(p[1] for p in paces)
+    if not paces or wall_s <= 0:
+        return f"real-time factor achieved: - (asked {asked:g}; nothing published)"
+    goal = "" if asked <= 0 else f", {100 * (data_s / wall_s / asked - 1):+.1f} % of the asked pace"
+    return (
+        f"real-time factor achieved: {data_s / wall_s:.3f} ({data_s:.2f} s of data in {wall_s:.2f} s; "
+        f"asked {asked:g}{goal})"
+    )
+
+
 def run(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="vbi_demo", description=__doc__.splitlines()[0])
     ap.add_argument("--config", help="ROS 2 parameter file (default: built-in scenario)")
@@ -109,6 +122,7 @@ def run(argv: list[str] | None = None) -> int:
             print(f"{crossing.index:>8} {est.status:>15} {xi:>8.3f} {truth:>9.3f}  {est.reason}")
         front, rear, odom = ident.received
         print(f"samples received: front {front}, rear {rear}, odometry {odom}")
+        print(achieved(sim.paces, cfg.real_time_factor))
         print(f"bag: {recorder.path.resolve()}")
         return 0 if ident.estimates else 1
     except KeyboardInterrupt:

@@ -1,13 +1,13 @@
 """vbi_identify_node: buffers each bridge crossing and publishes its damping estimate.
 
-In its namespace (``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` says otherwise),
-raw (undeserialised) subscriptions take both axle Imu streams (``axle_front/imu``,
-``axle_rear/imu``) and the odometry (``odom``); a 20 Hz steady timer decodes what arrived and feeds
-a :class:`vbi_core.io.assembler.CrossingAssembler` (the same code as the offline
-``vbi identify BAG``). Each complete crossing is identified on a worker thread, off the executor,
-at nice ``identification_nice`` (-10: it takes a core from the simulator, the recorder and other
-work of the same session while it runs, so that its latency is its CPU time; below 0 needs
-CAP_SYS_NICE or root, else a warning), and published latched:
+In its namespace (``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` says otherwise), a
+20 Hz steady timer takes both axle Imu streams (``axle_front/imu``, ``axle_rear/imu``) by batch
+(:class:`vbi_ros.batch.StreamSet`: all each holds in one call, no Python call per message), decodes
+them vectorised with the odometry (``odom``, raw) into a :class:`vbi_core.io.assembler.CrossingAssembler`
+(as the offline ``vbi identify BAG``). Each complete crossing is identified on a worker thread, off
+the executor, at nice ``identification_nice`` (-10: it takes a core from the simulator, the recorder
+and other work of the same session while it runs, so that its latency is its CPU time; below 0
+needs CAP_SYS_NICE or root, else a warning), and published latched:
 
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
@@ -53,6 +53,7 @@ from vbi_core.io.messages import IMU_TYPE, ODOM_TYPE
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_crossing, rejected, warm_up
 from vbi_interfaces.msg import BridgeEstimate, DampingEstimate
+from vbi_ros.batch import StreamSet
 from vbi_ros.diagnostics import ERROR, OK, WARN, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
 from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
@@ -103,8 +104,6 @@ class IdentifyNode(Node):
         self.bridge = bridge_id(cfg)
         self.assembler = cfg.assembler()
         self._lock = threading.Lock()
-        self._front: list[bytes] = []
-        self._rear: list[bytes] = []
         self._odom: list[bytes] = []
         self.received = [0, 0, 0]
         self.peak_batch = 0
@@ -128,8 +127,7 @@ class IdentifyNode(Node):
         self._jobs: list[Future[None]] = []
         self._wake = RclpyFuture()
         self._started: float | None = None  # when the running identification started
-        self.create_subscription(Imu, "axle_front/imu", self._on_front, SENSOR_QOS, raw=True)
-        self.create_subscription(Imu, "axle_rear/imu", self._on_rear, SENSOR_QOS, raw=True)
+        self.streams = StreamSet(self, Imu, ("axle_front/imu", "axle_rear/imu"), SENSOR_QOS)
         self.create_subscription(Odometry, "odom", self._on_odom, ODOM_QOS, raw=True)
         self.pub = self.create_publisher(DampingEstimate, "damping_estimate", LATCHED_QOS)
         self.pub_bridge = self.create_publisher(BridgeEstimate, "bridge_estimate", LATCHED_QOS)
@@ -174,12 +172,10 @@ class IdentifyNode(Node):
         self.get_logger().info(f"now {now}")
 
     def _on_front(self, data: bytes) -> None:
-        with self._lock:
-            self._front.append(data)
+        self.streams.feed(0, data)
 
     def _on_rear(self, data: bytes) -> None:
-        with self._lock:
-            self._rear.append(data)
+        self.streams.feed(1, data)
 
     def _on_odom(self, data: bytes) -> None:
         with self._lock:
@@ -187,7 +183,7 @@ class IdentifyNode(Node):
 
     def _status(self) -> Status:
         with self._lock:
-            pending = (len(self._front), len(self._rear), len(self._odom))
+            pending = (*self.streams.fed(), len(self._odom))
         values: dict[str, object] = {
             "received_front": self.received[0],
             "received_rear": self.received[1],
@@ -217,15 +213,18 @@ class IdentifyNode(Node):
         return level, f"crossing {index}: {status}" + (f": {reason}" if reason else ""), values
 
     def _process(self) -> None:
+        if not self.context.ok():  # shut down under the timer: nothing to take from
+            return
         with self._lock:
-            front, rear, odom = self._front, self._rear, self._odom
-            self._front, self._rear, self._odom = [], [], []
-        self.received[0] += len(front)
-        self.received[1] += len(rear)
+            odom, self._odom = self._odom, []
+        batches = self.streams.take()
+        n_front, n_rear = (len(offsets) - 1 for _, offsets in batches)
+        self.received[0] += n_front
+        self.received[1] += n_rear
         self.received[2] += len(odom)
-        self.peak_batch = max(self.peak_batch, len(front), len(rear))
+        self.peak_batch = max(self.peak_batch, n_front, n_rear)
         now = time.monotonic()
-        if front or rear or odom:
+        if n_front or n_rear or odom:
             self._last_data, self._idle_closed = now, False
         elif not self._idle_closed and now - self._last_data > IDLE_CLOSE_S:
             # the streams stopped: a crossing still waiting for samples will not get them
@@ -233,7 +232,8 @@ class IdentifyNode(Node):
             self._submit(self.assembler.finish(), now)
             return
         try:
-            bad = self.assembler.add_serialized(front, rear, odom)
+            bad = sum(self.assembler.add_imu_packed(axle, *b) for axle, b in enumerate(batches))
+            bad += self.assembler.add_serialized([], [], odom)
             if bad:
                 self.malformed += bad
                 self.get_logger().warning(
@@ -334,7 +334,8 @@ class IdentifyNode(Node):
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """``~/reset``: drop the buffered streams, any open crossing and the fused estimate."""
         with self._lock:
-            self._front, self._rear, self._odom = [], [], []
+            self._odom = []
+        self.streams.drop()
         with self._fusion_lock:
             self._generation += 1
             dropped = len(self.fusion)
@@ -380,6 +381,7 @@ class IdentifyNode(Node):
 
     def destroy_node(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=False)
+        self.streams.destroy()
         super().destroy_node()
 
 

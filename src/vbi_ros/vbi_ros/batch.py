@@ -19,6 +19,7 @@ from __future__ import annotations
 import itertools
 import os
 import threading
+from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
 
@@ -29,8 +30,9 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from vbi_core.errors import ConfigError
+from vbi_core.io.packed import split_packed
 
-__all__ = ["ENV", "BatchPublisher", "BatchSubscription", "Packed", "extension", "pack"]
+__all__ = ["ENV", "BatchPublisher", "BatchSubscription", "Packed", "StreamSet", "extension", "pack"]
 
 #: Environment variable: ``python`` forces the rclpy fallback (tests run both ways).
 ENV = "VBI_BATCH"
@@ -213,3 +215,53 @@ class BatchSubscription:
         if self._subscription is not None:
             self._node.destroy_subscription(self._subscription)
             self._subscription = None
+
+
+class StreamSet:
+    """Streams of one message type, each a :class:`BatchSubscription`, taken together; and
+    messages handed in besides them (:meth:`feed`: tests, an in-process replay), which the next
+    :meth:`take` returns ahead of the stream's own."""
+
+    def __init__(
+        self,
+        node: Node,
+        msg_type: Any,
+        topics: Sequence[str],
+        qos: QoSProfile,
+        *,
+        batched: bool | None = None,
+    ) -> None:
+        self.subscriptions = [BatchSubscription(node, msg_type, t, qos, batched=batched) for t in topics]
+        self._fed: list[list[bytes]] = [[] for _ in topics]
+        self._lock = threading.Lock()
+
+    def feed(self, index: int, data: bytes) -> None:
+        """Hand in one message of stream ``index``."""
+        with self._lock:
+            self._fed[index].append(data)
+
+    def fed(self) -> list[int]:
+        """Messages handed in and not taken yet, per stream."""
+        with self._lock:
+            return [len(f) for f in self._fed]
+
+    def take(self) -> list[tuple[bytes, NDArray[np.int64]]]:
+        """Each stream's packed batch: what was handed in, then what it received."""
+        with self._lock:
+            fed, self._fed = self._fed, [[] for _ in self._fed]
+        out = []
+        for sub, extra in zip(self.subscriptions, fed, strict=True):
+            data, offsets = sub.take()
+            if extra:
+                data, offsets = pack([*extra, *(bytes(m) for m in split_packed(data, offsets))])
+            out.append((data, offsets))
+        return out
+
+    def drop(self) -> None:
+        """Drop what was handed in and what the streams hold (a reset)."""
+        self.take()
+
+    def destroy(self) -> None:
+        """Destroy the subscriptions (before their node)."""
+        for sub in self.subscriptions:
+            sub.destroy()

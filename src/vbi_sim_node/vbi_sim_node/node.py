@@ -10,7 +10,10 @@ as stamps (the data's clock, from ``start_stamp`` (0) at the first sample; also 
 - ``truth/damping`` (std_msgs/Float64, latched) and ``truth/midspan_displacement``
   (geometry_msgs/Vector3Stamped, z [m], 100 Hz): the ground truth.
 
-At ``real_time_factor`` 0 it publishes as fast as it can, in chunks, yielding between them;
+The Imu samples due go out by batch (:class:`vbi_ros.batch.BatchPublisher`: one call per
+stream, the GIL released; rclpy per message without the C extension), the odometry and truth
+of those samples after them. At ``real_time_factor`` 0 it publishes as fast as its readers
+acknowledge, in chunks, yielding between them;
 ``real_time_factor`` may be changed at run time (``ros2 param set``), every other parameter is
 read-only. A 1 Hz status goes to ``/diagnostics``. SIGINT/SIGTERM stop the publishing thread
 before the context goes (no publish on an invalid context).
@@ -36,6 +39,7 @@ from vbi_core import VbiError, simulate_crossing
 from vbi_core._blas import one_blas_thread
 from vbi_core.io.drive import drive_messages
 from vbi_core.pipeline.config import PipelineConfig
+from vbi_ros.batch import BatchPublisher, pack
 from vbi_ros.diagnostics import OK, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_once_until
 from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
@@ -44,12 +48,18 @@ from vbi_ros.qos import CLOCK_QOS, LATCHED_QOS, ODOM_QOS, SENSOR_QOS
 from vbi_ros.time import time_from_ns
 
 CHUNK = 256  # samples published between yields when as fast as possible
+#: At most this many samples of a stream per publish call: a pace fallen behind (a busy machine)
+#: catches up in steps, the readers hearing from it meanwhile (0.06 s of data).
+MAX_BATCH = 512
+#: As fast as possible, the samples published at most ahead of the readers' acknowledgements
+#: (a reliable KEEP_LAST history of 16384 drops what a reader has not acknowledged beyond it).
+AHEAD = 4096
 #: The next crossing is simulated while the vehicle is on the bridge (the streams pausing) only
 #: when the first took less than this [s]: well under the identifier's 3 s idle close.
 ON_BRIDGE_PREPARE_S = 1.0
-#: A sample's publish calls longer than this [s] count as the writer being held (by a reader).
+#: A batch's publish calls longer than this [s] count as the writer being held (by a reader).
 HELD_CALL_S = 0.1
-#: A sample's publish calls longer than this [s] are stalls: a writer blocked by a dead reader
+#: A batch's publish calls longer than this [s] are stalls: a writer blocked by a dead reader
 #: (Fast DDS's shared-memory port mutex times out after 2 x 1 s); a reader joining holds it < 1 s.
 STALL_S = 1.5
 
@@ -96,13 +106,19 @@ class SimNode(PublishingNode):
         self.cfg = declare_pipeline_parameters(self, runtime=("real_time_factor",), apply=self._apply)
         # refuse at start-up (exit 2) a drive that would not fit in memory, with the number
         self.cfg.scenario.check_simulation_size()
-        self.pub_front = self.create_publisher(Imu, "axle_front/imu", SENSOR_QOS)
-        self.pub_rear = self.create_publisher(Imu, "axle_rear/imu", SENSOR_QOS)
+        self.streams = (
+            BatchPublisher(self, Imu, "axle_front/imu", SENSOR_QOS),
+            BatchPublisher(self, Imu, "axle_rear/imu", SENSOR_QOS),
+        )
+        self.pub_front, self.pub_rear = (s.publisher for s in self.streams)
         self.pub_odom = self.create_publisher(Odometry, "odom", ODOM_QOS)
         self.pub_mid = self.create_publisher(Vector3Stamped, "truth/midspan_displacement", ODOM_QOS)
         self.pub_truth = self.create_publisher(Float64, "truth/damping", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.published = 0
+        #: Per crossing published: (data [s], wall time [s]) of its samples going out, the next
+        #: crossing's simulation excluded: the achieved real-time factor is their ratio.
+        self.paces: list[tuple[float, float]] = []
         self.crossing = 0
         self.state = "waiting for subscribers"
         self.data_time_ns = 0
@@ -220,6 +236,8 @@ class SimNode(PublishingNode):
         n = stamps.size
         odom_idx = list(msgs.odom_index)
         j = 0
+        packed = (pack(msgs.front), pack(msgs.rear))
+        acked = 0  # samples the readers had acknowledged at the last wait (as fast as possible)
         wall0 = time.monotonic()
         sim0 = int(stamps[0])
         i = 0
@@ -231,24 +249,28 @@ class SimNode(PublishingNode):
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
             if rtf > 0:
                 due_ns = sim0 + int((time.monotonic() - wall0) * rtf * 1e9)
-                stop = int(min(n, max(i + 1, np.searchsorted(stamps, due_ns, side="right"))))
+                due = int(np.searchsorted(stamps, due_ns, side="right"))
+                stop = min(n, max(i + 1, min(due, i + MAX_BATCH)))  # behind: catch up in steps
             else:
                 stop = min(n, i + CHUNK)
             self.data_time_ns = int(stamps[stop - 1])
             self.pub_clock.publish(Clock(clock=time_from_ns(self.data_time_ns)))
-            for s in range(i, stop):
-                t_call = time.monotonic()
-                self.pub_front.publish(msgs.front[s])
-                self.pub_rear.publish(msgs.rear[s])
-                call = time.monotonic() - t_call
-                longest = max(longest, call)
-                held += call if call > HELD_CALL_S else 0.0
-                stalls += call > STALL_S
-                while j < len(odom_idx) and odom_idx[j] <= s:
-                    self.pub_odom.publish(msgs.odom[j])
-                    self.pub_mid.publish(msgs.midspan[j])
-                    j += 1
+            t_call = time.monotonic()
+            for stream, (data, offsets) in zip(self.streams, packed, strict=True):
+                stream.publish(data, offsets[i : stop + 1])
+            call = time.monotonic() - t_call
+            longest = max(longest, call)
+            held += call if call > HELD_CALL_S else 0.0
+            stalls += call > STALL_S
+            while j < len(odom_idx) and odom_idx[j] < stop:
+                self.pub_odom.publish(msgs.odom[j])
+                self.pub_mid.publish(msgs.midspan[j])
+                j += 1
             self.published += stop - i
+            if rtf <= 0 and stop - acked >= AHEAD:  # no further ahead of the readers than that
+                for pub in (self.pub_front, self.pub_rear):
+                    pub.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
+                acked = stop
             i = stop
             if i > entrance >= 0:
                 entrance = -1
@@ -285,6 +307,7 @@ class SimNode(PublishingNode):
         calls over :data:`STALL_S` (a reader that blocks its writer shows there, a busy machine
         in the pace)."""
         longest, held, stalls = calls
+        self.paces.append((data_s, wall_s))
         pace = f"{data_s / wall_s:.2f}x real time" if wall_s > 0 else "at once"
         self.get_logger().info(
             f"crossing {self.crossing}/{self.cfg.crossings} out: {n} samples in {wall_s:.2f} s "

@@ -12,8 +12,12 @@
   time line (0: off; the bag's own ``/clock``, if recorded, is then replayed instead), so nodes
   with ``use_sim_time`` follow the replay.
 
-Publishers take the QoS profile recorded in the bag's metadata (``offered_qos_profiles``; a
-latched estimate is replayed latched), else the topic contract's. The topic names are the bag's;
+The messages due go out by batch: each Imu topic's in one call
+(:class:`vbi_ros.batch.BatchPublisher`, the GIL released; rclpy per message without the C
+extension), the other topics' one by one, in each topic's recorded order (topics interleave
+within a :data:`WINDOW_NS` window). Publishers take the QoS profile recorded in the bag's
+metadata (``offered_qos_profiles``; a latched estimate is replayed latched), else the topic
+contract's. The topic names are the bag's;
 remap them with ``--ros-args -r /vbi/odom:=/car2/odom``.
 """
 
@@ -30,13 +34,20 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosgraph_msgs.msg import Clock
 
 from vbi_core.errors import ConfigError, DataError
-from vbi_core.io.messages import typestore
+from vbi_core.io.messages import IMU_TYPE, typestore
+from vbi_ros.batch import BatchPublisher, pack
 from vbi_ros.entry import run_node, spin_once_until
 from vbi_ros.publishing import PublishingNode
 from vbi_ros.qos import CLOCK_QOS, profile_for
 from vbi_ros.time import time_from_ns
 
 from .recorder import message_class
+
+#: Messages due within this much of the bag's time line [ns] go out together (one batch per
+#: Imu topic): 5 ms, 41 samples of an 8192 Hz stream.
+WINDOW_NS = 5_000_000
+#: As fast as acknowledged (rate 0): the messages published between waits for the readers.
+BATCH = 2048
 
 
 def recorded_profile(conn: Any) -> QoSProfile:
@@ -118,10 +129,20 @@ class PlayerNode(PublishingNode):
         except ConfigError:
             self.reader.close()
             raise
-        self.pubs = {
-            c.topic: self.create_publisher(message_class(c.msgtype), c.topic, recorded_profile(c))
-            for c in self.connections
-        }
+        self.pubs: dict[str, Any] = {}
+        self.batched: dict[str, BatchPublisher] = {}
+        for c in self.connections:
+            if c.topic in self.pubs:
+                continue
+            if c.msgtype == IMU_TYPE:
+                self.batched[c.topic] = BatchPublisher(
+                    self, message_class(c.msgtype), c.topic, recorded_profile(c)
+                )
+                self.pubs[c.topic] = self.batched[c.topic].publisher
+            else:
+                self.pubs[c.topic] = self.create_publisher(
+                    message_class(c.msgtype), c.topic, recorded_profile(c)
+                )
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.clock_hz > 0 else None
         self.published = 0
         self.loops = 0
@@ -193,29 +214,50 @@ class PlayerNode(PublishingNode):
         last_clock = -(2**62)
         clock_step = int(1e9 / self.clock_hz) if self.clock_hz > 0 else 0
         wall0 = time.monotonic()
-        for n, (conn, stamp, raw) in enumerate(
-            self.reader.messages(connections=self.connections, start=start)
-        ):
+        window_end = -(2**62)
+        pending: list[tuple[str, bytes]] = []
+        for conn, stamp, raw in self.reader.messages(connections=self.connections, start=start):
             if self.stopping():
                 return
             t_first = stamp if t_first is None else t_first
-            if self.rate > 0:
+            clock_due = self.pub_clock is not None and stamp - last_clock >= clock_step
+            full = len(pending) >= BATCH
+            if pending and (clock_due or full or (self.rate > 0 and stamp > window_end)):
+                self._flush(pending)
+                pending = []
+                if self.rate == 0 and full:
+                    for p in imu:
+                        p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
+            if self.rate > 0 and stamp > window_end:
+                window_end = stamp + WINDOW_NS
                 delay = (stamp - t_first) * 1e-9 / self.rate - (time.monotonic() - wall0)
                 if delay > 0.002:
                     time.sleep(delay)
-            if self.pub_clock is not None and stamp - last_clock >= clock_step:
+            if clock_due and self.pub_clock is not None:
                 self.pub_clock.publish(Clock(clock=time_from_ns(stamp)))
                 last_clock = stamp
-            self.pubs[conn.topic].publish(bytes(raw))
-            self.published += 1
-            if self.rate == 0 and n % 2048 == 2047:
-                for p in imu:
-                    p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
+            pending.append((conn.topic, bytes(raw)))
+        if pending and not self.stopping():
+            self._flush(pending)
         if t_first is None and not self.stopping():
             self.get_logger().warning(
                 f"played nothing: {sorted(self.pubs)} have no message after start_offset"
                 f" {self.start_offset_ns * 1e-9:g} s (the bag lasts {self.reader.duration * 1e-9:.3g} s)"
             )
+
+    def _flush(self, pending: list[tuple[str, bytes]]) -> None:
+        """Publish ``pending`` (topic, message): each Imu topic's as one batch, the others' one
+        by one, each topic in its order."""
+        by_topic: dict[str, list[bytes]] = {}
+        for topic, raw in pending:
+            by_topic.setdefault(topic, []).append(raw)
+        for topic, msgs in by_topic.items():
+            if topic in self.batched:
+                self.batched[topic].publish(*pack(msgs))
+            else:
+                for raw in msgs:
+                    self.pubs[topic].publish(raw)
+        self.published += len(pending)
 
 
 def main(args: list[str] | None = None) -> None:

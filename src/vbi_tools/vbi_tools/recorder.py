@@ -9,10 +9,14 @@ under ``use_sim_time`` (what the pipeline's launch file and demo set), the same 
 stamps. The metadata holds each topic's offered QoS profile (so a replay restores the latched
 estimate); MCAP chunks can be compressed (``compression``: none, zstd, lz4).
 
-Nothing heavy runs in a subscription callback: it takes the raw bytes (``raw=True``: no
-deserialisation), their log time and, for the axle streams, the header stamp, and queues them;
-one writer thread appends them to the bag (serialising the records, compressing the chunks).
-Closing the bag first writes everything queued.
+The two axle streams are taken by batch on a 20 Hz steady timer
+(:class:`vbi_ros.batch.StreamSet`: everything each reader holds in one call, the GIL
+released; rclpy's raw callbacks without the C extension), stamped with the node's clock at the
+take and their header stamps read vectorised; the other topics' raw callbacks (``raw=True``: no
+deserialisation) take each message with its log time. Both queue what they took; one writer
+thread appends it to the bag (a batch of an MCAP bag as one block of records,
+:mod:`vbi_core.io.mcap_batch`, no Python call per message; compressing the chunks). Closing the
+bag first writes everything queued.
 
 SIGINT/SIGTERM: the recorder notes how far each axle stream had come, spins on until both
 reached that point (what its readers already held; at most ``drain_timeout`` seconds), writes
@@ -29,14 +33,20 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
+from vbi_core.errors import DataError
 from vbi_core.io.bag_writer import COMPRESSIONS, BagRecorder
 from vbi_core.io.messages import GLOBAL_TOPICS, IMU_TYPE, TOPICS, header_stamp_ns
+from vbi_core.io.packed import header_stamps_ns, split_packed
+from vbi_ros.batch import StreamSet, pack
 from vbi_ros.diagnostics import ERROR, OK, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_in_slices
 from vbi_ros.parameters import DEFAULT_NAMESPACE, declare_pipeline_parameters
@@ -45,6 +55,8 @@ from vbi_ros.type_watch import TypeWatch
 
 #: The compression of MCAP chunks unless told otherwise (see the README for the measurement).
 DEFAULT_COMPRESSION = "zstd"
+#: How often the axle streams are taken by batch [s].
+TAKE_PERIOD_S = 0.05
 
 
 def message_class(msgtype: str) -> Any:
@@ -109,8 +121,9 @@ class RecorderNode(Node):
         )
         self._lock = threading.Lock()
         self.closed = False
-        #: (topic, log time [ns], raw message) from the callbacks to the writer thread; None ends it
-        self._queue: queue.SimpleQueue[tuple[str, int, bytes] | None] = queue.SimpleQueue()
+        #: (topic, log time [ns], raw message) from the callbacks and (topic, log time, data,
+        #: offsets) batches from the streams' takes, to the writer thread; None ends it
+        self._queue: queue.SimpleQueue[tuple[Any, ...] | None] = queue.SimpleQueue()
         self._bag_open, self._abandon = True, threading.Event()
         #: Why writing stopped (a full disk), else None; messages received after it: ``lost``.
         self.failure: str | None = None
@@ -127,10 +140,16 @@ class RecorderNode(Node):
         self._caught_up: Future = Future()
         self.after_stop = 0
         self.type_watch = TypeWatch(self, topics)
+        #: The axle streams, taken by batch (:meth:`take_streams`)
+        self.streams = StreamSet(self, message_class(IMU_TYPE), self._streams, profile_for(self._streams[0]))
         for topic, msgtype in topics.items():
             profile = profile_for(topic)
             self.bag.add_topic(topic, msgtype, offered_qos=[offered_qos(profile)])
-            self.create_subscription(message_class(msgtype), topic, self._writer(topic), profile, raw=True)
+            if topic not in self._streams:
+                self.create_subscription(
+                    message_class(msgtype), topic, self._writer(topic), profile, raw=True
+                )
+        self.create_timer(TAKE_PERIOD_S, self.take_streams, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._write_thread.start()
         self.heartbeat = Heartbeat(self, self._status)
         self.get_logger().info(
@@ -138,7 +157,7 @@ class RecorderNode(Node):
         )
 
     def _writer(self, topic: str) -> Any:
-        stream = topic in self._streams
+        """The raw callback of a topic other than the axle streams (those go by batch)."""
 
         def write(data: bytes) -> None:
             with self._lock:
@@ -148,32 +167,61 @@ class RecorderNode(Node):
                     self.lost += 1
                     self._nothing_to_drain()
                     return
-                if stream:
-                    stamp = header_stamp_ns(data)
-                    if self._cut is not None and stamp > self._cut:
-                        self.after_stop += 1
-                        return
-                    self._last_stamp[topic] = stamp
                 self._queue.put((topic, self._clock.now().nanoseconds, data))
-                if self._cut is not None and self._drained():
-                    self._caught_up.set_result(True)
 
         return write
+
+    def take_streams(self) -> None:
+        """The timer: take the axle streams' batches and queue them (their log time the node's
+        clock now), nothing newer than a stop's cut."""
+        if not self.context.ok():  # shut down under the timer: nothing to take from
+            return
+        for topic, (data, offsets) in zip(self._streams, self.streams.take(), strict=True):
+            if offsets.size > 1:
+                self._queue_batch(topic, data, offsets)
+
+    def _queue_batch(self, topic: str, data: bytes, offsets: NDArray[np.int64]) -> None:
+        try:
+            stamps = header_stamps_ns(data, offsets)
+        except DataError:  # a message too short for a stamp: as the per-message path reads it
+            stamps = np.array([header_stamp_ns(m) for m in split_packed(data, offsets)], dtype=np.int64)
+        with self._lock:
+            if self.closed:
+                return
+            if self.failure is not None:
+                self.lost += stamps.size
+                self._nothing_to_drain()
+                return
+            if self._cut is not None and not np.all(keep := stamps <= self._cut):  # past the stop
+                self.after_stop += int(np.count_nonzero(~keep))
+                if not np.any(keep):
+                    return
+                msgs = split_packed(data, offsets)
+                data, offsets = pack([bytes(m) for m, k in zip(msgs, keep.tolist(), strict=True) if k])
+                stamps = stamps[keep]
+            self._last_stamp[topic] = int(stamps[-1])
+            self._queue.put((topic, self._clock.now().nanoseconds, data, offsets))
+            if self._cut is not None and self._drained():
+                self._caught_up.set_result(True)
 
     def _write_queued(self) -> None:
         """The writer thread: append the queued messages to the bag until ``None``. The first
         write that fails (a full disk) ends the writing: what came before stays in the bag, what
         comes after is counted as lost (the node keeps running, its diagnostics say why)."""
         while (item := self._queue.get()) is not None and not self._abandon.is_set():
+            n = 1 if len(item) == 3 else len(item[3]) - 1
             if self.failure is not None:
                 with self._lock:
-                    self.lost += 1
+                    self.lost += n
                 continue
             try:
-                self.bag.write(*item)
+                if len(item) == 3:
+                    self.bag.write(*item)
+                else:
+                    self.bag.write_packed(*item)
             except Exception as err:  # a full disk (OSError) above all; the node keeps running
                 with self._lock:
-                    self.failure, self.lost = _failure(err), self.lost + 1
+                    self.failure, self.lost = _failure(err), self.lost + n
                     self._nothing_to_drain()
                 written = sum(self.bag.counts.values())
                 self.get_logger().error(
@@ -209,6 +257,7 @@ class RecorderNode(Node):
     def shutdown_gracefully(self, executor: Any) -> None:
         """Take what the readers already hold, up to the point the axle streams had reached
         (both axles alike), then close the bag."""
+        self.take_streams()  # what the readers hold now counts as come
         with self._lock:
             self._cut = max(self._last_stamp.values(), default=None)
             if self._cut is None or self.failure is not None or self._drained():
@@ -252,6 +301,7 @@ class RecorderNode(Node):
 
     def destroy_node(self) -> None:
         self.close()
+        self.streams.destroy()
         super().destroy_node()
 
 

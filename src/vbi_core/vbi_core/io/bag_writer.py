@@ -6,11 +6,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+from numpy.typing import NDArray
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
 from ..errors import ConfigError
 from ..parameters import check
+from . import mcap_batch
 from .drive import DriveMessages
 from .messages import TOPICS, topic_name, typestore
 
@@ -78,6 +81,10 @@ class BagRecorder:
             storage_writer.compression, storage_writer.compressor = "lz4", lz4.frame.compress
         self._conns: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
+        opened: Any = self._writer.storage
+        self._mcap: Any = opened if plugin == StoragePlugin.MCAP else None
+        if self._mcap is not None:
+            mcap_batch.install(self._mcap)
 
     def add_topic(self, topic: str, msgtype: str, *, offered_qos: Sequence[Any] = ()) -> None:
         """Register a topic with its type and the QoS profiles its publishers offer
@@ -93,6 +100,35 @@ class BagRecorder:
         """Append one serialised message received at ``stamp_ns``."""
         self._writer.write(self._conns[topic], int(stamp_ns), data)
         self.counts[topic] += 1
+
+    def write_packed(
+        self,
+        topic: str,
+        stamps_ns: int | NDArray[np.int64],
+        data: bytes | memoryview,
+        offsets: NDArray[np.int64],
+    ) -> None:
+        """Append the messages ``data[offsets[i]:offsets[i + 1]]`` (a packed batch) received at
+        ``stamps_ns`` [ns] (one for all, or one each): into an MCAP bag as one block when they
+        have one size (:func:`~vbi_core.io.mcap_batch.write_packed`), else one by one."""
+        off = np.asarray(offsets, dtype=np.int64)
+        n = off.size - 1
+        if n <= 0:
+            return
+        times = np.broadcast_to(np.asarray(stamps_ns, dtype=np.int64), (n,))
+        if self._mcap is not None:
+            conn = self._conns[topic]
+            mcap_batch.write_packed(self._mcap, conn, times, data, off)
+            # the rosbag2 writer's own bookkeeping (metadata.yaml), as its write() keeps it
+            writer: Any = self._writer
+            writer.counts[conn.id] += n
+            writer.min_timestamp = min(int(times.min()), writer.min_timestamp)
+            writer.max_timestamp = max(int(times.max()), writer.max_timestamp)
+        else:
+            view = memoryview(data)
+            for t, a, b in zip(times.tolist(), off[:-1].tolist(), off[1:].tolist(), strict=True):
+                self._writer.write(self._conns[topic], t, view[a:b])
+        self.counts[topic] += n
 
     def __enter__(self) -> BagRecorder:
         return self

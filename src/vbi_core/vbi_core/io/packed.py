@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from ..errors import DataError
 from .messages import _check_finite, _decode_imu_rows, decode_imu, decode_imu_lenient
 
-__all__ = ["decode_imu_packed", "decode_imu_packed_lenient", "split_packed"]
+__all__ = ["decode_imu_packed", "decode_imu_packed_lenient", "header_stamps_ns", "split_packed"]
 
 
 def split_packed(data: bytes | memoryview, offsets: NDArray[np.int64]) -> list[memoryview]:
@@ -52,3 +52,19 @@ def decode_imu_packed_lenient(
         return s, a, 0
     except DataError:
         return decode_imu_lenient(split_packed(data, offsets))
+
+
+def header_stamps_ns(data: bytes | memoryview, offsets: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Stamps [ns] of the packed messages (CDR little endian) whose first field is a
+    ``builtin_interfaces/Time`` or a ``std_msgs/Header``: :func:`~vbi_core.io.messages.header_stamp_ns`
+    of each, vectorised."""
+    off = np.asarray(offsets, dtype=np.int64)[:-1]
+    if off.size == 0:
+        return np.empty(0, dtype=np.int64)
+    if np.any(np.diff(np.append(off, len(data))) < 12):
+        raise DataError("a packed message shorter than a CDR header stamp (12 bytes)")
+    raw = np.frombuffer(data, dtype=np.uint8)
+    head = raw[off[:, None] + np.arange(4, 12)]
+    sec = np.ascontiguousarray(head[:, :4]).view("<i4")[:, 0].astype(np.int64)
+    nsec = np.ascontiguousarray(head[:, 4:]).view("<u4")[:, 0].astype(np.int64)
+    return sec * 1_000_000_000 + nsec
