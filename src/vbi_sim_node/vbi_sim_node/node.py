@@ -47,10 +47,11 @@ from vbi_ros.publishing import PublishingNode
 from vbi_ros.qos import CLOCK_QOS, LATCHED_QOS, ODOM_QOS, SENSOR_QOS
 from vbi_ros.time import time_from_ns
 
-CHUNK = 256  # samples published between yields when as fast as possible
+CHUNK = 128  # samples published between yields when as fast as possible (see MAX_BATCH)
 #: At most this many samples of a stream per publish call: a pace fallen behind (a busy machine)
-#: catches up in steps, the readers hearing from it meanwhile (0.06 s of data).
-MAX_BATCH = 512
+#: catches up in steps (at most 3x real time), and a burst of both streams (about 100 KB) stays
+#: within a reader's socket buffer (the OS's 208 KB, which the profile keeps).
+MAX_BATCH = 128
 #: As fast as possible, the samples published at most ahead of the readers' acknowledgements
 #: (a reliable KEEP_LAST history of 16384 drops what a reader has not acknowledged beyond it).
 AHEAD = 4096
@@ -59,8 +60,10 @@ AHEAD = 4096
 ON_BRIDGE_PREPARE_S = 1.0
 #: A batch's publish calls longer than this [s] count as the writer being held (by a reader).
 HELD_CALL_S = 0.1
-#: A batch's publish calls longer than this [s] are stalls: a writer blocked by a dead reader
-#: (Fast DDS's shared-memory port mutex times out after 2 x 1 s); a reader joining holds it < 1 s.
+#: A batch's publish calls taking longer than this [s] per sample are stalls: a writer blocked
+#: by a dead reader (Fast DDS's shared-memory port mutex times out after 2 x 1 s per sample); a
+#: reader joining holds it < 1 s, a reader behind by its whole history <= 0.1 s per sample (the
+#: reliable writer's max_blocking_time).
 STALL_S = 1.5
 
 
@@ -261,7 +264,7 @@ class SimNode(PublishingNode):
             call = time.monotonic() - t_call
             longest = max(longest, call)
             held += call if call > HELD_CALL_S else 0.0
-            stalls += call > STALL_S
+            stalls += call / (stop - i) > STALL_S
             while j < len(odom_idx) and odom_idx[j] < stop:
                 self.pub_odom.publish(msgs.odom[j])
                 self.pub_mid.publish(msgs.midspan[j])
@@ -304,7 +307,7 @@ class SimNode(PublishingNode):
         """Log how long a crossing's ``n`` samples (``data_s`` of data) took to go out, the
         next crossing's simulation excluded (at ``rtf`` > 0 the pace kept, else the speed), and
         its publish calls: the longest, the time spent in calls over :data:`HELD_CALL_S` and the
-        calls over :data:`STALL_S` (a reader that blocks its writer shows there, a busy machine
+        calls over :data:`STALL_S` per sample (a reader that blocks its writer shows there, a busy machine
         in the pace)."""
         longest, held, stalls = calls
         self.paces.append((data_s, wall_s))

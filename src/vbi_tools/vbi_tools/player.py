@@ -46,8 +46,11 @@ from .recorder import message_class
 #: Messages due within this much of the bag's time line [ns] go out together (one batch per
 #: Imu topic): 5 ms, 41 samples of an 8192 Hz stream.
 WINDOW_NS = 5_000_000
-#: As fast as acknowledged (rate 0): the messages published between waits for the readers.
-BATCH = 2048
+#: Messages published in one go at most (a burst within a reader's socket buffer, see the
+#: simulator's MAX_BATCH); as fast as acknowledged (rate 0) the player waits for the readers'
+#: acknowledgements every :data:`ACKED` messages.
+BATCH = 256
+ACKED = 2048
 
 
 def recorded_profile(conn: Any) -> QoSProfile:
@@ -216,6 +219,7 @@ class PlayerNode(PublishingNode):
         wall0 = time.monotonic()
         window_end = -(2**62)
         pending: list[tuple[str, bytes]] = []
+        unacked = 0
         for conn, stamp, raw in self.reader.messages(connections=self.connections, start=start):
             if self.stopping():
                 return
@@ -224,8 +228,10 @@ class PlayerNode(PublishingNode):
             full = len(pending) >= BATCH
             if pending and (clock_due or full or (self.rate > 0 and stamp > window_end)):
                 self._flush(pending)
+                unacked += len(pending)
                 pending = []
-                if self.rate == 0 and full:
+                if self.rate == 0 and unacked >= ACKED:
+                    unacked = 0
                     for p in imu:
                         p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
             if self.rate > 0 and stamp > window_end:
