@@ -21,6 +21,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <!-- rosbags (MCAP/sqlite3 bags) has no rosdep key: pip install rosbags (see the README) -->
   <test_depend>python3-pytest</test_depend>
 
