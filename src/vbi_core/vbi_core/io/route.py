@@ -116,6 +116,14 @@ class RouteAssembler:
             self.add_odometry(st, x, v)
         return bad
 
+    def add_imu_packed(self, axle: int, data: bytes | memoryview, offsets: NDArray[np.int64]) -> int:
+        """As :meth:`CrossingAssembler.add_imu_packed`: decoded once, fed to every bridge."""
+        if len(offsets) < 2:
+            return 0
+        s, a, bad = decode_imu_packed_lenient(data, offsets)
+        self.add_imu(axle, s, a)
+        return bad
+
     def held(self) -> int:
         return sum(a.held() for a in self.assemblers.values())
 
