@@ -19,6 +19,7 @@ from .assembler import CrossingAssembler
 from .crossing import AssembledCrossing
 from .gnss import GnssLocator, decode_navsatfix
 from .messages import decode_imu_lenient, decode_odometry_lenient
+from .packed import decode_imu_packed_lenient
 
 __all__ = ["Assembler", "RouteAssembler"]
 
