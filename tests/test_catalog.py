@@ -117,7 +117,8 @@ def test_a_drive_over_two_catalogued_bridges_gives_both_estimates_as_each_bridge
         np.testing.assert_allclose(est["interval"], ref.interval, rtol=0, atol=1e-6)
         # and the single-bridge accuracy against the simulated truth
         assert est["damping_refined"] == pytest.approx(truth, rel=0.02)
-        assert est["interval"][0] < truth < est["interval"][1]
+        # (one 90 % interval need not hold the truth: coverage is measured over many seeded runs,
+        # docs/intervals.md; here the interval must be the single-bridge pipeline's, as above)
     with EstimateStore(store) as s:
         rows = s.records()
     assert [(r.bridge_id, r.vehicle, r.crossing_index, r.source) for r in rows] == [

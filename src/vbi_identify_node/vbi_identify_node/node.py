@@ -1,13 +1,10 @@
 """vbi_identify_node: buffers each bridge crossing and publishes its damping estimate.
 
-In its namespace (``/vbi`` unless ``__ns`` or a launch file's ``namespace=`` says otherwise), a
-20 Hz steady timer takes both axle Imu streams (``axle_front/imu``, ``axle_rear/imu``) by batch
-(:class:`vbi_ros.batch.StreamSet`: all each holds in one call, no Python call per message), decodes
-them vectorised with the odometry (``odom``, raw) into a :class:`vbi_core.io.assembler.CrossingAssembler`
-(as the offline ``vbi identify BAG``). Each complete crossing is identified on a worker thread, off
-the executor, at nice ``identification_nice`` (-10: it takes a core from the simulator, the recorder
-and other work of the same session while it runs, so that its latency is its CPU time; below 0
-needs CAP_SYS_NICE or root, else a warning), and published latched:
+In its namespace (``/vbi`` by default), a 20 Hz timer takes both axle Imu streams by batch
+(:class:`vbi_ros.batch.StreamSet`), decodes them vectorised with the odometry (``odom``) into a
+:class:`vbi_core.io.assembler.CrossingAssembler` (as ``vbi identify BAG`` does). Each complete
+crossing is identified on a worker thread at nice ``identification_nice`` (-10: its latency is
+its CPU time; below 0 needs CAP_SYS_NICE or root, else a warning), and published latched:
 
 - ``damping_estimate`` (vbi_interfaces/DampingEstimate), stamped with the crossing's end on the
   data's clock, ``frame_id`` ``bridge``, with the crossing index;
