@@ -18,9 +18,8 @@ With ``bridge_catalog`` every catalogued bridge is cut and identified (``bridge_
 fused estimate each); ``store`` writes every estimate to an estimate store (issue 26). An
 incomplete crossing (gaps, axles out of line, no odometry) is published as ``STATUS_REJECTED``
 with the reason; the node keeps running. Services (std_srvs/Trigger): ``~/reset`` drops the
-buffers and the fused estimates, ``~/flush`` closes the open crossing and identifies it now if
-the rear axle has left the bridge (else it answers what is missing). A 1 Hz status goes to
-``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the quality thresholds ``ok_width``,
+buffers and the fused estimates, ``~/flush`` identifies the open crossing now if the rear axle
+has left the bridge (else it answers what is missing). A 1 Hz status goes to ``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the quality thresholds ``ok_width``,
 ``mismatch_threshold``) may be changed at run time: the next crossing and the fused estimate use
 them; every other pipeline parameter is read-only.
 """
