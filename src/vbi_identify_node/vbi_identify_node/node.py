@@ -61,9 +61,8 @@ from vbi_ros.type_watch import TypeWatch
 from .bridges import BridgeFusions, GnssFeed, watching
 from .messages import bridge_id, bridge_message, publish_profiles, to_message
 
-#: Seconds without a message after which an open crossing is closed (incomplete if it is).
-IDLE_CLOSE_S = 3.0
-#: Parameters applied at run time (``ros2 param set``): the next identification uses them.
+IDLE_CLOSE_S = 3.0  #: seconds without a message after which an open crossing is closed
+#: Parameters applied at run time (``ros2 param set``).
 RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
 #: How long an identification has the process to itself [s] (messages wait in the queues).
 PRIORITY_S = 0.4
