@@ -19,9 +19,9 @@ fused estimate each); ``store`` writes every estimate to an estimate store (issu
 incomplete crossing (gaps, axles out of line, no odometry) is published as ``STATUS_REJECTED``
 with the reason; the node keeps running. Services (std_srvs/Trigger): ``~/reset`` drops the
 buffers and the fused estimates, ``~/flush`` identifies the open crossing now if the rear axle
-has left the bridge (else it answers what is missing). A 1 Hz status goes to ``/diagnostics``. :data:`RUNTIME` (``lowpass`` and the quality thresholds ``ok_width``,
-``mismatch_threshold``) may be changed at run time: the next crossing and the fused estimate use
-them; every other pipeline parameter is read-only.
+has left the bridge (else it answers what is missing). A 1 Hz status goes to ``/diagnostics``.
+:data:`RUNTIME` (``lowpass``, ``ok_width``, ``mismatch_threshold``) may change at run time (the
+next crossing and the fused estimate use them); every other pipeline parameter is read-only.
 """
 
 from __future__ import annotations
