@@ -59,10 +59,13 @@ def _cell(v: object) -> str:
     return str(v)  # what csv.DictWriter wrote: repr of a float, round-tripping its bits
 
 
-def test_the_report_names_the_paper_studies_not_committed() -> None:
+def test_every_paper_study_is_committed_and_the_report_says_what_made_it() -> None:
     missing = [n for n in PAPER_STUDIES if n not in COMMITTED]
+    assert not missing, f"not in docs/study: {missing}; run scripts/regenerate-study.sh"
     report = (STUDY_DIR / "report.md").read_text()
-    assert not missing or f"Not in this folder (not run here): {', '.join(missing)};" in report
+    assert "Not in this folder" not in report
+    assert "`vbi study all` on " in report
+    assert "cores" in report
 
 
 @pytest.mark.parametrize("name", COMMITTED)
