@@ -11,7 +11,6 @@ no usable odometry is emitted with its problems listed, never as if complete.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,8 +21,7 @@ from ..identification.odometry import ODOMETRY_KNOT_SPACING, smooth_positions
 from ..identification.record import AxleRecord
 from .checks import acceleration_problems, odometry_problems, sample_problems, unfinished
 from .crossing import AssembledCrossing
-from .messages import decode_imu_lenient, decode_odometry_lenient
-from .packed import decode_imu_packed_lenient
+from .serialized import SerializedInput
 from .streams import RESTART_NS, Pass, Stream
 
 __all__ = ["AssembledCrossing", "CrossingAssembler"]
@@ -31,7 +29,7 @@ __all__ = ["AssembledCrossing", "CrossingAssembler"]
 TOO_CLOSE = "odometry of this pass starts too close to (or on) the bridge"
 
 
-class CrossingAssembler:
+class CrossingAssembler(SerializedInput):
     """Detect and cut crossings from the streams.
 
     Parameters
@@ -136,34 +134,6 @@ class CrossingAssembler:
         self._passes[-1].add(st[start:], xs[start:])
         if st.size:
             self._odom_last = int(st[-1])
-
-    def add_serialized(self, front: Sequence[bytes], rear: Sequence[bytes], odometry: Sequence[bytes]) -> int:
-        """Serialised Imu (front, rear) and Odometry messages, decoded in batches and added.
-
-        Malformed messages are skipped (the crossing they belong to shows the gap and is
-        rejected); returns how many were skipped.
-        """
-        bad = 0
-        for axle, batch in ((0, front), (1, rear)):
-            if batch:
-                s, a, n_bad = decode_imu_lenient(batch)
-                bad += n_bad
-                self.add_imu(axle, s, a)
-        if odometry:
-            st, x, v, n_bad = decode_odometry_lenient(odometry)
-            bad += n_bad
-            self.add_odometry(st, x, v)
-        return bad
-
-    def add_imu_packed(self, axle: int, data: bytes | memoryview, offsets: NDArray[np.int64]) -> int:
-        """Serialised Imu messages of axle 0 (front) or 1 (rear) as one packed batch (``data``,
-        ``offsets``: what a batched take returns, :func:`~vbi_core.io.messages.decode_imu_packed`),
-        decoded vectorised and added. Malformed messages are skipped; returns how many."""
-        if len(offsets) < 2:
-            return 0
-        s, a, bad = decode_imu_packed_lenient(data, offsets)
-        self.add_imu(axle, s, a)
-        return bad
 
     def held(self) -> int:
         """Samples held in the buffers (Imu of both axles and odometry): bounded at all times."""

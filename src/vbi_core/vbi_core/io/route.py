@@ -18,13 +18,12 @@ from numpy.typing import NDArray
 from .assembler import CrossingAssembler
 from .crossing import AssembledCrossing
 from .gnss import GnssLocator, decode_navsatfix
-from .messages import decode_imu_lenient, decode_odometry_lenient
-from .packed import decode_imu_packed_lenient
+from .serialized import SerializedInput
 
 __all__ = ["Assembler", "RouteAssembler"]
 
 
-class RouteAssembler:
+class RouteAssembler(SerializedInput):
     """Several bridges' assemblers fed the same streams.
 
     Parameters
@@ -102,28 +101,6 @@ class RouteAssembler:
                 self.assemblers[bid].bridge_start = entrance
                 self.placed[bid] = entrance
         self._waiting = later
-
-    def add_serialized(self, front: Sequence[bytes], rear: Sequence[bytes], odometry: Sequence[bytes]) -> int:
-        """As :meth:`CrossingAssembler.add_serialized`: decoded once, fed to every bridge."""
-        bad = 0
-        for axle, batch in ((0, front), (1, rear)):
-            if batch:
-                s, a, n_bad = decode_imu_lenient(batch)
-                bad += n_bad
-                self.add_imu(axle, s, a)
-        if odometry:
-            st, x, v, n_bad = decode_odometry_lenient(odometry)
-            bad += n_bad
-            self.add_odometry(st, x, v)
-        return bad
-
-    def add_imu_packed(self, axle: int, data: bytes | memoryview, offsets: NDArray[np.int64]) -> int:
-        """As :meth:`CrossingAssembler.add_imu_packed`: decoded once, fed to every bridge."""
-        if len(offsets) < 2:
-            return 0
-        s, a, bad = decode_imu_packed_lenient(data, offsets)
-        self.add_imu(axle, s, a)
-        return bad
 
     def held(self) -> int:
         return sum(a.held() for a in self.assemblers.values())
