@@ -236,3 +236,27 @@ def test_the_calibrated_vehicle_is_used_only_when_the_approach_road_rejects_the_
         assert cal.status == "calibrated"
         assert cal.k1_factor == pytest.approx(k1_factor, abs=0.01)
     assert est.interval[0] <= 0.03 <= est.interval[1]
+
+
+def test_an_odometry_error_alone_calibrates_the_odometry_and_keeps_the_configured_vehicle() -> None:
+    """The odometry's scale and the vehicle are tested apart: odometry reading 1 % short (its
+    factor determined to ~0.03 %, W in the thousands) must not bring in the true vehicle's noisy
+    refit at SNR 20 (C ±2 %), which a joint test of all the factors did."""
+    sc = Scenario(
+        bridge=Bridge.preset("25m"),
+        vehicle=HalfCar(),
+        speed=25.0,
+        approach=50.0,
+        run_out=4.0,
+        snr=20.0,
+        noise_seed=3,
+    )
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+    short = AxleRecord(rec.acceleration, rec.position / 1.01, rec.sampling_rate, rec.t0)
+    est = identify_calibrated(short, HalfCar(), sc.bridge, options=IdentificationOptions(lowpass=100.0))
+    cal = est.calibration
+    assert cal.status == "calibrated"
+    assert cal.distance_factor == pytest.approx(1.01, abs=1e-3)
+    assert "agrees with the configured vehicle" in cal.reason
+    assert cal.k1_factor == cal.k2_factor == cal.c1_factor == cal.c2_factor == cal.inertia_factor == 1.0
+    assert est.interval[0] <= 0.03 <= est.interval[1]

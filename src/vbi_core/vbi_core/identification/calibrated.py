@@ -39,7 +39,7 @@ from .calibration_options import (
     CalibrationOptions,
 )
 from .calibration_result import VehicleCalibration, calibrated_inputs
-from .calibration_uncertainty import calibration_variance, wald_critical, wald_statistic
+from .calibration_uncertainty import calibration_variance, wald_critical
 from .estimate import DampingEstimate, _estimate
 from .inversion import ProfileInversion
 from .location import DriftProjectedRError, locate_bridge
@@ -70,11 +70,47 @@ _POSITION_MOVE = 1e-3
 _NAMES = {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "inertia", "distance_factor": "distance"}
 
 
+def _tested(fit: ApproachFit, significance: float) -> tuple[bool, bool, str]:
+    """Whether the approach road rejects the configured vehicle, and the odometry's scale, each by
+    the Wald test of its own factors (``fit.group_tests``) at ``significance`` / the number of
+    tests (Bonferroni: under the configured ones both are rejected together at most at
+    ``significance``); and what is kept, with why. An untestable (NaN) statistic rejects."""
+    tests = fit.group_tests
+    level = significance / max(len(tests), 1)
+    rejected: dict[str, bool] = {}
+    kept: list[str] = []
+    for name, (w, nu, members) in tests.items():
+        k = len(members)
+        critical = wald_critical(k, nu, level)
+        rejected[name] = not (math.isfinite(w) and w < critical)
+        if rejected[name]:
+            continue
+        what = "configured vehicle" if name == "vehicle" else "odometry's scale"
+        if nu < 2 * k:  # the covariance is too uncertain for the test to say much
+            kept.append(
+                f"the approach road cannot test the {what} (the fit's covariance has {nu:.3g} "
+                f"effective degrees of freedom for {k} factors; Wald statistic {w:.3g}): it is used"
+            )
+        else:
+            law = f"Hotelling T²({k}, ν {nu:.3g})" if math.isfinite(nu) else f"χ²({k})"
+            kept.append(
+                f"the approach road agrees with the {what} (Wald statistic of its fitted factors "
+                f"{w:.3g} < {critical:.3g}, {law}, at level {level:g}): it is used"
+            )
+    return rejected.get("vehicle", True), rejected.get("odometry", True), "; ".join(kept)
+
+
 def _calibration(
-    fit: ApproachFit | None, copts: CalibrationOptions, reason: str, used: bool = True
+    fit: ApproachFit | None,
+    copts: CalibrationOptions,
+    reason: str,
+    *,
+    vehicle_used: bool = True,
+    distance_used: bool = True,
 ) -> VehicleCalibration:
-    """What the estimate reports of the calibration (``used``: the fitted vehicle was used; a good
-    fit not used reports the configured vehicle's factors, 1, and only ``reason``)."""
+    """What the estimate reports of the calibration (``vehicle_used``, ``distance_used``: the
+    fitted vehicle, odometry scale was used; what a good fit did not use is reported as the
+    configured value's factor, 1, and ``reason`` says why)."""
     fixed = copts.fixed
     if fit is None or not copts.calibrate:
         status = "off" if not copts.calibrate else "nominal"
@@ -86,8 +122,12 @@ def _calibration(
             reason=reason,
             fixed=fixed,
         )
-    kept = fit.ok and not used  # a good fit, but the configured vehicle was used
-    f = dict.fromkeys(fit.factors, 1.0) if kept else fit.factors
+    f = dict(fit.factors)
+    if fit.ok and not vehicle_used:  # a good fit, but the configured vehicle was used
+        f.update((n, 1.0) for n in f if n != "distance_factor")
+    if fit.ok and not distance_used:
+        f["distance_factor"] = 1.0
+    used = vehicle_used or distance_used
     return VehicleCalibration(
         k1_factor=f["k1"],
         k2_factor=f["k2"],
@@ -102,8 +142,8 @@ def _calibration(
         approach_length=fit.approach_used,
         condition=fit.condition,
         weakest=fit.weakest_combination(),
-        status="calibrated" if fit.ok and not kept else "nominal",
-        reason="; ".join(filter(None, ["" if kept else fit.reason, reason])),
+        status="calibrated" if fit.ok and used else "nominal",
+        reason="; ".join(filter(None, [fit.reason if used or not fit.ok else "", reason])),
         fixed=fixed,
     )
 
@@ -191,32 +231,15 @@ def _identify_calibrated(
             f"the vehicle model {type(vehicle).__name__} declares nothing the approach calibration can fit"
         )
     fitted = fit is not None and fit.ok and copts.calibrate
-    use_fit = fitted
+    use_vehicle = use_distance = fitted
     if fitted and fit is not None and copts.significance > 0.0 and fit.fit:
-        # the calibrated vehicle only when the data reject the configured one (its scatter under
-        # noise would otherwise move ξ more than a true vehicle's configuration error does)
-        wald = wald_statistic(np.log([fit.factors[n] for n in fit.fit]), fit.covariance)
-        k = len(fit.fit)
-        critical = wald_critical(k, fit.wald_dof, copts.significance)
-        if math.isfinite(wald) and wald < critical:
-            use_fit = False
-            if fit.wald_dof < 2 * k:  # the covariance is too uncertain for the test to say much
-                reason = (
-                    f"the approach road cannot test the configured vehicle (the fit's covariance has "
-                    f"{fit.wald_dof:.3g} effective degrees of freedom for {k} factors; Wald statistic "
-                    f"{wald:.3g}): it is used"
-                )
-            else:
-                law = (
-                    f"Hotelling T²({k}, ν {fit.wald_dof:.3g})" if math.isfinite(fit.wald_dof) else f"χ²({k})"
-                )
-                reason = (
-                    "the approach road agrees with the configured vehicle (Wald statistic of the "
-                    f"fitted factors {wald:.3g} < {critical:.3g}, {law}, at level {copts.significance:g}): "
-                    "it is used"
-                )
-    model: VehicleModel = fit.vehicle if use_fit and fit is not None else vehicle
-    f_x = fit.distance_factor if use_fit and fit is not None else 1.0
+        # the calibrated vehicle (odometry) only when the data reject the configured one (its
+        # scatter under noise would otherwise move ξ more than a true vehicle's configuration
+        # error does); the two tested apart
+        use_vehicle, use_distance, kept = _tested(fit, copts.significance)
+        reason = "; ".join(filter(None, [reason, kept]))
+    model: VehicleModel = fit.vehicle if use_vehicle and fit is not None else vehicle
+    f_x = fit.distance_factor if use_distance and fit is not None else 1.0
     scaled = AxleRecord(record.acceleration, f_x * record.position, record.sampling_rate, record.t0)
     speed = float(np.max(np.gradient(scaled.position)) * scaled.sampling_rate)
     # the approach road too: with a varying speed the linear correction is fixed on it
@@ -256,7 +279,7 @@ def _identify_calibrated(
         k = copts.grid_stride
         coarse = tuple(sorted({opts.grid[0], *opts.grid[k - 1 :: k], opts.grid[-1]}))
     final_opts = dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
-    cal = _calibration(fit, copts, reason, used=use_fit)
+    cal = _calibration(fit, copts, reason, vehicle_used=use_vehicle, distance_used=use_distance)
 
     def identify(st: Stage, b: Bridge) -> tuple[DampingEstimate, float, float, float, Stage]:
         """ξ by the configured objective (the paper's r_error in its drift-projected form; any

@@ -45,13 +45,14 @@ from .approach_problem import (
     ApproachProblem,
     ModelApproachProblem,
 )
-from .calibration_uncertainty import hac_covariance, wald_dof
+from .calibration_uncertainty import group_wald, hac_covariance, wald_dof
 from .record import AxleRecord
 
 __all__ = [
     "CALIBRATION_PARAMETERS",
     "DEFAULT_FIT",
     "FACTOR_BOUNDS",
+    "TEST_GROUPS",
     "ApproachFit",
     "calibrate_vehicle",
     "default_fit",
@@ -92,6 +93,10 @@ class ApproachFit:
     wald_dof : float
         Effective degrees of freedom of ``covariance`` in the direction of the Wald statistic
         (:func:`~.calibration_uncertainty.wald_dof`; NaN on fallback).
+    group_tests : dict of str to (float, float, tuple of str)
+        Per group of :data:`TEST_GROUPS` with a fitted member, ``(W, ν, members)`` of the Wald
+        test of that group alone (:func:`~.calibration_uncertainty.group_wald`): the odometry's
+        distance factor and the vehicle's factors are tested apart (empty on fallback).
     """
 
     factors: dict[str, float]
@@ -109,6 +114,7 @@ class ApproachFit:
     nfev: int = 0
     covariance: NDArray[Float] = field(default_factory=lambda: np.zeros((0, 0)))
     wald_dof: float = math.nan
+    group_tests: dict[str, tuple[float, float, tuple[str, ...]]] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -316,4 +322,28 @@ def calibrate_vehicle(
         nfev=int(res.nfev),
         covariance=cov,
         wald_dof=wald_dof(jac, r, res.x, cov),
+        group_tests=_group_tests(jac, r, res.x, cov, fit_t),
     )
+
+
+#: The calibration's two hypotheses, tested apart (:func:`calibrate_vehicle`'s ``group_tests``):
+#: the odometry's scale, and the vehicle model (every other fitted factor). A real odometry error
+#: must not bring in the vehicle's noisy refit, nor a tiny, well-determined odometry bias (0.02 %
+#: at SNR 50 on axle sensors, σ 0.002 %) the vehicle's.
+TEST_GROUPS = ("odometry", "vehicle")
+
+
+def _group_tests(
+    jac: NDArray[Float], r: NDArray[Float], x: NDArray[Float], cov: NDArray[Float], fit: tuple[str, ...]
+) -> dict[str, tuple[float, float, tuple[str, ...]]]:
+    groups = {
+        "odometry": tuple(n for n in fit if n == "distance_factor"),
+        "vehicle": tuple(n for n in fit if n != "distance_factor"),
+    }
+    out = {}
+    for name in TEST_GROUPS:
+        members = groups[name]
+        if members:
+            w, nu = group_wald(jac, r, x, cov, [fit.index(n) for n in members])
+            out[name] = (w, nu, members)
+    return out

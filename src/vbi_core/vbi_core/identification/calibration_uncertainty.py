@@ -33,6 +33,7 @@ Hotelling's T² with the estimate's effective degrees of freedom (:func:`hac_dof
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import scipy
@@ -45,6 +46,7 @@ from .likelihood import bridge_window
 __all__ = [
     "SUSPENSION",
     "calibration_variance",
+    "group_wald",
     "hac_covariance",
     "hac_dof",
     "wald_critical",
@@ -217,6 +219,31 @@ def wald_dof(
     except np.linalg.LinAlgError:
         return math.nan
     return hac_dof(jac, residual, direction)
+
+
+def group_wald(
+    jac: NDArray[Float],
+    residual: NDArray[Float],
+    log_factors: NDArray[Float],
+    covariance: NDArray[Float],
+    members: Sequence[int],
+) -> tuple[float, float]:
+    """``(W, ν)`` of the Wald test of the fitted log-factors ``members`` (indices into
+    ``log_factors``) alone, the others free: ``W = p̂_gᵀ Σ_gg⁻¹ p̂_g`` with the marginal covariance
+    ``Σ_gg`` and ν (:func:`hac_dof`) in its direction (``Σ_gg⁻¹ p̂_g``, 0 on the others). NaN when
+    ``Σ_gg`` is singular. Its law: :func:`wald_critical` with ``k = len(members)``."""
+    idx = np.asarray(members, dtype=int)
+    p = np.asarray(log_factors, dtype=float)
+    if idx.size == 0 or covariance.shape != (p.size, p.size):
+        return math.nan, math.nan
+    sub = covariance[np.ix_(idx, idx)]
+    try:
+        d = np.linalg.solve(sub, p[idx])
+    except np.linalg.LinAlgError:
+        return math.nan, math.nan
+    direction = np.zeros(p.size)
+    direction[idx] = d
+    return float(p[idx] @ d), hac_dof(jac, residual, direction)
 
 
 def wald_critical(k: int, dof: float, significance: float) -> float:
