@@ -10,6 +10,10 @@ as stamps (the data's clock, from ``start_stamp`` (0) at the first sample; also 
 - ``truth/damping`` (std_msgs/Float64, latched) and ``truth/midspan_displacement``
   (geometry_msgs/Vector3Stamped, z [m], 100 Hz): the ground truth.
 
+With ``bridge_catalog`` each crossing drives the catalog's route: every catalogued bridge with
+an ``entrance``, in turn, the odometry and the clock running on
+(:mod:`vbi_core.pipeline.route_drive`; ``truth/damping`` is each bridge's as its drive starts).
+
 The Imu samples due go out by batch (:class:`vbi_ros.batch.BatchPublisher`: one call per
 stream, the GIL released; rclpy per message without the C extension), the odometry and truth
 of those samples after them. At ``real_time_factor`` 0 it publishes as fast as its readers
@@ -35,10 +39,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
-from vbi_core import VbiError, simulate_crossing
+from vbi_core import VbiError
 from vbi_core._blas import one_blas_thread
-from vbi_core.io.drive import drive_messages
 from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.route_drive import RouteDrive, route_drive, route_segments
 from vbi_ros.batch import BatchPublisher, pack
 from vbi_ros.diagnostics import OK, Heartbeat, Status
 from vbi_ros.entry import run_node, spin_once_until
@@ -108,7 +112,8 @@ class SimNode(PublishingNode):
         )
         self.cfg = declare_pipeline_parameters(self, runtime=("real_time_factor",), apply=self._apply)
         # refuse at start-up (exit 2) a drive that would not fit in memory, with the number
-        self.cfg.scenario.check_simulation_size()
+        for segment in route_segments(self.cfg, 0):  # a catalog's route: each bridge's drive
+            segment.scenario.check_simulation_size()
         self.streams = (
             BatchPublisher(self, Imu, "axle_front/imu", SENSOR_QOS),
             BatchPublisher(self, Imu, "axle_rear/imu", SENSOR_QOS),
@@ -163,14 +168,12 @@ class SimNode(PublishingNode):
             time.sleep(0.02)
         return False
 
-    def _prepare(self, k: int, t0_ns: int) -> tuple[Any, Any, int]:
+    def _prepare(self, k: int, t0_ns: int) -> RouteDrive:
         """Crossing ``k`` simulated and serialised, stamps from ``t0_ns`` (one BLAS thread: see
-        :mod:`vbi_core._blas`): ``(scenario, messages, index of the entrance sample)``."""
-        sc = self.cfg.scenario_for(k)
+        :mod:`vbi_core._blas`): the configured bridge, or with ``bridge_catalog`` every
+        catalogued bridge in turn (:func:`vbi_core.pipeline.route_drive.route_drive`)."""
         with one_blas_thread():
-            crossing = simulate_crossing(sc)
-            msgs = drive_messages(crossing, bridge_start=self.cfg.bridge_start, t0_ns=t0_ns)
-        return sc, msgs, int(np.searchsorted(crossing.position, 0.0))
+            return route_drive(self.cfg, k, t0_ns=t0_ns)
 
     def publish_loop(self) -> None:
         cfg = self.cfg
@@ -179,19 +182,24 @@ class SimNode(PublishingNode):
             self.crossing, self.state = 1, "simulating"
             started = time.monotonic()
             start_ns = round(float(self.get_parameter("start_stamp").value) * 1e9)
-            nxt: tuple[Any, Any, int] | None = self._prepare(0, start_ns)
+            nxt: RouteDrive | None = self._prepare(0, start_ns)
             # on the bridge only when a crossing takes well under the identifier's idle close
             on_bridge = time.monotonic() - started < ON_BRIDGE_PREPARE_S
             for k in range(cfg.crossings):
                 if self.stopping() or nxt is None:
                     break
-                sc, msgs, entrance = nxt
-                nxt = None
+                drive, nxt = nxt, None
+                msgs, sc = drive.messages, drive.segments[0].scenario
                 self.crossing = k + 1
-                self.pub_truth.publish(Float64(data=sc.bridge.damping_ratio))
+                bridges = ", ".join(
+                    f"{s.bridge_id} at {s.entrance:g} m, xi = {100 * s.scenario.bridge.damping_ratio:.2f} %"
+                    for s in drive.segments
+                    if s.bridge_id
+                )
                 self.get_logger().info(
                     f"crossing {k + 1}/{cfg.crossings}: {msgs.stamps_ns.size} samples, "
-                    f"xi = {100 * sc.bridge.damping_ratio:.2f} %, {sc.speed:g} m/s"
+                    + (bridges if bridges else f"xi = {100 * sc.bridge.damping_ratio:.2f} %")
+                    + f", {sc.speed:g} m/s"
                 )
                 self.state = "publishing"
                 if k == 0:  # the data's clock before its first sample, for use_sim_time nodes
@@ -202,7 +210,7 @@ class SimNode(PublishingNode):
                 # and at the crossing's end it would take the identification's CPU
                 t_next = int(msgs.stamps_ns[-1]) + 1_000_000_000
                 prepare = (lambda k=k, t=t_next: self._prepare(k + 1, t)) if k + 1 < cfg.crossings else None
-                nxt = self._publish(msgs, entrance, prepare, prepare_on_bridge=on_bridge)
+                nxt = self._publish(drive, prepare, prepare_on_bridge=on_bridge)
             if self.stopping():
                 self.state = "stopped"
                 return
@@ -224,16 +232,19 @@ class SimNode(PublishingNode):
 
     def _publish(
         self,
-        msgs: Any,
-        entrance: int,
-        prepare: Callable[[], tuple[Any, Any, int]] | None,
+        drive: RouteDrive,
+        prepare: Callable[[], RouteDrive] | None,
         *,
         prepare_on_bridge: bool,
-    ) -> tuple[Any, Any, int] | None:
-        """Publish one crossing's messages; once sample ``entrance`` (the front axle at the
-        bridge's entrance) is out, log it and, with ``prepare_on_bridge``, call ``prepare`` (the
-        next crossing), the pace re-anchored after it (no burst to catch up); else call it at
-        the end. Returns what it returned; its error is raised once this crossing is out."""
+    ) -> RouteDrive | None:
+        """Publish one crossing's messages, each bridge's truth (``truth/damping``) as its drive
+        starts; once the front axle is on the first bridge, log it and, with
+        ``prepare_on_bridge``, call ``prepare`` (the next crossing), the pace re-anchored after
+        it (no burst to catch up); else call it at the end. Returns what it returned; its error
+        is raised once this crossing is out."""
+        msgs, entrance = drive.messages, drive.entrances[0]
+        pairs = zip(drive.starts, drive.segments, strict=True)
+        truths = [(i, s.scenario.bridge.damping_ratio) for i, s in pairs]
         rtf = self.cfg.real_time_factor
         stamps = msgs.stamps_ns
         n = stamps.size
@@ -256,6 +267,8 @@ class SimNode(PublishingNode):
                 stop = min(n, max(i + 1, min(due, i + MAX_BATCH)))  # behind: catch up in steps
             else:
                 stop = min(n, i + CHUNK)
+            while truths and truths[0][0] < stop:  # a bridge's drive starts in this batch
+                self.pub_truth.publish(Float64(data=truths.pop(0)[1]))
             self.data_time_ns = int(stamps[stop - 1])
             self.pub_clock.publish(Clock(clock=time_from_ns(self.data_time_ns)))
             t_call = time.monotonic()
