@@ -152,3 +152,27 @@ def test_the_identifier_finds_the_bridges_by_gps_fix(
     assert [c[0] for c in cut] == ["north_18m", "south_27m"]
     assert all(pos < -40.0 for _, pos in cut)  # each with its approach road: placed before it was cut
     assert node.gnss.received > 100
+
+
+def test_a_relative_catalog_in_the_config_file_is_taken_relative_to_that_file(
+    context: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from rclpy.parameter import Parameter
+
+    import vbi_identify_node.node as ident_module
+    from vbi_identify_node.node import IdentifyNode
+
+    (tmp_path / "route.yaml").write_text(_catalog_yaml({"north_18m": 60.0, "south_27m": 200.0}))
+    (tmp_path / "car1.yaml").write_text("/**:\n  ros__parameters:\n    bridge_catalog: route.yaml\n")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # as `vbi identify --config` does, not the working directory
+    monkeypatch.setattr(ident_module, "warm_up", lambda cfg: None)
+    node = IdentifyNode(
+        context=context, parameter_overrides=[Parameter("config_file", value=str(tmp_path / "car1.yaml"))]
+    )
+    try:
+        assert set(node.fusions.by_bridge) == {"north_18m", "south_27m"}
+        assert node.get_parameter("bridge_catalog").value == str(tmp_path / "route.yaml")
+    finally:
+        node.destroy_node()

@@ -28,9 +28,9 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from vbi_core.config.files import flatten_parameters, load_parameters
+from vbi_core.config.files import flatten_parameters
 from vbi_core.errors import ConfigError, VbiError
-from vbi_core.pipeline.config import PIPELINE_KEYS, PipelineConfig
+from vbi_core.pipeline.config import PIPELINE_KEYS, PipelineConfig, file_parameters
 from vbi_core.pipeline.parameters import ParameterSpec, parameter_specs
 
 __all__ = [
@@ -118,7 +118,7 @@ def declare_pipeline_parameters(
     for spec in specs.values():
         node.declare_parameter(spec.name, Parameter.Type.from_parameter_value(spec.default), descriptor(spec))
     given = startup_values(node, specs)
-    params: dict[str, Any] = load_parameters(path) if path else {}
+    params: dict[str, Any] = file_parameters(path) if path else {}  # a relative catalog: the file's
     params.update(given)
     namespace = node.get_namespace()
     asked = params.get("namespace")

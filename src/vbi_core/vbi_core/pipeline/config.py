@@ -23,7 +23,7 @@ from ..io.route import Assembler, RouteAssembler
 from ..models.bridge import Bridge
 from ..parameters import check
 
-__all__ = ["PIPELINE_KEYS", "PipelineConfig"]
+__all__ = ["PIPELINE_KEYS", "PipelineConfig", "file_parameters"]
 
 #: Keys of the shared parameter file that configure the nodes, not the :class:`Scenario`.
 PIPELINE_KEYS = (
@@ -46,6 +46,17 @@ PIPELINE_KEYS = (
     "bridge_catalog",
     "gnss_radius",
 )
+
+
+def file_parameters(path: str | Path) -> dict[str, Any]:
+    """A parameter file's flattened parameters (:func:`~vbi_core.config.files.load_parameters`),
+    a relative ``bridge_catalog`` taken relative to the file's directory (the CLI and the nodes
+    alike)."""
+    params = load_parameters(path)
+    cat = params.get("bridge_catalog")
+    if isinstance(cat, str) and cat and not Path(cat).is_absolute():
+        params["bridge_catalog"] = str(Path(path).parent / cat)
+    return params
 
 
 @dataclass(frozen=True)
@@ -260,12 +271,7 @@ class PipelineConfig:
         or override that chooses another ``vehicle.model`` starts from that model's default
         preset instead."""
         params = load_parameters(default_config_path())
-        user: dict[str, Any] = {}
-        if path is not None:
-            user = load_parameters(path)
-            cat = user.get("bridge_catalog")
-            if isinstance(cat, str) and cat and not Path(cat).is_absolute():
-                user["bridge_catalog"] = str(Path(path).parent / cat)  # relative to the file
+        user: dict[str, Any] = file_parameters(path) if path is not None else {}
         user.update(flatten_parameters(overrides or {}))
         if user.get("vehicle.model", params.get("vehicle.model", "half_car")) != params.get(
             "vehicle.model", "half_car"
