@@ -8,7 +8,6 @@ import threading
 from typing import Any
 
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import NavSatFix
 
 from vbi_core.identification import DampingEstimate as Estimate
@@ -16,6 +15,7 @@ from vbi_core.identification.fusion import Fusion, FusionOptions
 from vbi_core.io.gnss import GNSS_TOPIC
 from vbi_core.io.route import RouteAssembler
 from vbi_core.pipeline.config import PipelineConfig
+from vbi_ros.qos import GNSS_QOS
 
 __all__ = ["BridgeFusions", "GnssFeed", "watching"]
 
@@ -81,7 +81,7 @@ class GnssFeed:
         self._lock = threading.Lock()
         self.received = self.skipped = 0
         if self.active:
-            node.create_subscription(NavSatFix, GNSS_TOPIC, self._on_fix, qos_profile_sensor_data, raw=True)
+            node.create_subscription(NavSatFix, GNSS_TOPIC, self._on_fix, GNSS_QOS, raw=True)
 
     def _on_fix(self, data: bytes) -> None:
         with self._lock:

@@ -6,7 +6,10 @@
 - :data:`LATCHED_QOS`: outputs kept for late joiners (estimates, road profiles, the simulator's
   ground truth): a recorder that matched after the first crossing still gets them;
 - :data:`CLOCK_QOS`: ``/clock`` (the data's clock);
-- :data:`DIAGNOSTICS_QOS`: ``/diagnostics`` (what diagnostic_aggregator subscribes with).
+- :data:`DIAGNOSTICS_QOS`: ``/diagnostics`` (what diagnostic_aggregator subscribes with);
+- :data:`GNSS_QOS`: ``gps/fix`` (sensor_msgs/NavSatFix), best effort: a subscription matches a
+  GNSS driver's publisher whether it offers best effort (the usual sensor-data profile) or
+  reliable.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 __all__ = [
     "CLOCK_QOS",
     "DIAGNOSTICS_QOS",
+    "GNSS_QOS",
     "LATCHED_QOS",
     "LATCHED_TOPICS",
     "ODOM_QOS",
@@ -35,6 +39,7 @@ CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPo
 DIAGNOSTICS_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10
 )
+GNSS_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=100)
 
 #: Pipeline topics (relative to the namespace) published with :data:`LATCHED_QOS`.
 LATCHED_TOPICS = (
@@ -50,8 +55,8 @@ ODOM_TOPICS = ("odom", "truth/midspan_displacement")
 
 def profile_for(topic: str) -> QoSProfile:
     """The profile ``topic`` is published with, to record or replay it with: ``/clock``,
-    ``/diagnostics``, latched outputs, the 100 Hz streams, else :data:`SENSOR_QOS` (the deepest
-    stream queue)."""
+    ``/diagnostics``, latched outputs, the 100 Hz streams, ``gps/fix`` (:data:`GNSS_QOS`), else
+    :data:`SENSOR_QOS` (the deepest stream queue)."""
     if topic == "/clock":
         return CLOCK_QOS
     if topic == "/diagnostics":
@@ -60,4 +65,6 @@ def profile_for(topic: str) -> QoSProfile:
         return LATCHED_QOS
     if topic.endswith(ODOM_TOPICS):
         return ODOM_QOS
+    if topic.endswith("gps/fix"):
+        return GNSS_QOS
     return SENSOR_QOS

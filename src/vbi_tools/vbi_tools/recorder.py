@@ -4,7 +4,10 @@ re-serialisation (raw subscriptions), with rosbags.
 It reads the shared ``config_file`` like every node (``storage``: MCAP by default, sqlite3 on
 request) and records, in its namespace (``/vbi`` unless ``__ns`` / a launch file's
 ``namespace=``), every topic of ``vbi_core.io.messages.TOPICS``, plus ``/clock`` and
-``/diagnostics``. Each message's log time is the node's clock at reception: the data's clock
+``/diagnostics``: ``gps/fix`` (sensor_msgs/NavSatFix) too when the drive has it, subscribed
+best effort (:data:`vbi_ros.qos.GNSS_QOS`: it matches a GNSS driver's publisher of either
+reliability), so that a recorded drive can be identified offline over a catalog whose bridges
+are found by position. Each message's log time is the node's clock at reception: the data's clock
 under ``use_sim_time`` (what the pipeline's launch file and demo set), the same time base as the
 stamps. The metadata holds each topic's offered QoS profile (so a replay restores the latched
 estimate); MCAP chunks can be compressed (``compression``: none, zstd, lz4).

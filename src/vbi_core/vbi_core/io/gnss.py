@@ -23,12 +23,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config.catalog import CatalogBridge
-from .messages import header, typestore
+from .messages import NAVSAT_TYPE, header, typestore
 
 __all__ = ["GNSS_TOPIC", "NAVSAT_TYPE", "GnssLocator", "decode_navsatfix", "encode_navsatfix", "local_metres"]
 
 GNSS_TOPIC = "gps/fix"
-NAVSAT_TYPE = "sensor_msgs/msg/NavSatFix"
 EARTH_RADIUS = 6_371_008.8  # mean Earth radius [m]
 
 

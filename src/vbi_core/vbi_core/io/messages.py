@@ -26,6 +26,7 @@ __all__ = [
     "ESTIMATE_TYPE",
     "GLOBAL_TOPICS",
     "IMU_TYPE",
+    "NAVSAT_TYPE",
     "ODOM_TYPE",
     "TOPICS",
     "decode_imu",
@@ -50,6 +51,7 @@ PATH_TYPE = "nav_msgs/msg/Path"
 DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 FLOAT64_TYPE = "std_msgs/msg/Float64"
 VECTOR_STAMPED_TYPE = "geometry_msgs/msg/Vector3Stamped"
+NAVSAT_TYPE = "sensor_msgs/msg/NavSatFix"
 
 #: Topic (relative to the namespace, default ``/vbi``) → message type.
 TOPICS: dict[str, str] = {
@@ -62,6 +64,7 @@ TOPICS: dict[str, str] = {
     "road_profile/rear": PATH_TYPE,
     "truth/damping": FLOAT64_TYPE,
     "truth/midspan_displacement": VECTOR_STAMPED_TYPE,
+    "gps/fix": NAVSAT_TYPE,  # optional (SPEC §4): a GNSS driver's, where bridges are found by position
 }
 
 #: Absolute topics of the pipeline (outside its namespace) → message type: the data's clock and
