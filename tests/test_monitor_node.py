@@ -4,8 +4,9 @@ estimates equal the offline fusion of the same crossings, its store holds each c
 and the bridge whose damping rose raises the change alarm (its own topic and ``/diagnostics``).
 
 The estimates are published by three stand-in identifiers with the identifier's own message
-code (:func:`vbi_identify_node.messages.to_message`), from seeded synthetic estimates: three
-full pipelines (simulator + identifier) per vehicle would not fit the suite's budget on 2 cores.
+code (:func:`vbi_identify_node.messages.to_message`), from seeded synthetic estimates: 180
+crossings, enough for the change test. Three real pipelines (a simulator and an identifier
+process per vehicle) feed the monitor in ``tests/test_fleet_live.py``.
 """
 
 from __future__ import annotations
