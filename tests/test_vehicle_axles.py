@@ -287,3 +287,18 @@ def test_the_tyre_footprint_averages_the_road_as_the_closed_form_sinc(tmp_path: 
     ratio = np.abs(patch.profile).max() / np.abs(point.profile).max()
     expected = np.sin(np.pi * length / lam) / (np.pi * length / lam)
     assert ratio == pytest.approx(expected, rel=2e-3)
+
+
+def test_the_cached_transient_basis_is_the_computed_one_read_only_and_per_model() -> None:
+    """Every stage of a crossing asks for the body's free vibration again: it is computed once per
+    model, length and step, bit for bit what the computation gives, and cannot be changed."""
+    truck = HalfCarAxles.two_axle_truck()
+    w, force = truck.transient_basis(512, 1.0 / 8192.0)
+    w_ref, force_ref = truck._transient_basis(512, 1.0 / 8192.0)
+    np.testing.assert_array_equal(w, w_ref)
+    np.testing.assert_array_equal(force, force_ref)
+    assert truck.transient_basis(512, 1.0 / 8192.0)[0] is w
+    with pytest.raises(ValueError, match="read-only"):
+        w[0, 0, 0] = 1.0
+    stiffer = with_factors(truck, {"k1": 1.01})
+    assert not np.array_equal(stiffer.transient_basis(512, 1.0 / 8192.0)[0], w)

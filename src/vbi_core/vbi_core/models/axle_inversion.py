@@ -6,6 +6,7 @@ the Laplace domain (``noise_transfer``, the likelihood's noise floor)."""
 
 from __future__ import annotations
 
+import functools
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -133,6 +134,9 @@ class AxleInversion:
         affine drift, and the suspension's ODE settles)."""
         if self.sensors != "axle":
             return np.zeros((0, n, 2)), np.zeros((0, n, 2))
+        return _cached_transient(self, n, dt)
+
+    def _transient_basis(self, n: int, dt: float) -> tuple[NDArray[Float], NDArray[Float]]:
         # the body's free vibration in closed form, x(t) = Re(V e^{Λt} V⁻¹ x0), axles at rest
         a_mat, _ = self._body_state_space()
         lam, vec = np.linalg.eig(a_mat)
@@ -198,3 +202,13 @@ class AxleInversion:
             ya_acc.append(acc[i] - s_acc)
         qb, qb_rate = _mix(t_inv, list(z)), _mix(t_inv, list(z_rate))
         return ya, ya_rate, ya_acc, susp, qb, qb_rate
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_transient(model: AxleInversion, n: int, dt: float) -> tuple[NDArray[Float], NDArray[Float]]:
+    """:meth:`AxleInversion.transient_basis` once per (frozen, hashable) model, length and step:
+    every stage of one crossing (position scan, polish, estimate) asks for it again. Read-only."""
+    w, force = model._transient_basis(n, dt)
+    w.setflags(write=False)
+    force.setflags(write=False)
+    return w, force
