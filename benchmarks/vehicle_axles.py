@@ -21,23 +21,10 @@ from vbi_core.identification.calibrated import identify_calibrated
 from vbi_core.identification.record import AxleRecord
 from vbi_core.models.bridge import Bridge
 from vbi_core.simulation.interaction import simulate_crossing
+from vbi_core.studies.vehicle_form import ISSUE_TRUCK
 
-#: The issue's test vehicle: axles 700 / 1000 kg on tyres 3.5 / 7 MN/m, each axle's series
-#: stiffness Table 1's (2 / 5 MN/m), the body carrying the rest of Table 1's 18 t.
-ISSUE_VEHICLE = HalfCarAxles(
-    body_mass=18000.0 - 1700.0,
-    pitch_inertia=55500.0,
-    d1=1.95,
-    d2=1.05,
-    axle_mass1=700.0,
-    axle_mass2=1000.0,
-    kt1=3.5e6,
-    kt2=7e6,
-    k1=1.0 / (1.0 / 2e6 - 1.0 / 3.5e6),
-    k2=1.0 / (1.0 / 5e6 - 1.0 / 7e6),
-    c1=10e3,
-    c2=20e3,
-)
+#: The issue's test vehicle (one definition, the vehicle-form study's).
+ISSUE_VEHICLE = ISSUE_TRUCK
 
 
 def scaled_vehicle(axle_scale: float, tyre_scale: float) -> HalfCarAxles:

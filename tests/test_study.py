@@ -26,6 +26,7 @@ def test_paper_studies_cover_the_papers_figures_with_honest_twins() -> None:
         "fusion",
         "model_error",
         "monitoring",
+        "vehicle_form",
     }
     assert figs == {
         "Figs. 4-9",
@@ -47,9 +48,10 @@ def test_paper_studies_cover_the_papers_figures_with_honest_twins() -> None:
 
 
 def test_every_paper_study_runs_on_a_reduced_grid_and_writes_table_figure_summary(tmp_path: Path) -> None:
+    cache = ResultCache(tmp_path / ".cache")  # a twin whose reduced runs are its base's: run once
     for st in PAPER_STUDIES.values():
         small = st.reduced()
-        summary = run_study(small, tmp_path, backend="serial", progress=False)
+        summary = run_study(small, tmp_path, backend="serial", progress=False, cache=cache)
         folder = tmp_path / st.name
         with (folder / "results.csv").open() as fh:
             rows = list(csv.DictReader(fh))
@@ -66,6 +68,14 @@ def test_every_paper_study_runs_on_a_reduced_grid_and_writes_table_figure_summar
             me = summary["model_error"]
             assert me["all"]["after_max"] < 1.0, st.name
             assert me["k1+5"]["before_mean"] > 10.0, st.name
+        elif st.kind == "vehicle_form":
+            # issue 24: each data form identified with its own model within 3 % (measured ≤ 0.7 %),
+            # with the other form's never a wrong ok (measured 93-233 % off, all not ok)
+            vf = summary["vehicle_form"]
+            for own in ("2-DOF / half_car", "4-DOF axle / half_car_axles", "4-DOF body / half_car_axles"):
+                assert vf[own]["max"] < 3.0, (st.name, own)
+            assert all(row["ok_over10"] == 0 for row in vf.values()), st.name
+            assert vf["4-DOF axle / half_car"]["mean"] > 10.0, st.name
         elif st.snrs == (0.0,):
             # noise-free: within 0.5 % of the true damping (measured ≤ 0.4 %; the paper's best
             # cases are 1-2 %)

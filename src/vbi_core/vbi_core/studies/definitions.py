@@ -36,7 +36,7 @@ from ..config.files import read_yaml
 from ..errors import ConfigError
 from ..models.bridge import BRIDGE_PRESETS
 from ..models.road import ISO8608_CLASSES
-from . import monitoring_study, uncertainty_studies  # noqa: F401  (register their kinds)
+from . import monitoring_study, uncertainty_studies, vehicle_form  # noqa: F401  (register their kinds)
 from .cases import HALF_CAR, STIFFNESS_GRID, SURFACE_DAMPING_GRID, Case, Job, SurfaceCase
 from .kinds import STUDY_KINDS
 from .model_error import perturbation
@@ -181,7 +181,8 @@ class Study:
             perturbations=("none", "k1+5", "entrance+1")
             if self.kind == "model_error"
             else self.perturbations,
-            refinement=1 if self.kind == "monitoring" else self.refinement,  # its full runs: the cheap ones
+            # their full runs: the cheap ones (the -fine twin of a vehicle-form study: the same runs)
+            refinement=1 if self.kind in ("monitoring", "vehicle_form") else self.refinement,
         )
 
 
@@ -278,6 +279,19 @@ def _paper_studies() -> dict[str, Study]:
         seeds=(1, 2),
         refinement=2,
     )
+    # issue 24: the vehicle model's form (axle masses, sensor placement) against the identifier's
+    for name, refinement, note in (
+        ("vehicle-form", 1, ""),
+        ("vehicle-form-fine", 2, "; data from 2× elements, Δt/2"),
+    ):
+        out[name] = Study(
+            name,
+            "Vehicle form: a truck with axle masses (sensors on the axles or on the body) and its 2-DOF "
+            f"form, each identified with the 2-DOF and the 4-DOF model, noise-free{note}",
+            kind="vehicle_form",
+            speeds=(10.0, 15.0, 20.0, 25.0, 30.0),
+            refinement=refinement,
+        )
     # issue 26: change detection over 200 crossings by three vehicles (its own bridge and fleet)
     out["monitoring"] = Study(
         "monitoring",

@@ -92,6 +92,10 @@ def summarise(
         from .model_error import summary
 
         out["model_error"] = summary(results)
+    if study.kind == "vehicle_form":
+        from .vehicle_form import summary as vehicle_form_summary
+
+        out["vehicle_form"] = vehicle_form_summary(results)
     if study.kind == "monitoring":
         from .monitoring_study import summary as monitoring_summary
 
@@ -260,6 +264,10 @@ def study_table(s: dict[str, Any]) -> list[str]:
         from .model_error import table
 
         return table(s["model_error"])
+    if s["kind"] == "vehicle_form":
+        from .vehicle_form import table as vehicle_form_table
+
+        return vehicle_form_table(s["vehicle_form"])
     if s["kind"] == "monitoring":
         from .monitoring_study import table as monitoring_table
 
