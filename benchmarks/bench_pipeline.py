@@ -25,6 +25,7 @@ a larger shared-memory transport and a 0.1 s writer heartbeat).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import re
 import signal
@@ -74,6 +75,7 @@ def run(
     nice: int = -10,
     discovery_range: str = "LOCALHOST",
     path: str = "batched",
+    mode: str = "",
 ) -> dict[str, Any]:
     env = {
         "ROS_AUTOMATIC_DISCOVERY_RANGE": discovery_range,
@@ -89,7 +91,7 @@ def run(
     sim = spawn(
         "vbi_sim_node.node",
         {**params, "real_time_factor": rtf, "exit_when_done": True, "startup_wait": 20.0, "subscribers": 2},
-        env,
+        {**env, "RMW_FASTRTPS_PUBLICATION_MODE": mode} if mode else env,
         work / "sim.log",
     )
     rss: dict[str, float] = {}
@@ -135,6 +137,9 @@ def run(
         for m in re.findall(r"\[INFO\] \[(\d+\.\d+)\] \[(?:vbi\.)?vbi_sim_node\]: (?:crossing|done)", sim_log)
     ]
     publishing = stamps[-1] - stamps[0] if len(stamps) > 1 else wall
+    # the CPU time the simulation of crossings 2.. took (the physics, in the measured window)
+    paces = [float(m) for m in re.findall(r"\((\d+\.\d+)x real time, real_time_factor", sim_log)]
+    physics = [float(m) for m in re.findall(r"physics (\d+\.\d+) s in all", sim_log)]
     with AnyReader([bag], default_typestore=typestore()) as r:
         counts = {c.topic: c.msgcount for c in r.connections}
         est_conns = [c for c in r.connections if c.topic == "/vbi/damping_estimate"]
@@ -157,10 +162,20 @@ def run(
     lat = [v for _, v, _ in rows]
     cpu = [c for _, _, c in rows]
     recv_front = max((int(s["received_front"]) for s in status), default=0)
-    data_s = crossings * (SETTINGS["approach"] + 25 + 3 + 1) / SETTINGS["speed"]
+    # the seconds of data published: the simulator logs each crossing's (else a 3 m wheelbase's
+    # estimate: approach, bridge, wheelbase and 1 m beyond at the speed)
+    logged = [float(m) for m in re.findall(r" s for (\d+\.\d+) s of data", sim_log)]
+    data_s = (
+        sum(logged)
+        if len(logged) == crossings
+        else crossings * (SETTINGS["approach"] + 29) / SETTINGS["speed"]
+    )
     return {
         "rtf": rtf,
         "path": path,
+        "mode": mode or "default",
+        "physics": physics[-1] if physics else 0.0,
+        "paces": paces,
         "nice": nice,
         "applied_nice": max((str(s.get("identification_nice", "")) for s in status), default=""),
         "published": published,
@@ -201,6 +216,13 @@ def main() -> None:
         help="the batched path (C extension) and/or rclpy's per-message path (VBI_BATCH=python)",
     )
     ap.add_argument(
+        "--sim-modes",
+        nargs="+",
+        default=[""],
+        choices=["", "SYNCHRONOUS", "ASYNCHRONOUS"],
+        help="the simulator's RMW_FASTRTPS_PUBLICATION_MODE ('' = the environment's, else the node's default)",
+    )
+    ap.add_argument(
         "--discovery-range",
         default="LOCALHOST",
         choices=["LOCALHOST", "SUBNET"],
@@ -215,30 +237,39 @@ def main() -> None:
 
         print(f"Fast DDS profiles: {use_profiles()}")
     rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        runs = [(rtf, nice, path) for rtf in args.rtf for nice in args.nice for path in args.paths]
-        for i, (rtf, nice, path) in enumerate(runs):
+    keep = os.environ.get("VBI_BENCH_WORK")  # a directory to keep the runs' logs and bags in
+    with contextlib.nullcontext(keep) if keep else tempfile.TemporaryDirectory() as tmp:
+        runs = [
+            (rtf, nice, path, mode)
+            for rtf in args.rtf
+            for nice in args.nice
+            for path in args.paths
+            for mode in args.sim_modes
+        ]
+        for i, (rtf, nice, path, mode) in enumerate(runs):
             work = Path(tmp) / f"run{i}"
             work.mkdir()
             domain = 150 + (os.getpid() + i) % 80
-            rows.append(run(rtf, args.crossings, work, domain, nice, args.discovery_range, path))
+            rows.append(run(rtf, args.crossings, work, domain, nice, args.discovery_range, path, mode))
     print(f"{args.crossings} crossings; 'received' = front-axle samples the identifier got (rear alike)")
     print(
-        "| rtf | path | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | cores sim / ident / rec | cores per real-time s sim / ident / rec | peak RSS sim / ident / rec [MB] |"
+        "| rtf | path | sim publication mode | nice (applied) | published/axle | received | in bag | lost | estimates (ok) | publishing [s] | data [s] | x real time | latency median / max [s] | CPU median [s] | cores sim / ident / rec | cores per real-time s sim / ident / rec | sim without the physics | peak RSS sim / ident / rec [MB] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         rss, cores, per = r["rss"], r["cores"], r["per_data_s"]
         used = " / ".join(f"{cores.get(k, float('nan')):.2f}" for k in ("sim", "identifier", "recorder"))
         sized = " / ".join(f"{per.get(k, float('nan')):.3f}" for k in ("sim", "identifier", "recorder"))
+        bare = per.get("sim", float("nan")) - r["physics"] / r["data_s"]
         print(
-            f"| {r['rtf']:g} | {r['path']} | {r['nice']} ({r['applied_nice'] or '-'}) | {r['published']} | {r['received']} | {r['bag']} | {r['published'] - r['received']} | "
+            f"| {r['rtf']:g} | {r['path']} | {r['mode']} | {r['nice']} ({r['applied_nice'] or '-'}) | {r['published']} | {r['received']} | {r['bag']} | {r['published'] - r['received']} | "
             f"{r['estimates']} ({r['ok']}) | {r['publishing']:.1f} | {r['data_s']:.1f} | {r['data_s'] / r['publishing']:.2f} | "
-            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {r['cpu_median']:.3f} | {used} | {sized} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
+            f"{r['latency_median']:.3f} / {r['latency_max']:.3f} | {r['cpu_median']:.3f} | {used} | {sized} | {bare:.3f} | {rss.get('sim', 0):.0f} / {rss.get('identifier', 0):.0f} / {rss.get('recorder', 0):.0f} |"
         )
     for r in rows:
-        tag = f"rtf {r['rtf']:g}, {r['path']}, nice {r['nice']}"
+        tag = f"rtf {r['rtf']:g}, {r['path']}, {r['mode']}, nice {r['nice']}"
         print(f"{tag}: estimates [%] {r['xi']}")
+        print(f"{tag}: the simulator's pace per crossing [x real time] {r['paces']}")
         print(f"{tag}: latency per crossing [s] {[round(v, 3) for v in r['latencies']]}")
         print(f"{tag}: identification CPU per crossing [s] {[round(v, 3) for v in r['cpus']]}")
 

@@ -21,6 +21,7 @@ before the context goes (no publish on an invalid context).
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -55,9 +56,6 @@ MAX_BATCH = 128
 #: As fast as possible, the samples published at most ahead of the readers' acknowledgements
 #: (a reliable KEEP_LAST history of 16384 drops what a reader has not acknowledged beyond it).
 AHEAD = 4096
-#: The next crossing is simulated while the vehicle is on the bridge (the streams pausing) only
-#: when the first took less than this [s]: well under the identifier's 3 s idle close.
-ON_BRIDGE_PREPARE_S = 1.0
 #: A batch's publish calls longer than this [s] count as the writer being held (by a reader).
 HELD_CALL_S = 0.1
 #: A batch's publish calls taking longer than this [s] per sample are stalls: a writer blocked
@@ -119,6 +117,8 @@ class SimNode(PublishingNode):
         self.pub_truth = self.create_publisher(Float64, "truth/damping", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.published = 0
+        #: CPU time [s] the simulation of the crossings after the first took (the physics).
+        self.physics_cpu_s = 0.0
         #: Per crossing published: (data [s], wall time [s]) of its samples going out, the next
         #: crossing's simulation excluded: the achieved real-time factor is their ratio.
         self.paces: list[tuple[float, float]] = []
@@ -177,11 +177,8 @@ class SimNode(PublishingNode):
         try:
             self.wait_subscribers(float(self.get_parameter("startup_wait").value))
             self.crossing, self.state = 1, "simulating"
-            started = time.monotonic()
             start_ns = round(float(self.get_parameter("start_stamp").value) * 1e9)
             nxt: tuple[Any, Any, int] | None = self._prepare(0, start_ns)
-            # on the bridge only when a crossing takes well under the identifier's idle close
-            on_bridge = time.monotonic() - started < ON_BRIDGE_PREPARE_S
             for k in range(cfg.crossings):
                 if self.stopping() or nxt is None:
                     break
@@ -202,7 +199,7 @@ class SimNode(PublishingNode):
                 # and at the crossing's end it would take the identification's CPU
                 t_next = int(msgs.stamps_ns[-1]) + 1_000_000_000
                 prepare = (lambda k=k, t=t_next: self._prepare(k + 1, t)) if k + 1 < cfg.crossings else None
-                nxt = self._publish(msgs, entrance, prepare, prepare_on_bridge=on_bridge)
+                nxt = self._publish(msgs, entrance, prepare)
             if self.stopping():
                 self.state = "stopped"
                 return
@@ -227,13 +224,13 @@ class SimNode(PublishingNode):
         msgs: Any,
         entrance: int,
         prepare: Callable[[], tuple[Any, Any, int]] | None,
-        *,
-        prepare_on_bridge: bool,
     ) -> tuple[Any, Any, int] | None:
         """Publish one crossing's messages; once sample ``entrance`` (the front axle at the
-        bridge's entrance) is out, log it and, with ``prepare_on_bridge``, call ``prepare`` (the
-        next crossing), the pace re-anchored after it (no burst to catch up); else call it at
-        the end. Returns what it returned; its error is raised once this crossing is out."""
+        bridge's entrance) is out, log it and start ``prepare`` (the next crossing) in a worker
+        thread while the streams go on at their pace (a real sensor never pauses; the publishing
+        thread needs the GIL only briefly per batch, the C publish releases it); it is joined at
+        the crossing's end. Returns what it returned; its error is raised
+        once this crossing is out."""
         rtf = self.cfg.real_time_factor
         stamps = msgs.stamps_ns
         n = stamps.size
@@ -244,9 +241,8 @@ class SimNode(PublishingNode):
         wall0 = time.monotonic()
         sim0 = int(stamps[0])
         i = 0
-        nxt = None
-        error: VbiError | None = None
-        started, preparing, longest, held, stalls = time.monotonic(), 0.0, 0.0, 0.0, 0
+        worker: _Prepare | None = None
+        started, longest, held, stalls = time.monotonic(), 0.0, 0.0, 0
         while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
@@ -281,24 +277,27 @@ class SimNode(PublishingNode):
                     f"crossing {self.crossing}/{self.cfg.crossings}: front axle on the bridge "
                     f"(data time {self.data_time_ns * 1e-9:.3f} s)"
                 )
-            if prepare is not None and prepare_on_bridge and entrance < 0:
-                t_prepare = time.monotonic()
-                try:
-                    nxt = prepare()
-                except VbiError as err:  # this crossing goes out whole first
-                    error = err
-                prepare = None
-                preparing = time.monotonic() - t_prepare
-                wall0, sim0 = time.monotonic(), int(stamps[min(i, n - 1)])
+            if prepare is not None and entrance < 0:
+                worker, prepare = _Prepare(prepare), None
             # let the other threads of this process (an executor taking the messages) run
             time.sleep(0.005 if rtf > 0 else 0.0005)
         if i == n:
-            wall = time.monotonic() - started - preparing
+            wall = time.monotonic() - started
             self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, (longest, held, stalls), rtf)
-        if error is not None:
-            raise error
+        if worker is not None:
+            return self._prepared(worker.result())
         if prepare is not None and not self.stopping():
-            nxt = prepare()
+            return self._prepared(_Prepare(prepare).result())
+        return None
+
+    def _prepared(self, done: tuple[tuple[Any, Any, int], float]) -> tuple[Any, Any, int]:
+        """Log the CPU time the next crossing's simulation took (the physics: a real vehicle's
+        sensor driver has none) and add it to :attr:`physics_cpu_s`."""
+        nxt, cpu = done
+        self.physics_cpu_s += cpu
+        self.get_logger().info(
+            f"next crossing simulated: {cpu:.3f} s CPU (physics {self.physics_cpu_s:.3f} s in all)"
+        )
         return nxt
 
     def _log_pace(
@@ -317,6 +316,35 @@ class SimNode(PublishingNode):
             f"for {data_s:.2f} s of data ({pace}, real_time_factor {rtf:g}; longest publish "
             f"{1e3 * longest:.1f} ms, held {held:.2f} s, {stalls} stalled)"
         )
+
+
+class _Prepare:
+    """``prepare()`` run in a daemon thread: :meth:`result` waits for it and returns its
+    result and the thread's CPU time [s], or raises its error."""
+
+    def __init__(self, prepare: Callable[[], tuple[Any, Any, int]]) -> None:
+        self._prepare = prepare
+        self._value: tuple[Any, Any, int] | None = None
+        self._error: Exception | None = None
+        self._cpu = 0.0
+        self._thread = threading.Thread(target=self._run, name="vbi_sim_prepare", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        cpu0 = time.thread_time()
+        try:
+            self._value = self._prepare()
+        except Exception as err:  # raised in the publishing thread, once this crossing is out
+            self._error = err
+        finally:
+            self._cpu = time.thread_time() - cpu0
+
+    def result(self) -> tuple[tuple[Any, Any, int], float]:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        assert self._value is not None
+        return self._value, self._cpu
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,0 +1,64 @@
+"""The simulator's streams at real time: the next crossing is simulated beside them, never in
+their way (issue 25 item 3: a real vehicle's sensors never pause)."""
+
+from __future__ import annotations
+
+import itertools
+import time
+from typing import Any
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+#: How long the stand-in for the next crossing's physics takes [s]: twice the gaps a stream
+#: publishing every 5 ms may see on a loaded machine.
+SLOW_PHYSICS_S = 0.6
+
+
+def test_the_streams_keep_their_pace_while_the_next_crossing_is_simulated(
+    context: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from rclpy.parameter import Parameter
+
+    from vbi_ros.batch import BatchPublisher
+    from vbi_sim_node.node import SimNode
+
+    calls: list[float] = []
+    publish = BatchPublisher.publish
+
+    def timed_publish(self: Any, data: Any, offsets: Any) -> None:
+        calls.append(time.monotonic())
+        publish(self, data, offsets)
+
+    prepare = SimNode._prepare
+
+    def slow_prepare(self: Any, k: int, t0_ns: int) -> Any:
+        if k > 0:  # the next crossing's (the first is simulated before publishing starts)
+            time.sleep(SLOW_PHYSICS_S)
+        return prepare(self, k, t0_ns)
+
+    monkeypatch.setattr(BatchPublisher, "publish", timed_publish)
+    monkeypatch.setattr(SimNode, "_prepare", slow_prepare)
+    overrides = [
+        Parameter("approach", value=5.0),
+        Parameter("bridge.n_elements", value=10),
+        Parameter("speed", value=25.0),
+        Parameter("crossings", value=2),
+        Parameter("real_time_factor", value=1.0),
+        Parameter("subscribers", value=0),
+        Parameter("startup_wait", value=0.0),
+    ]
+    node = SimNode(context=context, parameter_overrides=overrides)
+    try:
+        assert node.done.wait(60), node.state
+        assert node.state == "done", node.state
+        assert node.crossing == 2
+        # every crossing went out at real time, and no publish call waited for the physics
+        assert [round(data / wall, 1) for data, wall in node.paces] == [1.0, 1.0]
+        gaps = [b - a for a, b in itertools.pairwise(calls)]
+        assert max(gaps) < SLOW_PHYSICS_S / 2, max(gaps)
+        assert node.physics_cpu_s > 0.0
+    finally:
+        node.shutdown_gracefully(None)
+        node.destroy_node()
