@@ -220,7 +220,7 @@ def main() -> None:
         nargs="+",
         default=[""],
         choices=["", "SYNCHRONOUS", "ASYNCHRONOUS"],
-        help="the simulator's RMW_FASTRTPS_PUBLICATION_MODE ('' = the environment's, else the node's default)",
+        help="the simulator's RMW_FASTRTPS_PUBLICATION_MODE ('' = the environment's, else rmw_fastrtps's SYNCHRONOUS)",
     )
     ap.add_argument(
         "--discovery-range",
