@@ -3,6 +3,7 @@ then the built-in default), time stamps, QoS profiles."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -259,3 +260,34 @@ def test_shared_memory_clean_up_is_a_no_op_without_the_directory(tmp_path: Path)
     from vbi_ros.shm import Removed, remove_dead_files
 
     assert remove_dead_files(tmp_path / "absent") == Removed(files=0, bytes=0)
+
+
+def test_every_node_process_runs_blas_on_one_thread() -> None:
+    pytest.importorskip("threadpoolctl")
+    # a process of its own: scipy's OpenBLAS may not be loaded yet when a node starts
+    script = """
+import json
+
+import vbi_ros.entry as entry
+from threadpoolctl import threadpool_info
+
+class StartedError(Exception):
+    pass
+
+def stop_here():  # run_node's next step after the BLAS limit
+    raise StartedError
+
+entry.install_stop_handlers = stop_here
+try:
+    entry.run_node("vbi_test", lambda: None, lambda executor, node: None)
+except StartedError:
+    pass
+import scipy.linalg  # whatever the node loads later
+blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
+print(json.dumps(sorted([i["filepath"].rsplit("/", 1)[-1], i["num_threads"]] for i in blas)))
+"""
+    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    libs = json.loads(res.stdout)  # [library, threads] of each
+    assert libs, "no BLAS library found"
+    assert {n for _, n in libs} == {1}, libs

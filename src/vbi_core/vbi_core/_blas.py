@@ -12,7 +12,7 @@ import contextlib
 from contextlib import AbstractContextManager
 from typing import Any
 
-__all__ = ["one_blas_thread"]
+__all__ = ["one_blas_thread", "one_blas_thread_for_the_process"]
 
 _controller: Any = None
 
@@ -37,4 +37,23 @@ def one_blas_thread() -> AbstractContextManager[object]:
         except ImportError:  # optional: without it BLAS keeps its own threads
             return contextlib.nullcontext()
         _controller = ThreadpoolController()
+    return _controller.limit(limits=1, user_api="blas")
+
+
+def one_blas_thread_for_the_process() -> Any:
+    """BLAS on one thread from now on, for the whole process (a node's: its algebra is small,
+    and idle OpenBLAS threads — numpy's and scipy's each have a pool — spin on the other core
+    after each call: 4 % of the identifier's CPU and 1.6 % of the simulator's in ``perf``).
+    scipy's OpenBLAS is loaded first (``scipy.linalg``; threadpoolctl sees only loaded
+    libraries, and scipy's would otherwise keep its threads), and :func:`one_blas_thread` uses
+    the same libraries from then on. Returns the limiter (``restore_original_limits()`` undoes
+    it), or ``None`` without threadpoolctl."""
+    global _controller
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return None
+    import scipy.linalg  # noqa: F401  (loads scipy's OpenBLAS)
+
+    _controller = ThreadpoolController()
     return _controller.limit(limits=1, user_api="blas")

@@ -33,6 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from vbi_core import VbiError
+from vbi_core._blas import one_blas_thread_for_the_process
 
 from .shm import remove_dead_files
 
@@ -101,7 +102,9 @@ def run_node(
     A bad configuration or parameter at start-up prints ``name: error: …`` and exits 2.
     Before the participant is created, the shared-memory files that dead processes left in
     ``/dev/shm`` are removed (:func:`vbi_ros.shm.remove_dead_files`; logged when there were any).
-    A node's ``exit_code`` attribute, when non-zero after it stopped, is the process's exit code."""
+    A node's ``exit_code`` attribute, when non-zero after it stopped, is the process's exit code.
+    BLAS runs on one thread in the whole process (:func:`vbi_core._blas.one_blas_thread_for_the_process`)."""
+    one_blas_thread_for_the_process()  # idle BLAS threads would spin on the other core
     install_stop_handlers()
     removed = remove_dead_files()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
