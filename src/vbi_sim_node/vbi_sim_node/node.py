@@ -119,8 +119,9 @@ class SimNode(PublishingNode):
         self.published = 0
         #: CPU time [s] the simulation of the crossings after the first took (the physics).
         self.physics_cpu_s = 0.0
-        #: Per crossing published: (data [s], wall time [s]) of its samples going out, the next
-        #: crossing's simulation excluded: the achieved real-time factor is their ratio.
+        #: Per crossing published: (data [s], wall time [s]) of its samples going out (the next
+        #: crossing is simulated meanwhile, in a worker thread): the achieved real-time factor
+        #: is their ratio.
         self.paces: list[tuple[float, float]] = []
         self.crossing = 0
         self.state = "waiting for subscribers"
@@ -229,8 +230,8 @@ class SimNode(PublishingNode):
         bridge's entrance) is out, log it and start ``prepare`` (the next crossing) in a worker
         thread while the streams go on at their pace (a real sensor never pauses; the publishing
         thread needs the GIL only briefly per batch, the C publish releases it); it is joined at
-        the crossing's end. Returns what it returned; its error is raised
-        once this crossing is out."""
+        the crossing's end. Returns what it returned; its error is raised once this crossing
+        is out."""
         rtf = self.cfg.real_time_factor
         stamps = msgs.stamps_ns
         n = stamps.size
@@ -304,7 +305,7 @@ class SimNode(PublishingNode):
         self, n: int, data_s: float, wall_s: float, calls: tuple[float, float, int], rtf: float
     ) -> None:
         """Log how long a crossing's ``n`` samples (``data_s`` of data) took to go out, the
-        next crossing's simulation excluded (at ``rtf`` > 0 the pace kept, else the speed), and
+        next crossing simulated meanwhile (at ``rtf`` > 0 the pace kept, else the speed), and
         its publish calls: the longest, the time spent in calls over :data:`HELD_CALL_S` and the
         calls over :data:`STALL_S` per sample (a reader that blocks its writer shows there, a busy machine
         in the pace)."""
