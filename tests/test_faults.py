@@ -322,6 +322,39 @@ def full_disk(tmp_path: Path) -> Iterator[Path]:
         subprocess.run(["umount", "-l", str(disk)], check=False)
 
 
+def test_a_stream_stalled_mid_crossing_with_its_publisher_alive_stays_one_crossing(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """The simulator is stopped (SIGSTOP) with the front axle on the bridge until the identifier
+    says the streams are quiet while their publisher is still there, then continued: the crossing
+    is identified whole and `ok`. (Closed after 3 s of quiet, as before, a writer held up by a
+    busy machine split it into two rejected passes: the fault tests at load 9-12.)"""
+    ident = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident.log")
+    sim = None
+    try:
+        assert wait_for_line(tmp_path / "ident.log", "watching", WAIT_S), _text(tmp_path / "ident.log")
+        sim = _drive(ros_env, tmp_path / "sim.log", subscribers=1)
+        assert wait_for_line(tmp_path / "sim.log", "front axle on the bridge", WAIT_S), _text(
+            tmp_path / "sim.log"
+        )
+        sim.send_signal(signal.SIGSTOP)
+        try:
+            stalled = wait_for_line(tmp_path / "ident.log", "publisher is still there", WAIT_S)
+            assert stalled, _text(tmp_path / "ident.log")
+        finally:
+            sim.send_signal(signal.SIGCONT)
+        assert wait_for_line(tmp_path / "ident.log", "streams resumed", WAIT_S), _text(tmp_path / "ident.log")
+        assert sim.wait(timeout=WAIT_S) == 0, _text(tmp_path / "sim.log")
+        found = wait_for_line(tmp_path / "ident.log", r"crossing \d+: (\w+), xi = ([\d.na]+) %", WAIT_S)
+        assert found is not None, _text(tmp_path / "ident.log")
+        assert found.group(1) == "ok", _text(tmp_path / "ident.log")
+        assert float(found.group(2)) == pytest.approx(3.0, abs=0.05)
+        ident.send_signal(signal.SIGINT)
+        assert ident.wait(timeout=30) == 0
+    finally:
+        reap(ident, sim)
+
+
 def test_the_recorder_on_a_full_disk_says_so_stops_at_the_first_interrupt_and_keeps_a_salvageable_bag(
     ros_env: dict[str, str], tmp_path: Path, full_disk: Path
 ) -> None:

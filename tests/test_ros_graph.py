@@ -277,12 +277,13 @@ def test_identifier_services_flush_and_reset_and_a_1_hz_status_on_diagnostics(
     from rclpy.parameter import Parameter
     from std_srvs.srv import Trigger
 
-    import vbi_identify_node.node as ident_module
+    import vbi_identify_node.idle as idle_module
     from vbi_identify_node.node import IdentifyNode
     from vbi_interfaces.msg import BridgeEstimate
     from vbi_tools.player import PlayerNode
 
-    monkeypatch.setattr(ident_module, "IDLE_CLOSE_S", 600.0)  # only the flush may close it
+    monkeypatch.setattr(idle_module, "IDLE_CLOSE_S", 600.0)  # only the flush may close it
+    monkeypatch.setattr(idle_module, "IDLE_STALLED_S", 600.0)
     cfg = PipelineConfig.from_file(None, SETTINGS)
     crossing = simulate_crossing(cfg.scenario)
     full = drive_messages(crossing, bridge_start=cfg.bridge_start)

@@ -59,9 +59,9 @@ from vbi_ros.store import StoreWriter
 from vbi_ros.type_watch import TypeWatch
 
 from .bridges import BridgeFusions, GnssFeed, watching
+from .idle import IdleWatch
 from .messages import bridge_id, bridge_message, publish_profiles, to_message
 
-IDLE_CLOSE_S = 3.0  #: seconds without a message after which an open crossing is closed
 #: Parameters applied at run time (``ros2 param set``).
 RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
 #: How long an identification has the process to itself [s] (messages wait in the queues).
@@ -105,8 +105,6 @@ class IdentifyNode(Node):
         self.malformed = 0
         self.missing_samples = 0
         self._discarded_reported = 0
-        self._last_data = time.monotonic()
-        self._idle_closed = True
         self._generation = 0
         self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
         #: The fused estimate of each bridge: fused when a crossing is added, cleared by ``~/reset``.
@@ -138,6 +136,7 @@ class IdentifyNode(Node):
         self.create_timer(0.05, self._process, clock=steady)
         self.heartbeat = Heartbeat(self, self._status)
         topics = [self.resolve_topic_name(t) for t in ("axle_front/imu", "axle_rear/imu", "odom")]
+        self.idle = IdleWatch(self, topics[:2])
         self.type_watch = TypeWatch(self, dict(zip(topics, (IMU_TYPE, IMU_TYPE, ODOM_TYPE), strict=True)))
         self.get_logger().info(f"watching {watching(cfg)} on {', '.join(topics)}")
         # listening first (a restarted node must hear the next crossing), then the warm-up on the
@@ -228,11 +227,12 @@ class IdentifyNode(Node):
         self.received[2] += len(odom)
         self.peak_batch = max(self.peak_batch, n_front, n_rear)
         now = time.monotonic()
-        if n_front or n_rear or odom:
-            self._last_data, self._idle_closed = now, False
-        elif not self._idle_closed and now - self._last_data > IDLE_CLOSE_S:
-            # the streams stopped: a crossing still waiting for samples will not get them
-            self._idle_closed = True
+        event = "data" if n_front or n_rear or odom else self.idle.poll(now)
+        if (event == "data" and self.idle.stalled) or event == "stalled":
+            self.get_logger().info(self.idle.message("resumed" if event == "data" else event, now))
+        if event == "data":
+            self.idle.data(now)
+        elif event == "close":  # the streams stopped: an open crossing will not get its samples
             self._submit(self.assembler.finish(), now)
             return
         try:
@@ -342,7 +342,7 @@ class IdentifyNode(Node):
             dropped = self.fusions.reset()
             self._publish_fused(Time())
         self.assembler = self.cfg.route_assembler()
-        self._idle_closed = True
+        self.idle.closed = True
         self.last = None
         response.success = True
         response.message = f"buffers dropped, fused estimate of {dropped} crossing(s) cleared"
@@ -355,7 +355,7 @@ class IdentifyNode(Node):
         otherwise answer what is missing and keep it open."""
         self._process()
         crossings, missing = self.assembler.flush()
-        self._idle_closed = self._idle_closed or not missing
+        self.idle.closed = self.idle.closed or not missing
         self._submit(crossings, time.monotonic())
         identifying = f"identifying crossing(s) {', '.join(str(c.index) for c in crossings)}"
         response.success = bool(crossings) and not missing
