@@ -70,6 +70,7 @@ class ProfileInversion:
         x_front = record.position
         x_rear = x_front - vehicle.wheelbase
         self.x = np.stack([x_front, x_rear], axis=1)
+        self._steady: bool | None = None
         self._check_coverage()
         motion = self.motion(record.acceleration)  # steps 1-3
         self.tyre_force = motion.tyre_force
@@ -178,8 +179,10 @@ class ProfileInversion:
         """``(A, B, C, a_1 … a_k)`` (..., 3 + k) of :meth:`linear_correction` fitted on the approach
         road subject to the supports, or None for the paper's correction (steady speed and no
         transient, or fewer than 16 approach samples)."""
+        if not self.uses_approach:
+            return None
         approach = self._approach_samples()
-        if not self.uses_approach or approach.size < 16:
+        if approach.size < 16:
             return None
         xf, xr = self.x[:, 0], self.x[:, 1]
         ends = np.array([0.0, self.span])
@@ -220,10 +223,13 @@ class ProfileInversion:
     @property
     def steady(self) -> bool:
         """True when the wheels' time lag is the same at both supports (to 1e-6 of itself): the
-        speed is constant over the bridge for the linear correction, which then needs no approach."""
-        t1_ends, t2_ends = self._support_times()
-        lag = t2_ends - t1_ends
-        return bool(abs(lag[1] - lag[0]) <= 1e-6 * lag[0])
+        speed is constant over the bridge for the linear correction, which then needs no approach
+        (computed once: the positions do not change)."""
+        if self._steady is None:
+            t1_ends, t2_ends = self._support_times()
+            lag = t2_ends - t1_ends
+            self._steady = bool(abs(lag[1] - lag[0]) <= 1e-6 * lag[0])
+        return self._steady
 
     def _approach_samples(self) -> NDArray[np.intp]:
         """Front samples before the bridge whose position the rear wheel also covers, after the

@@ -8,14 +8,8 @@ over ``(ξ, δ)`` (:func:`locate_bridge`): a scan of ``δ`` with ξ minimised at
 (held at one assumed ξ, the scan picked a wrong offset when the true ξ was far from it: issue 22),
 then a polish of that profile in δ (:func:`_profile_polish`; Gauss-Newton in ``(ξ, δ)`` stalled
 under noise). The likelihood then places the wheels at its own joint minimum and gives the
-position's share of ξ's variance (:func:`position_fit`, ``docs/intervals.md``).
-
-Shifting the wheels by ``δ`` is, against a fixed bridge geometry, delaying the vehicle-derived
-signals (``w_v``, ``R``) by ``s_k = δ / Δx_k`` samples (``Δx_k`` the local distance per sample,
-so a varying speed is followed). Each trial ``δ`` therefore costs one fractional resampling: the
-mode shapes at the wheel positions, the comparison geometry and the static response of the high
-modes (``w_s,i = −Σ_l R_l G_il``, ``G_il = Σ_{j>n_dyn} φ_j(x_i) φ_j(x_l) / ω_j²``) are computed
-once (:class:`ShiftedCrossing`).
+position's share of ξ's variance (:func:`position_fit`, ``docs/intervals.md``). Each trial
+offset is one fractional resampling of the vehicle-derived signals (:mod:`~.shifted`).
 """
 
 from __future__ import annotations
@@ -32,9 +26,10 @@ from ..models.vehicle_model import VehicleModel
 from .inversion import ProfileInversion
 from .objectives import RError, register_objective
 from .options import IdentificationOptions
-from .projection import cubic_at, drift_basis
+from .projection import drift_basis
 from .record import AxleRecord
-from .response import BridgeResponse, wheel_loads
+from .response import BridgeResponse
+from .shifted import BRIDGE_CUTOFF, ShiftedCrossing
 
 __all__ = [
     "BRIDGE_CUTOFF",
@@ -44,9 +39,6 @@ __all__ = [
 ]
 
 Float = np.float64
-#: Drift-projection cut-off of the bridge mismatch [Hz]: below the bridges' first frequency
-#: (3.0-5.7 Hz), above the random walk of doubly integrated sensor noise.
-BRIDGE_CUTOFF = 2.0
 
 
 class DriftProjectedRError:
@@ -96,95 +88,6 @@ class DriftProjectedRError:
 
 
 register_objective(DriftProjectedRError.name, DriftProjectedRError)
-
-
-class ShiftedCrossing:
-    """``r_est,1 − r_est,2`` over the bridge (drift projected) for the wheels shifted by ``δ``.
-
-    Parameters
-    ----------
-    inv, response
-        Steps 1-4 of the crossing at ``δ = 0``.
-    max_offset : float
-        Largest shift searched [m]; the record must extend this far beyond the crossing, on the
-        side the shift needs (``limits`` gives what the record allows).
-    cutoff : float
-        Drift-projection cut-off [Hz].
-    """
-
-    def __init__(
-        self,
-        inv: ProfileInversion,
-        response: BridgeResponse,
-        max_offset: float,
-        cutoff: float = BRIDGE_CUTOFF,
-    ) -> None:
-        self.inv, self.response = inv, response
-        self.base = base = RError(inv, response)
-        n = inv.x.shape[0]
-        self.k = np.arange(n, dtype=float)
-        self.dxdk = np.gradient(inv.x[:, 0])
-        r0 = response.start
-        on = (inv.x >= 0.0) & (inv.x <= inv.span)
-        last = int(max(base.front.max(), base.rear.max() + 1, np.flatnonzero(on.any(axis=1))[-1])) + 3
-        self.lo, self.hi = r0, min(last + 1, n)
-        m = self.hi - r0
-        self.on = on[r0 : self.hi].astype(float)
-        # how far the record allows the shift: sample k reads k − s, within [1, n − 3]
-        per_m = 1.0 / float(np.median(self.dxdk))
-        room_before = (r0 - 1) / per_m  # δ > 0 reads earlier samples
-        room_after = (n - 3 - self.hi) / per_m
-        self.limits = (
-            -min(max_offset, max(room_after - 0.05, 0.0)),
-            min(max_offset, max(room_before - 0.05, 0.0)),
-        )
-        nd = response.n_dyn
-        self.g = response.flex_high[:m]  # (m, 2, 2)
-        self.phi_dyn = [p[:, :m] for p in response.phi_dynamic]
-        self.om = response.omega[:nd]
-        self.unit_xi = response._unit_xi[:nd]
-        self.front = base.front
-        self.s_rear = np.interp(inv.x[base.front, 0], inv.x[:, 1], self.k)
-        self.q = drift_basis(inv.record.elapsed[base.front], cutoff)
-        self.signals = np.hstack([inv.w_v, inv.contact_force])
-        self._cache: dict[float, tuple[NDArray[Float], NDArray[Float], NDArray[Float]]] = {}
-
-    def _state(self, delta: float) -> tuple[NDArray[Float], NDArray[Float], NDArray[Float]]:
-        """``(dv, modal_force, static)`` for shift ``delta``."""
-        key = float(delta)
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
-        inv, n = self.inv, self.k.size
-        idx = np.clip(self.k - delta / self.dxdk, 1.0, n - 3.0 - 1e-9)
-        sig = cubic_at(self.signals, idx)[0]
-        w_v = sig[:, :2]
-        lo, hi = self.lo, self.hi
-        mf, wsh = wheel_loads(sig[lo:hi, 2:] * self.on, self.phi_dyn, self.g)
-        wc = inv.linear_correction(w_v)
-        dv = wc[self.front, 0] - cubic_at(wc[:, 1], self.s_rear)[0]
-        static = self.base.compared(wsh, lo)
-        if len(self._cache) > 64:
-            self._cache.clear()
-        out = (dv, mf, static)
-        self._cache[key] = out
-        return out
-
-    def difference(self, xi: float, delta: float) -> NDArray[Float]:
-        """``d = r_est,1 − r_est,2`` over the bridge at ``(ξ, δ)``, the drift not projected [m]."""
-        dv, mf, static = self._state(delta)
-        num, den = self.response.wilson.sdof_filters(self.om, xi * self.unit_xi)
-        q = np.stack([scipy.signal.lfilter(num[j, 0], den[j], mf[j]) for j in range(self.om.size)])
-        return np.asarray(dv - (self.base.bridge_term(q) + static))
-
-    def residual(self, xi: float, delta: float) -> NDArray[Float]:
-        """Projected per-sample mismatch over the bridge at ``(ξ, δ)`` [m]."""
-        d = self.difference(xi, delta)
-        return np.asarray(d - self.q @ (self.q.T @ d))
-
-    def error(self, xi: float, delta: float) -> float:
-        d = self.residual(xi, delta)
-        return float(d @ d)
 
 
 def check_shift_room(shifted: ShiftedCrossing, needed: float) -> None:

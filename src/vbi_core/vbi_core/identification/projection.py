@@ -10,7 +10,7 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
-__all__ = ["cubic_at", "drift_basis", "first_order", "integrate_body"]
+__all__ = ["cubic_at", "cubic_value", "drift_basis", "first_order", "integrate_body"]
 
 Float = np.float64
 
@@ -64,10 +64,51 @@ def cubic_at(y: NDArray[Float], s: NDArray[Float]) -> tuple[NDArray[Float], NDAr
     return val, der
 
 
+def cubic_value(y: NDArray[Float], s: NDArray[Float], offset: int = 0) -> NDArray[Float]:
+    """The value of :func:`cubic_at` alone (bit for bit the same), for ``y`` holding the samples
+    from index ``offset`` on (``s`` still indexes the whole record: ``s − offset`` in
+    ``[1, len(y) − 3]``)."""
+    k = np.floor(s).astype(np.intp)
+    u = s - k
+    if y.ndim == 2:
+        u = u[:, None]
+    k -= offset
+    if k.size > 1 and k[-1] - k[0] == k.size - 1 and bool(np.all(np.diff(k) == 1)):
+        first = int(k[0])  # consecutive (a shift at a steady speed): slices, not gathers
+        ym1, y0, y1, y2 = (y[first + j : first + j + k.size] for j in (-1, 0, 1, 2))
+    else:
+        ym1, y0, y1, y2 = y[k - 1], y[k], y[k + 1], y[k + 2]
+    return np.asarray(
+        -u * (u - 1.0) * (u - 2.0) / 6.0 * ym1
+        + (u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0 * y0
+        - (u + 1.0) * u * (u - 2.0) / 2.0 * y1
+        + (u + 1.0) * u * (u - 1.0) / 6.0 * y2,
+        dtype=Float,
+    )
+
+
+#: The last few drift bases without ``extra`` columns, by their times (the calibrated chain
+#: builds the same one for the located wheels' objective and for their position's share).
+_BASES: dict[tuple[float, bytes], NDArray[Float]] = {}
+
+
 def drift_basis(time: NDArray[Float], cutoff: float, extra: Sequence[NDArray[Float]] = ()) -> NDArray[Float]:
     """Orthonormal basis of what the drift projection removes: ``1``, ``t``, the ``extra``
     columns (e.g. the rear wheel's time) and ``cos(π j τ)``, ``j = 1 … ⌊2 T cutoff⌋`` (``τ`` in
-    [0, 1] over the duration ``T``)."""
+    [0, 1] over the duration ``T``). Without ``extra``, the last few are kept (read-only)."""
+    if len(extra):
+        return _drift_basis(time, cutoff, extra)
+    key = (float(cutoff), np.ascontiguousarray(time, dtype=Float).tobytes())
+    q = _BASES.get(key)
+    if q is None:
+        if len(_BASES) >= 4:
+            _BASES.pop(next(iter(_BASES)))
+        q = _BASES[key] = _drift_basis(time, cutoff, extra)
+        q.flags.writeable = False
+    return q
+
+
+def _drift_basis(time: NDArray[Float], cutoff: float, extra: Sequence[NDArray[Float]]) -> NDArray[Float]:
     duration = float(time[-1] - time[0])
     tau = (time - time[0]) / max(duration, 1e-12)
     cols = [np.ones_like(tau), 2.0 * tau - 1.0]

@@ -75,8 +75,14 @@ class AxleRecord:
 
     @property
     def elapsed(self) -> NDArray[Float]:
-        """Time since the first sample [s]: what every numerical step uses."""
-        return np.arange(self.n_samples, dtype=np.float64) / self.sampling_rate
+        """Time since the first sample [s]: what every numerical step uses (computed once; a
+        read-only array)."""
+        t = self.__dict__.get("_elapsed")
+        if t is None:
+            t = np.arange(self.n_samples, dtype=np.float64) / self.sampling_rate
+            t.flags.writeable = False
+            self.__dict__["_elapsed"] = t
+        return t
 
     def time_at(self, elapsed: float) -> float:
         """The absolute time [s] of a time ``elapsed`` [s] after the first sample."""
