@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import IdentificationOptions
 from vbi_core.identification.inversion import ProfileInversion
 from vbi_core.identification.projection import cubic_at, cubic_value, drift_basis
-from vbi_core.identification.response import BridgeResponse
+from vbi_core.identification.response import BridgeResponse, wheel_loads
 from vbi_core.identification.shifted import ShiftedCrossing
 
 
@@ -39,20 +40,38 @@ def _shifted(acceleration: float) -> ShiftedCrossing:
     return ShiftedCrossing(inv, BridgeResponse(inv, bridge, opts), 3.0)
 
 
-def test_the_shift_of_the_bridge_section_alone_equals_the_whole_record_s_bit_for_bit() -> None:
-    fast = _shifted(0.0)
-    assert fast._window is not None  # steady speed: the paper's correction, the section alone
-    full = _shifted(0.0)
-    full._window = None  # the general path: the whole record and ProfileInversion's correction
-    lo, hi = fast.limits
+def _reference_difference(sc: ShiftedCrossing, xi: float, delta: float) -> np.ndarray:
+    """``ShiftedCrossing.difference`` as it was computed before (issue 25): the whole record
+    resampled with :func:`cubic_at`, ``ProfileInversion.linear_correction``, ``wheel_loads`` and
+    ``RError.compared`` on every sample."""
+    inv, n = sc.inv, sc.k.size
+    idx = np.clip(sc.k - delta / sc.dxdk, 1.0, n - 3.0 - 1e-9)
+    sig = cubic_at(sc.signals, idx)[0]
+    mf, wsh = wheel_loads(sig[sc.lo : sc.hi, 2:] * sc.on, sc.phi_dyn, sc.g)
+    wc = inv.linear_correction(sig[:, :2])
+    dv = wc[sc.front, 0] - cubic_at(wc[:, 1], sc.s_rear)[0]
+    static = sc.base.compared(wsh, sc.lo)
+    num, den = sc.response.wilson.sdof_filters(sc.om, xi * sc.unit_xi)
+    q = np.stack([scipy.signal.lfilter(num[j, 0], den[j], mf[j]) for j in range(sc.om.size)])
+    return np.asarray(dv - (sc.base.bridge_term(q) + static))
+
+
+@pytest.mark.parametrize("acceleration", [0.0, 0.4])
+def test_the_shifted_mismatch_equals_the_whole_record_computation_bit_for_bit(acceleration: float) -> None:
+    shifted = _shifted(acceleration)
+    # steady speed: the paper's correction, the bridge section alone; else the whole record
+    assert (shifted._window is None) == (acceleration != 0.0)
+    lo, hi = shifted.limits
     for delta in (lo, -1.234567, -0.01, 0.0, 0.3217, 2.5, hi):
         for xi in (0.004, 0.0213, 0.09):
-            assert np.array_equal(fast.difference(xi, delta), full.difference(xi, delta))
-            assert fast.error(xi, delta) == full.error(xi, delta)
+            assert np.array_equal(shifted.difference(xi, delta), _reference_difference(shifted, xi, delta))
 
 
-def test_a_varying_speed_takes_the_whole_record() -> None:
-    assert _shifted(0.4)._window is None  # the correction is fitted on the approach road
+def test_the_modal_histories_cut_short_are_the_first_samples_of_the_whole() -> None:
+    response = _shifted(0.0).response
+    xis = np.array([0.007, 0.03])
+    whole = response.modal_histories(xis)
+    assert np.array_equal(response.modal_histories(xis, 1234), whole[..., :1234])
 
 
 @pytest.mark.parametrize("columns", [0, 4])

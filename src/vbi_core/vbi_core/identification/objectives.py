@@ -68,6 +68,9 @@ class RError:
         self._b = (1.0 - w) * p2[:, r_idx]
         self._c = w * p2[:, r_idx + 1]
         self._static = self._static_term(response)
+        #: the modal histories' samples the comparison reads (they are causal: the later ones are
+        #: not computed)
+        self._length = int(max(f_idx.max(), r_idx.max() + 1)) + 1 if f_idx.size else None
         # consecutive samples (constant speed) are gathered as slices, without copies
         self._f = _as_slice(f_idx)
         self._r = _as_slice(r_idx)
@@ -131,7 +134,7 @@ class RError:
     def differences(self, xis: NDArray[Float]) -> NDArray[Float]:
         """``d(ξ) = r_est,1 − r_est,2`` at the front axle's samples on the bridge, the rear
         wheel's estimate at the same road position, for each damping ratio: (len(xis), n_front) [m]."""
-        q = self.response.modal_histories(np.atleast_1d(np.asarray(xis, dtype=float)))
+        q = self.response.modal_histories(np.atleast_1d(np.asarray(xis, dtype=float)), self._length)
         return np.asarray(self.dv - (self.bridge_term(q) + self._static), dtype=Float)
 
     def bridge_term(self, q: NDArray[Float]) -> NDArray[Float]:

@@ -99,13 +99,14 @@ class BridgeResponse:
         other._set_forces(inv.contact_force)
         return other
 
-    def modal_histories(self, xis: NDArray[Float]) -> NDArray[Float]:
+    def modal_histories(self, xis: NDArray[Float], length: int | None = None) -> NDArray[Float]:
         """Displacements of the dynamic modes for each damping ratio, (..., len(xis), n_dyn, n')
-        (the leading axes of the forces, :meth:`with_forces`)."""
+        (the leading axes of the forces, :meth:`with_forces`); ``length``: the first so many of
+        the n' samples only (the same values: the recurrence is causal)."""
         nd = self.n_dyn
         om = np.tile(self.omega[:nd], xis.size)
         num, den = self.wilson.sdof_filters(om, np.outer(xis, self._unit_xi[:nd]).ravel())
-        force = self.modal_force
+        force = self.modal_force if length is None else self.modal_force[..., :length]
         q = np.empty((*force.shape[:-2], xis.size, nd, force.shape[-1]))
         for g in range(xis.size):
             for j in range(nd):

@@ -16,9 +16,9 @@ import scipy
 from numpy.typing import NDArray
 
 from .inversion import ProfileInversion
-from .objectives import RError
+from .objectives import RError, _as_slice
 from .projection import cubic_value, drift_basis
-from .response import BridgeResponse, wheel_loads
+from .response import BridgeResponse
 
 __all__ = ["BRIDGE_CUTOFF", "ShiftedCrossing"]
 
@@ -82,6 +82,17 @@ class ShiftedCrossing:
         #: the samples [a, b) a shift reads with the paper's linear correction (steady speed, no
         #: free vibration: it reads ``w_v`` only at the supports), else None (the whole record)
         self._window = None if inv.uses_approach else self._paper_window()
+        # the higher modes' flexibility at the compared samples (front: the front wheel's row;
+        # rear: the rear wheel's, at the two samples bracketing the front one's position)
+        f_idx, r_idx = base.front - r0, base.rear - r0
+        self._compared = (
+            _as_slice(f_idx),
+            _as_slice(r_idx),
+            _as_slice(r_idx + 1),
+            self.g[f_idx, 0, :].T.copy(),
+            self.g[r_idx, 1, :].T.copy(),
+            self.g[r_idx + 1, 1, :].T.copy(),
+        )
 
     def _paper_window(self) -> tuple[int, int, NDArray[np.intp], NDArray[np.intp]]:
         """``(a, b, j_front, j_rear)``: the samples the shifted signals are needed at (the bridge
@@ -107,14 +118,14 @@ class ShiftedCrossing:
         if self._window is None:
             idx = np.clip(self.k - delta / self.dxdk, 1.0, n - 3.0 - 1e-9)
             sig = cubic_value(self.signals, idx)
-            mf, wsh = wheel_loads(sig[lo:hi, 2:] * self.on, self.phi_dyn, self.g)
+            mf, static = self._loads(sig[lo:hi, 2:] * self.on)
             wc = inv.linear_correction(sig[:, :2])
             dv = wc[self.front, 0] - cubic_value(wc[:, 1], self.s_rear)
         else:  # only the samples read, the paper's correction as ProfileInversion.linear_correction
             a, b, j_front, j_rear = self._window
             idx = np.clip(self.k[a:b] - delta / self.dxdk[a:b], 1.0, n - 3.0 - 1e-9)
             sig = cubic_value(self.signals, idx)
-            mf, wsh = wheel_loads(sig[lo - a : hi - a, 2:] * self.on, self.phi_dyn, self.g)
+            mf, static = self._loads(sig[lo - a : hi - a, 2:] * self.on)
             x, span = inv.x, inv.span
             ends = np.array([0.0, span])
             ends_diff = _bracketed(ends, x[:, 0], j_front, sig[:, 0], a) - _bracketed(
@@ -123,12 +134,26 @@ class ShiftedCrossing:
             d0, d1 = ends_diff[:1], ends_diff[1:]
             rear = sig[:, 1] + (d0 + (d1 - d0) * x[a:b, 1] / span)
             dv = sig[self.front - a, 0] - cubic_value(rear, self.s_rear, a)
-        static = self.base.compared(wsh, lo)
         if len(self._cache) > 64:
             self._cache.clear()
         out = (dv, mf, static)
         self._cache[key] = out
         return out
+
+    def _loads(self, forces: NDArray[Float]) -> tuple[NDArray[Float], NDArray[Float]]:
+        """The modal forces and the higher modes' static ``w_b,1 − w_b,2`` at the compared
+        positions for contact forces (m, 2) from sample ``lo``: :func:`~.response.wheel_loads`
+        then :meth:`RError.compared`, the static response computed at the compared samples only
+        (the same values)."""
+        p1, p2 = self.phi_dyn
+        modal_force = -(forces[None, :, 0] * p1 + forces[None, :, 1] * p2)
+        f, r, r1, g_front, g_rear, g_rear1 = self._compared
+        f0, f1 = forces[:, 0], forces[:, 1]
+        w = self.base.weight
+        front = -(g_front[0] * f0[f] + g_front[1] * f1[f])
+        rear = -(g_rear[0] * f0[r] + g_rear[1] * f1[r])
+        rear1 = -(g_rear1[0] * f0[r1] + g_rear1[1] * f1[r1])
+        return modal_force, np.asarray(front - ((1.0 - w) * rear + w * rear1), dtype=Float)
 
     def difference(self, xi: float, delta: float) -> NDArray[Float]:
         """``d = r_est,1 − r_est,2`` over the bridge at ``(ξ, δ)``, the drift not projected [m]."""
