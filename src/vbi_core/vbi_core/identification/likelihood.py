@@ -127,7 +127,7 @@ class WhittleLikelihood:
         # σ̂ = 0 (a noise-free synthetic record): only the spectrum's shape matters for ℓ's minimum
         sig = np.maximum(self.sigma, 1e-3 * top) if top > 0 else np.ones(2)
         self._sig = sig
-        self.r_error = RError(inv, response)
+        self.r_error = RError.of(inv, response)
         m = self.r_error.dv.size - 2
         if m < 16:
             raise DataError(f"too few samples on the bridge for the likelihood ({m + 2})")

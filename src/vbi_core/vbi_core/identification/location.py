@@ -56,7 +56,7 @@ class DriftProjectedRError:
     def __init__(
         self, inv: ProfileInversion, response: BridgeResponse, cutoff: float = BRIDGE_CUTOFF
     ) -> None:
-        self.base = base = RError(inv, response)
+        self.base = base = RError.of(inv, response)
         self.inv, self.response = inv, response
         self.front = base.front
         self.q = drift_basis(inv.record.elapsed[base.front], cutoff)

@@ -76,6 +76,17 @@ class RError:
         self._r = _as_slice(r_idx)
         self._r1 = _as_slice(r_idx + 1)
 
+    @classmethod
+    def of(cls, inv: ProfileInversion, response: BridgeResponse) -> RError:
+        """``RError(inv, response)``, built once per response (the position search, the
+        likelihood and the projected r_error of one crossing share it; read it, do not change it)."""
+        kept = response.__dict__.get("_r_error")
+        if isinstance(kept, cls) and type(kept) is cls and kept.inv is inv and kept.response is response:
+            return kept
+        made = cls(inv, response)
+        response.__dict__["_r_error"] = made
+        return made
+
     def for_record(self, inv: ProfileInversion, response: BridgeResponse) -> RError:
         """The same objective for another record at the **same positions** (e.g. a bootstrap
         noise record, its inversion ``inv`` and ``response`` under its forces): the mode shapes

@@ -50,7 +50,7 @@ class ShiftedCrossing:
         cutoff: float = BRIDGE_CUTOFF,
     ) -> None:
         self.inv, self.response = inv, response
-        self.base = base = RError(inv, response)
+        self.base = base = RError.of(inv, response)
         n = inv.x.shape[0]
         self.k = np.arange(n, dtype=float)
         self.dxdk = np.gradient(inv.x[:, 0])
