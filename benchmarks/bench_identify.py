@@ -10,14 +10,19 @@ One BLAS thread, as the study workers and the live identifier run.
 
 Then (issue 11) the calibrated chain, ``identify_calibrated`` (approach-road calibration on 40 m,
 bridge-position search, drift-projected ξ search, misfit check) on the record the pipeline keeps
-(45 m before the entrance, 3.5 m after the rear axle leaves); goal ≤ 0.3 s for 15 m at 20 m/s.
+(45 m before the entrance, 3.5 m after the rear axle leaves); goal ≤ 0.3 s for 15 m at 20 m/s;
+issue 25 (item 6): ≤ 0.5 s of CPU for every crossing of 15-35 m at 10-30 m/s. Its columns are
+process CPU times, the minimum of ``--repeat`` (other processes on the machine inflate wall
+times); ``--calibrated-only`` skips the first table.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import statistics
 import time
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,7 +56,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--snr", type=float, default=20.0, help="measurement SNR (0 = noise-free)")
+    ap.add_argument("--calibrated-only", action="store_true", help="only the calibrated chain's table")
     args = ap.parse_args()
+    if not args.calibrated_only:
+        _plain(args)
+    _calibrated(args.repeat)
+
+
+def _plain(args: argparse.Namespace) -> None:
     print(
         f"median of {args.repeat}; record = 0.25 s before the bridge to the rear axle leaving it; SNR {args.snr:g}"
     )
@@ -80,38 +92,40 @@ def main() -> None:
                     f"{100 * est.damping_refined:.3f} % [{100 * lo:.2f}, {100 * hi:.2f}] |"
                 )
     print("\nGoals: 15 m, 20 m/s: r_error <= 0.1 s, whittle with its interval <= 0.5 s (paper: 90 s).")
-    print("\nCalibrated chain (issue 11), median of", args.repeat)
+
+
+def _cpu_min(fn: Callable[[], object], repeat: int) -> float:
+    """The minimum process CPU time [s] of ``repeat`` calls (after one to warm the caches)."""
+    fn()
+    ts = []
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        ts.append(time.process_time() - t0)
+    return min(ts)
+
+
+def _calibrated(repeat: int) -> None:
+    print(f"\nCalibrated chain (issues 11, 25), noise-free, CPU time [s], min of {repeat}")
     print("| span | speed | samples | identify_damping [s] | identify_calibrated [s] | ratio | estimate |")
     print("|---|---|---|---|---|---|---|")
     for span in ("15m", "25m", "35m"):
-        for speed in (10.0, 20.0, 30.0):
+        for speed in (10.0, 15.0, 20.0, 25.0, 30.0):
             sc = Scenario(
                 bridge=Bridge.preset(span, damping_ratio=0.03), speed=speed, approach=50.0, run_out=4.0
             )
             cr = simulate_crossing(sc)
             short, _ = AxleRecord.from_crossing(cr)
             long, _ = AxleRecord.from_crossing(cr, approach=45.0, run_out=3.5)
-            med = {}
-            calibrated: DampingEstimate | None = None
-            for name, fn, rec in (
-                ("plain", identify_damping, short),
-                ("calibrated", identify_calibrated, long),
-            ):
-                fn(rec, sc.vehicle, sc.bridge)
-                ts = []
-                for _ in range(args.repeat):
-                    t0 = time.perf_counter()
-                    e = fn(rec, sc.vehicle, sc.bridge)
-                    ts.append(time.perf_counter() - t0)
-                med[name] = statistics.median(ts)
-                calibrated = e
-            assert calibrated is not None
-            est = calibrated
+            t_plain = _cpu_min(functools.partial(identify_damping, short, sc.vehicle, sc.bridge), repeat)
+            t_cal = _cpu_min(functools.partial(identify_calibrated, long, sc.vehicle, sc.bridge), repeat)
+            est: DampingEstimate = identify_calibrated(long, sc.vehicle, sc.bridge)
             print(
-                f"| {span} | {speed:g} | {long.n_samples} | {med['plain']:.3f} | {med['calibrated']:.3f} | "
-                f"{med['calibrated'] / med['plain']:.1f}x | {100 * est.damping_refined:.3f} % |"
+                f"| {span} | {speed:g} | {long.n_samples} | {t_plain:.3f} | {t_cal:.3f} | "
+                f"{t_cal / t_plain:.1f}x | {100 * est.damping_refined:.3f} % |"
             )
-    print("\nGoal (issue 11): calibration + identification, 15 m at 20 m/s, <= 0.3 s.")
+    print("\nGoals: calibration + identification, 15 m at 20 m/s, <= 0.3 s (issue 11); every crossing")
+    print("<= 0.5 s of CPU (issue 25).")
 
 
 if __name__ == "__main__":
