@@ -68,10 +68,24 @@ class RError:
         self._b = (1.0 - w) * p2[:, r_idx]
         self._c = w * p2[:, r_idx + 1]
         self._static = self._static_term(response)
+        #: the modal histories' samples the comparison reads (they are causal: the later ones are
+        #: not computed)
+        self._length = int(max(f_idx.max(), r_idx.max() + 1)) + 1 if f_idx.size else None
         # consecutive samples (constant speed) are gathered as slices, without copies
         self._f = _as_slice(f_idx)
         self._r = _as_slice(r_idx)
         self._r1 = _as_slice(r_idx + 1)
+
+    @classmethod
+    def of(cls, inv: ProfileInversion, response: BridgeResponse) -> RError:
+        """``RError(inv, response)``, built once per response (the position search, the
+        likelihood and the projected r_error of one crossing share it; read it, do not change it)."""
+        kept = response.__dict__.get("_r_error")
+        if isinstance(kept, cls) and type(kept) is cls and kept.inv is inv and kept.response is response:
+            return kept
+        made = cls(inv, response)
+        response.__dict__["_r_error"] = made
+        return made
 
     def for_record(self, inv: ProfileInversion, response: BridgeResponse) -> RError:
         """The same objective for another record at the **same positions** (e.g. a bootstrap
@@ -131,7 +145,7 @@ class RError:
     def differences(self, xis: NDArray[Float]) -> NDArray[Float]:
         """``d(ξ) = r_est,1 − r_est,2`` at the front axle's samples on the bridge, the rear
         wheel's estimate at the same road position, for each damping ratio: (len(xis), n_front) [m]."""
-        q = self.response.modal_histories(np.atleast_1d(np.asarray(xis, dtype=float)))
+        q = self.response.modal_histories(np.atleast_1d(np.asarray(xis, dtype=float)), self._length)
         return np.asarray(self.dv - (self.bridge_term(q) + self._static), dtype=Float)
 
     def bridge_term(self, q: NDArray[Float]) -> NDArray[Float]:
