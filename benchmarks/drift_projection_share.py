@@ -14,7 +14,7 @@ import numpy as np
 
 from vbi_core import AxleRecord, Bridge, Scenario, simulate_crossing
 from vbi_core.identification import BridgeResponse, ProfileInversion, RError
-from vbi_core.identification.location import DriftProjectedRError
+from vbi_core.identification.calibration.location import DriftProjectedRError
 from vbi_core.identification.options import IdentificationOptions
 
 XI = 0.021

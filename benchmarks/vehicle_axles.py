@@ -17,7 +17,7 @@ import numpy as np
 
 from vbi_core import HalfCarAxles
 from vbi_core.config.scenario import Scenario
-from vbi_core.identification.calibrated import identify_calibrated
+from vbi_core.identification.calibration.chain import identify_calibrated
 from vbi_core.identification.record import AxleRecord
 from vbi_core.models.bridge import Bridge
 from vbi_core.simulation.interaction import simulate_crossing

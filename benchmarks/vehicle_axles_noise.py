@@ -18,8 +18,8 @@ from vehicle_axles import ISSUE_VEHICLE
 
 from vbi_core import HalfCar
 from vbi_core.config.scenario import Scenario
-from vbi_core.identification.calibrated import identify_calibrated
-from vbi_core.identification.calibration_options import CalibrationOptions
+from vbi_core.identification.calibration.chain import identify_calibrated
+from vbi_core.identification.calibration.options import CalibrationOptions
 from vbi_core.identification.record import AxleRecord
 from vbi_core.models.bridge import Bridge
 from vbi_core.simulation.interaction import simulate_crossing

@@ -213,7 +213,9 @@ def _module_graph(package: Path) -> dict[str, set[str]]:
     return graph
 
 
-@pytest.mark.parametrize("package", ["identification", "models", "io", "pipeline", "simulation"])
+@pytest.mark.parametrize(
+    "package", ["identification", "identification/calibration", "models", "io", "pipeline", "simulation"]
+)
 def test_a_subpackage_s_modules_import_no_circle(package: str) -> None:
     graph = _module_graph(CORE / package)
     graph.pop("__init__", None)

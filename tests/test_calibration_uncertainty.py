@@ -12,7 +12,7 @@ import scipy.stats
 
 from vbi_core import AxleRecord, Bridge, IdentificationOptions, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import identify_calibrated
-from vbi_core.identification.calibration_uncertainty import (
+from vbi_core.identification.calibration.uncertainty import (
     hac_covariance,
     hac_dof,
     wald_critical,

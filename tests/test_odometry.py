@@ -12,8 +12,8 @@ import scipy.interpolate
 from corpus.bags import _odom
 
 from vbi_core import AxleRecord, ConfigError, simulate_crossing
-from vbi_core.identification import odometry
-from vbi_core.identification.odometry import odometry_nodes, smooth_positions, smooth_record
+from vbi_core.identification.calibration import odometry
+from vbi_core.identification.calibration.odometry import odometry_nodes, smooth_positions, smooth_record
 from vbi_core.io.drive import DriveMessages
 from vbi_core.io.messages import decode_imu, decode_odometry
 from vbi_core.pipeline.config import PipelineConfig

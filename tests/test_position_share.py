@@ -19,7 +19,7 @@ import pytest
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import IdentificationOptions, identify_calibrated
-from vbi_core.identification.position_share import MAX_POSITION_SHARE, stencil_fit
+from vbi_core.identification.calibration.position_share import MAX_POSITION_SHARE, stencil_fit
 
 
 def _quadratic_stencil(cov: np.ndarray, centre: tuple[float, float], hu: float, hd: float) -> np.ndarray:

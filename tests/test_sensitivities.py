@@ -12,7 +12,7 @@ import pytest
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import CalibrationOptions, DampingEstimate, identify_calibrated
-from vbi_core.identification.odometry import noisy_odometry
+from vbi_core.identification.calibration.odometry import noisy_odometry
 from vbi_core.models.vehicle import HalfCar
 
 SC = Scenario(

@@ -16,10 +16,10 @@ import scipy
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import IdentificationOptions
+from vbi_core.identification.calibration.projection import cubic_at, cubic_value, drift_basis
+from vbi_core.identification.calibration.shifted import ShiftedCrossing
 from vbi_core.identification.inversion import ProfileInversion
-from vbi_core.identification.projection import cubic_at, cubic_value, drift_basis
 from vbi_core.identification.response import BridgeResponse, wheel_loads
-from vbi_core.identification.shifted import ShiftedCrossing
 
 
 def _shifted(acceleration: float) -> ShiftedCrossing:

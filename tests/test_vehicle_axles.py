@@ -16,8 +16,8 @@ from vbi_core.cli import main as vbi
 from vbi_core.config.scenario import Scenario
 from vbi_core.dynamics.recurrence import make_integrator
 from vbi_core.errors import ConfigError
-from vbi_core.identification.calibrated import identify_calibrated
-from vbi_core.identification.calibration import calibrate_vehicle
+from vbi_core.identification.calibration.chain import identify_calibrated
+from vbi_core.identification.calibration.fit import calibrate_vehicle
 from vbi_core.identification.estimate import identify_damping
 from vbi_core.identification.options import IdentificationOptions
 from vbi_core.identification.record import AxleRecord

@@ -14,8 +14,8 @@ from ..config.files import flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
-from ..identification.calibrated import calibrated_inputs, identify_calibrated
-from ..identification.calibration_result import VehicleCalibration
+from ..identification.calibration.chain import calibrated_inputs, identify_calibrated
+from ..identification.calibration.result import VehicleCalibration
 from ..identification.fusion import fuse_estimates
 from ..identification.record import AxleRecord
 from ..pipeline.config import PipelineConfig

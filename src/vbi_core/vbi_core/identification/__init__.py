@@ -6,16 +6,16 @@ estimate of one crossing), :mod:`.surface` (damping × stiffness searches), :mod
 (the road profile estimates), :mod:`.combine` (several crossings, the median),
 :mod:`.noise` (accelerometer noise from the data), :mod:`.likelihood` (the whitened-likelihood
 objective), :mod:`.uncertainty` (intervals), :mod:`.fusion` (several crossings, the joint
-likelihood); :mod:`.calibration` (the vehicle
-calibrated on the approach road), :mod:`.location` (the bridge's position, the drift-projected
-objective), :mod:`.calibrated` (the chain of both with the misfit check, issue 11);
-:mod:`.odometry` (a smooth trajectory from noisy odometry, issue 14).
+likelihood); :mod:`.calibration.fit` (the vehicle
+calibrated on the approach road), :mod:`.calibration.location` (the bridge's position, the drift-projected
+objective), :mod:`.calibration.chain` (the chain of both with the misfit check, issue 11);
+:mod:`.calibration.odometry` (a smooth trajectory from noisy odometry, issue 14).
 """
 
 from __future__ import annotations
 
-from .calibrated import CalibrationOptions, identify_calibrated
-from .calibration_result import VehicleCalibration
+from .calibration.chain import CalibrationOptions, identify_calibrated
+from .calibration.result import VehicleCalibration
 from .combine import CombinedEstimate, combine_estimates
 from .estimate import DampingEstimate, Status, identify_damping
 from .fusion import Fusion, FusionOptions, fuse_estimates

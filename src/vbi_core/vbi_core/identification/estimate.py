@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..models.bridge import Bridge
 from ..models.vehicle_model import VehicleModel
-from .calibration_result import VehicleCalibration
+from .calibration.result import VehicleCalibration
 from .inversion import ProfileInversion
 from .likelihood import CrossingUncertainty
 from .objectives import Objective, make_objective
@@ -63,7 +63,7 @@ class DampingEstimate:
         total, at the estimate: how much the crossing excited the bridge.
     status : {"ok", "low_confidence", "model_mismatch", "rejected"}
         ``model_mismatch``: after calibration the bridge section's mismatch is far above the
-        approach road's: the models do not explain the data (:mod:`.calibrated`).
+        approach road's: the models do not explain the data (:mod:`.calibration.chain`).
     reason : str
         Why the status is not ``ok`` (empty when ok).
     speed : float

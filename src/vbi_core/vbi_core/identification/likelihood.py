@@ -156,7 +156,7 @@ class WhittleLikelihood:
         self.nll_fine = self.nll(self.xi_fine)
         #: Factor ≥ 1 by which the interval's threshold (and the curve's dispersion, for fusion)
         #: is widened for uncertainty outside the noise model (the calibration's,
-        #: :mod:`.calibration_uncertainty`).
+        #: :mod:`.calibration.uncertainty`).
         self.inflation = 1.0
         #: Standard error [-] of the last :meth:`uncertainty` before the model-form floor (the
         #: noise's, widened by ``inflation``).
@@ -214,7 +214,8 @@ class WhittleLikelihood:
 
     def nll_of_differences(self, d: NDArray[Float]) -> NDArray[Float]:
         """ℓ of given mismatches ``d`` (..., n_front) [m] (e.g. the wheels shifted:
-        :func:`~.location.position_correlation`), with this crossing's noise spectrum: (...,) [-]."""
+        :func:`~.calibration.location.position_correlation`), with this crossing's noise
+        spectrum: (...,) [-]."""
         x = self._tapered_fft(np.asarray(d, dtype=float))
         return np.asarray(np.sum(np.abs(x) ** 2 / (self.w2 * self.psd), axis=-1), dtype=Float)
 

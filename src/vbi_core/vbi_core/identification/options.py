@@ -65,7 +65,7 @@ class LikelihoodOptions:
         Points of the log-spaced grid on which ℓ is minimised and the interval found.
     noise_sigma : (float, float), optional
         The front and rear accelerometers' noise σ [m/s²], when measured before the record was
-        low-passed (:func:`~.calibrated.identify_calibrated` filters once, first) or known from
+        low-passed (:func:`~.calibration.chain.identify_calibrated` filters once, first) or known from
         the sensors; default (None) measured on the record's ``noise_band``.
     """
 

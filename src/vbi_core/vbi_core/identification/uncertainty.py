@@ -16,7 +16,7 @@ with F 88 / 86 / 91 %). The standard error is the interval's half-width / z₀.�
 
 **The model-form floor** (issue 22). The likelihood describes the noise given the models; the
 models themselves are credited a relative accuracy :data:`MODEL_TOLERANCE` (1e-3), the same that
-the misfit check of :mod:`.calibrated` allows the bridge model. On noise-free data the noise
+the misfit check of :mod:`.calibration.chain` allows the bridge model. On noise-free data the noise
 part of the interval is ~1e-5 of ξ, far below the error that another discretisation or another
 integrator makes (~1e-4 of ξ), and 35 % of 54 such intervals excluded the truth
 (``docs/intervals.md``; none with the floor). So ξ is
@@ -58,7 +58,7 @@ Z_95: float = NormalDist().inv_cdf(0.95)
 #: standard normal; computed without scipy.stats, which a node imports only on first use).
 CHI2_90: float = Z_95**2
 #: Relative accuracy credited to the models: of the bridge displacement in the misfit check
-#: (:mod:`.calibrated`), and of ξ in every interval (the model-form floor, module docstring).
+#: (:mod:`.calibration.chain`), and of ξ in every interval (the model-form floor, module docstring).
 MODEL_TOLERANCE: float = 1e-3
 
 

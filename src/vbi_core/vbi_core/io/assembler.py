@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from .._validate import non_negative, positive
 from ..errors import DataError
-from ..identification.odometry import ODOMETRY_KNOT_SPACING, smooth_positions
+from ..identification.calibration.odometry import ODOMETRY_KNOT_SPACING, smooth_positions
 from ..identification.record import AxleRecord
 from .checks import acceleration_problems, odometry_problems, sample_problems, unfinished
 from .crossing import AssembledCrossing
@@ -61,7 +61,7 @@ class CrossingAssembler(SerializedInput):
     odometry_knot_spacing : float
         The positions at the Imu stamps from the penalised cubic B-spline ``x(t)`` through the
         window's odometry messages, knots this far apart [s]
-        (:func:`~vbi_core.identification.odometry.smooth_positions`); 0: linear interpolation.
+        (:func:`~vbi_core.identification.calibration.odometry.smooth_positions`); 0: linear interpolation.
     """
 
     def __init__(

@@ -134,7 +134,7 @@ class VehicleModel(Protocol):
         """A copy with the axles' suspension stiffness scaled (paper 4.7.2)."""
         ...
 
-    # Optional, for the approach-road calibration (:mod:`vbi_core.identification.calibration`):
+    # Optional, for the approach-road calibration (:mod:`vbi_core.identification.calibration.fit`):
     #
     # ``calibration_fields: ClassVar[Mapping[str, str]]`` — the calibration's names of the
     # parameters it may fit (``k1``, ``c1``, ``inertia``, ``kt1`` …) → the dataclass fields they

@@ -13,8 +13,12 @@ from ..config.catalog import BridgeCatalog, load_catalog
 from ..config.files import default_config_path, flatten_parameters, load_parameters
 from ..config.scenario import Scenario
 from ..errors import ConfigError
-from ..identification.calibrated import CALIBRATION_SIGNIFICANCE, MISMATCH_THRESHOLD, CalibrationOptions
-from ..identification.odometry import ODOMETRY_KNOT_SPACING
+from ..identification.calibration.chain import (
+    CALIBRATION_SIGNIFICANCE,
+    MISMATCH_THRESHOLD,
+    CalibrationOptions,
+)
+from ..identification.calibration.odometry import ODOMETRY_KNOT_SPACING
 from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
 from ..io.assembler import CrossingAssembler
 from ..io.gnss import GnssLocator

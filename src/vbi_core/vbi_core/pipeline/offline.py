@@ -10,7 +10,7 @@ import dataclasses
 from pathlib import Path
 
 from ..errors import VbiError
-from ..identification.calibrated import identify_calibrated
+from ..identification.calibration.chain import identify_calibrated
 from ..identification.estimate import DampingEstimate, identify_damping
 from ..identification.options import IdentificationOptions
 from ..identification.record import AxleRecord

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..config.scenario import RoadSpec, Scenario
-from ..identification.calibrated import identify_calibrated
+from ..identification.calibration.chain import identify_calibrated
 from ..identification.record import AxleRecord
 from ..models.bridge import Bridge
 from ..models.vehicle import HalfCar

@@ -19,7 +19,7 @@ noise a random walk; ``Q`` spans ``1, t_1, t_2`` and ``cos(π k τ)`` below ``dr
 
 Identifiability (``docs/calibration.md``): scaling ``m_s, I_s, K_i, C_i`` together leaves ``w_v``
 unchanged, so ``m_s`` and the CG come from the weighed axle loads; the six others are determined
-(condition ~100; weakest: the common damping level; covariance: :mod:`.calibration_uncertainty`).
+(condition ~100; weakest: the common damping level; covariance: :mod:`.uncertainty`).
 """
 
 from __future__ import annotations
@@ -34,10 +34,11 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
-from ..errors import ConfigError
-from ..models.measurement import lowpass as lowpass_filter
-from ..models.vehicle import HalfCar
-from ..models.vehicle_model import VehicleModel, calibration_fields, with_factors
+from ...errors import ConfigError
+from ...models.measurement import lowpass as lowpass_filter
+from ...models.vehicle import HalfCar
+from ...models.vehicle_model import VehicleModel, calibration_fields, with_factors
+from ..record import AxleRecord
 from .approach_problem import (
     CALIBRATION_PARAMETERS,
     DEFAULT_FIT,
@@ -45,8 +46,7 @@ from .approach_problem import (
     ApproachProblem,
     ModelApproachProblem,
 )
-from .calibration_uncertainty import group_wald, hac_covariance, wald_dof
-from .record import AxleRecord
+from .uncertainty import group_wald, hac_covariance, wald_dof
 
 __all__ = [
     "CALIBRATION_PARAMETERS",
@@ -89,13 +89,13 @@ class ApproachFit:
     reason : str
     nfev : int
     covariance : ndarray
-        Of the fitted ``ln(factor)`` (order of ``fit``): :mod:`.calibration_uncertainty`.
+        Of the fitted ``ln(factor)`` (order of ``fit``): :mod:`.uncertainty`.
     wald_dof : float
         Effective degrees of freedom of ``covariance`` in the direction of the Wald statistic
-        (:func:`~.calibration_uncertainty.wald_dof`; NaN on fallback).
+        (:func:`~.uncertainty.wald_dof`; NaN on fallback).
     group_tests : dict of str to (float, float, tuple of str)
         Per group of :data:`TEST_GROUPS` with a fitted member, ``(W, ν, members)`` of the Wald
-        test of that group alone (:func:`~.calibration_uncertainty.group_wald`): the odometry's
+        test of that group alone (:func:`~.uncertainty.group_wald`): the odometry's
         distance factor and the vehicle's factors are tested apart (empty on fallback).
     """
 

@@ -1,14 +1,14 @@
-"""Options of :func:`~.calibrated.identify_calibrated` (issue 11): what is calibrated on the
+"""Options of :func:`~.chain.identify_calibrated` (issue 11): what is calibrated on the
 approach road, when the calibrated vehicle is used, and the thresholds of the misfit check."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .._validate import non_negative, positive, positive_int
-from ..errors import ConfigError
-from ..parameters import check
-from .calibration import DEFAULT_FIT
+from ..._validate import non_negative, positive, positive_int
+from ...errors import ConfigError
+from ...parameters import check
+from .fit import DEFAULT_FIT
 from .location import BRIDGE_CUTOFF
 from .odometry import ODOMETRY_KNOT_SPACING
 
@@ -77,9 +77,9 @@ class CalibrationOptions:
         acceleration) [s]; 0: the positions as they are.
     significance : float
         The calibrated vehicle is used only when the approach road rejects the configured one:
-        the fitted log-factors' Wald statistic (:func:`~.calibration_uncertainty.wald_statistic`) above
+        the fitted log-factors' Wald statistic (:func:`~.uncertainty.wald_statistic`) above
         its quantile ``1 − significance`` (Hotelling's T² with the covariance's effective degrees of
-        freedom, :func:`~.calibration_uncertainty.wald_critical`); otherwise the configured vehicle
+        freedom, :func:`~.uncertainty.wald_critical`); otherwise the configured vehicle
         (calibration status ``nominal`` with the statistic in the reason), its interval still
         widened by the fit's covariance. 0: always the calibrated vehicle.
     """

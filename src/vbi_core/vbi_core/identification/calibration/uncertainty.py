@@ -39,9 +39,9 @@ import numpy as np
 import scipy
 from numpy.typing import ArrayLike, NDArray
 
-from ..models.vehicle_model import VehicleModel, with_factors
-from .inversion import ProfileInversion
-from .likelihood import bridge_window
+from ...models.vehicle_model import VehicleModel, with_factors
+from ..inversion import ProfileInversion
+from ..likelihood import bridge_window
 
 __all__ = [
     "SUSPENSION",

@@ -20,15 +20,15 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
-from ..errors import DataError
-from ..models.bridge import Bridge
-from ..models.vehicle_model import VehicleModel
-from .inversion import ProfileInversion
-from .objectives import RError, register_objective
-from .options import IdentificationOptions
+from ...errors import DataError
+from ...models.bridge import Bridge
+from ...models.vehicle_model import VehicleModel
+from ..inversion import ProfileInversion
+from ..objectives import RError, register_objective
+from ..options import IdentificationOptions
+from ..record import AxleRecord
+from ..response import BridgeResponse
 from .projection import drift_basis
-from .record import AxleRecord
-from .response import BridgeResponse
 from .shifted import BRIDGE_CUTOFF, ShiftedCrossing
 
 __all__ = [
@@ -44,7 +44,7 @@ Float = np.float64
 class DriftProjectedRError:
     """The paper's ``r_error`` with the drift projected out of the mismatch:
     ``‖(I − Q Qᵀ)(r_est,1 − r_est,2)‖²``, ``Q`` spanning ``1, t`` and ``cos(π j τ)`` below
-    ``cutoff`` over the compared samples (:func:`~.calibration.drift_basis`).
+    ``cutoff`` over the compared samples (:func:`~.fit.drift_basis`).
 
     The affine term is what the paper's linear correction removes (here by least squares); the
     low cosines hold the random walk of doubly integrated noise, which otherwise dominates the

@@ -15,10 +15,10 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
-from .inversion import ProfileInversion
-from .objectives import RError, _as_slice
+from ..inversion import ProfileInversion
+from ..objectives import RError, _as_slice
+from ..response import BridgeResponse
 from .projection import cubic_value, drift_basis
-from .response import BridgeResponse
 
 __all__ = ["BRIDGE_CUTOFF", "ShiftedCrossing"]
 

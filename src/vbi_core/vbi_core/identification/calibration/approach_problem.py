@@ -1,4 +1,4 @@
-"""The approach-road mismatch of the calibration (:mod:`.calibration`) and its Jacobian: the
+"""The approach-road mismatch of the calibration (:mod:`.fit`) and its Jacobian: the
 half-car's with analytic sensitivities, any registered model's by forward differences."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
-from ..errors import DataError
-from ..models.vehicle import STANDARD_GRAVITY, HalfCar
-from ..models.vehicle_model import VehicleModel, with_factors
+from ...errors import DataError
+from ...models.vehicle import STANDARD_GRAVITY, HalfCar
+from ...models.vehicle_model import VehicleModel, with_factors
+from ..record import AxleRecord
 from .projection import cubic_at, drift_basis, first_order, integrate_body
-from .record import AxleRecord
 
 __all__ = [
     "CALIBRATION_PARAMETERS",

@@ -4,7 +4,7 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
 0. The positions smoothed: a penalised cubic B-spline ``x(t)``, its smoothing by GCV
    (:mod:`~.odometry`, issue 14; centimetre odometry noise otherwise biases the estimate and
    still passes the misfit check).
-1. :func:`~.calibration.calibrate_vehicle` on the approach road: ``K1, K2, C1, C2, I_s`` and the
+1. :func:`~.fit.calibrate_vehicle` on the approach road: ``K1, K2, C1, C2, I_s`` and the
    odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads).
 2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
    against the bridge (entrance error plus ``v τ`` of an odometry lag) found with ξ on the bridge
@@ -27,31 +27,31 @@ import math
 
 import numpy as np
 
-from .._blas import one_blas_thread
-from ..models.bridge import Bridge
-from ..models.measurement import lowpass as lowpass_filter
-from ..models.vehicle_model import VehicleModel
-from .calibration import ApproachFit, calibrate_vehicle, default_fit, supports_calibration
-from .calibration_options import (
+from ..._blas import one_blas_thread
+from ...models.bridge import Bridge
+from ...models.measurement import lowpass as lowpass_filter
+from ...models.vehicle_model import VehicleModel
+from ..estimate import DampingEstimate, _estimate
+from ..inversion import ProfileInversion
+from ..noise import estimate_noise_sigma
+from ..objectives import Objective, make_objective
+from ..options import PAPER_GRID, IdentificationOptions
+from ..record import AxleRecord
+from ..response import BridgeResponse
+from ..uncertainty import MODEL_TOLERANCE
+from .fit import ApproachFit, calibrate_vehicle, default_fit, supports_calibration
+from .location import DriftProjectedRError, locate_bridge
+from .odometry import smooth_record
+from .options import (
     CALIBRATABLE,
     CALIBRATION_SIGNIFICANCE,
     MISMATCH_THRESHOLD,
     CalibrationOptions,
 )
-from .calibration_result import VehicleCalibration, calibrated_inputs
-from .calibration_uncertainty import calibration_variance, wald_critical
-from .estimate import DampingEstimate, _estimate
-from .inversion import ProfileInversion
-from .location import DriftProjectedRError, locate_bridge
-from .noise import estimate_noise_sigma
-from .objectives import Objective, make_objective
-from .odometry import smooth_record
-from .options import PAPER_GRID, IdentificationOptions
 from .position_share import position_fit
-from .record import AxleRecord
-from .response import BridgeResponse
+from .result import VehicleCalibration, calibrated_inputs
 from .stiffness import Stage, refit_bridge_stiffness
-from .uncertainty import MODEL_TOLERANCE
+from .uncertainty import calibration_variance, wald_critical
 
 __all__ = [
     "CALIBRATABLE",
@@ -300,7 +300,7 @@ def _identify_calibrated(
                 objective, est = first_estimate(st)
         _, inv, response, projected = st
         if math.isfinite(est.std):
-            # the variance ξ̂ owes to the calibration (:mod:`.calibration_uncertainty`) and to the
+            # the variance ξ̂ owes to the calibration (:mod:`.uncertainty`) and to the
             # located position (:func:`~.position_share.position_fit`), as shares of the noise's
             # own, before the model-form floor (which the likelihood adds again, in quadrature,
             # after this widening): docs/intervals.md

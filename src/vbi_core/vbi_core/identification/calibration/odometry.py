@@ -29,8 +29,8 @@ import numpy as np
 import scipy
 from numpy.typing import ArrayLike, NDArray
 
-from .._validate import finite_array, non_negative
-from .record import AxleRecord
+from ..._validate import finite_array, non_negative
+from ..record import AxleRecord
 
 __all__ = [
     "GCV_GAMMA",

@@ -1,5 +1,5 @@
 """What the approach-road calibration of the vehicle found (its result; the method is
-:mod:`~vbi_core.identification.calibration`)."""
+:mod:`~vbi_core.identification.calibration.fit`)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from ..models.vehicle_model import VehicleModel, with_factors
+from ...models.vehicle_model import VehicleModel, with_factors
+from ..record import AxleRecord
 from .odometry import ODOMETRY_KNOT_SPACING, smooth_record
-from .record import AxleRecord
 
 __all__ = ["CalibrationStatus", "VehicleCalibration", "calibrated_inputs"]
 
@@ -109,7 +109,7 @@ def calibrated_inputs(
 ) -> tuple[AxleRecord, VehicleModel]:
     """The record in bridge coordinates and the vehicle as an estimate's calibration found them
     (for further analyses of the same crossing, e.g. the (ξ, EJ) surface); the positions
-    smoothed as :func:`~.calibrated.identify_calibrated` did (``knot_spacing`` [s], its
+    smoothed as :func:`~.chain.identify_calibrated` did (``knot_spacing`` [s], its
     ``odometry_knot_spacing``; :func:`~.odometry.smooth_record`)."""
     cal = calibration
     record = smooth_record(record, knot_spacing=knot_spacing)

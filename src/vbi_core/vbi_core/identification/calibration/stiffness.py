@@ -23,10 +23,10 @@ from typing import TypeAlias
 import numpy as np
 import scipy
 
-from ..models.bridge import Bridge
-from .inversion import ProfileInversion
+from ...models.bridge import Bridge
+from ..inversion import ProfileInversion
+from ..response import BridgeResponse
 from .location import DriftProjectedRError
-from .response import BridgeResponse
 
 __all__ = [
     "STIFFNESS_BOUNDS",

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .inversion import ProfileInversion
+from ..inversion import ProfileInversion
+from ..response import BridgeResponse
 from .location import BRIDGE_CUTOFF, ShiftedCrossing
-from .response import BridgeResponse
 
 __all__ = [
     "MAX_POSITION_SHARE",
