@@ -45,7 +45,49 @@ FACTOR_BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 
-class ApproachProblem:
+def _window_indices(
+    x: NDArray[Float], window: tuple[float, float], wheelbase: float, settle: float, pad: int = 0
+) -> tuple[int, int]:
+    """The record's samples a problem integrates over: from ``settle`` [m] before the compared
+    ``window`` to the rear wheel's last compared position at the smallest distance factor, with
+    ``pad`` samples more on each side."""
+    lo, hi = window
+    f_min = FACTOR_BOUNDS["distance_factor"][0]
+    i0 = max(int(np.searchsorted(x, lo - settle)) - 1 - pad, 0)
+    i1 = min(int(np.searchsorted(x, hi + wheelbase / f_min)) + 8 + pad, x.size)
+    return i0, i1
+
+
+class _ApproachWindow:
+    """What both approach problems share: the compared front samples of their positions ``x``
+    and the drift basis, and the factors of log-factors."""
+
+    fit: tuple[str, ...]
+    x: NDArray[Float]
+
+    def _compare(
+        self, window: tuple[float, float], stride: int, dt: float, drift_cutoff: float, wheelbase: float
+    ) -> tuple[NDArray[Float], NDArray[Float]]:
+        """Set ``front`` (every ``stride``-th sample in ``window``), ``k_index`` and ``dxdk``;
+        return the front samples' times [s] and the drift basis over them and the rear's."""
+        lo, hi = window
+        self.front = np.arange(int(np.searchsorted(self.x, lo)), int(np.searchsorted(self.x, hi)), stride)
+        if self.front.size < 4 * (len(self.fit) + 8):
+            raise DataError(f"too few approach samples ({self.front.size})")
+        self.k_index = np.arange(self.x.size, dtype=float)
+        self.dxdk = np.gradient(self.x)
+        t_front = np.asarray(self.front * dt, dtype=Float)
+        t_rear = np.interp(self.x[self.front] + wheelbase, self.x, self.k_index) * dt
+        return t_front, drift_basis(t_front, drift_cutoff, [t_rear])
+
+    def factors(self, p: NDArray[Float]) -> dict[str, float]:
+        out = dict.fromkeys(CALIBRATION_PARAMETERS, 1.0)
+        for n, v in zip(self.fit, p, strict=True):
+            out[n] = float(np.exp(v))
+        return out
+
+
+class ApproachProblem(_ApproachWindow):
     """Residual and Jacobian of the approach mismatch for log-factors ``p``."""
 
     def __init__(
@@ -63,10 +105,7 @@ class ApproachProblem:
         self.fit = fit
         self.dt = dt = 1.0 / record.sampling_rate
         x = record.position
-        lo, hi = window
-        f_min = FACTOR_BOUNDS["distance_factor"][0]
-        i0 = max(int(np.searchsorted(x, lo - settle)) - 1, 0)
-        i1 = min(int(np.searchsorted(x, hi + vehicle.wheelbase / f_min)) + 8, x.size)
+        i0, i1 = _window_indices(x, window, vehicle.wheelbase, settle)
         acc = record.acceleration[i0:i1]
         self.x = x[i0:i1]
         t = vehicle.contact_matrix
@@ -77,21 +116,8 @@ class ApproachProblem:
         self.f_inertia = np.asarray(
             -np.linalg.solve(t.T, (q_acc * [0.0, vehicle.pitch_inertia]).T).T, dtype=Float
         )
-        self.front = np.arange(int(np.searchsorted(self.x, lo)), int(np.searchsorted(self.x, hi)), stride)
-        if self.front.size < 4 * (len(fit) + 8):
-            raise DataError(f"too few approach samples ({self.front.size})")
-        self.k_index = np.arange(self.x.size, dtype=float)
-        self.dxdk = np.gradient(self.x)
-        t_front = np.asarray(self.front * dt, dtype=Float)
-        t_rear = np.interp(self.x[self.front] + vehicle.wheelbase, self.x, self.k_index) * dt
-        self.q_drift = drift_basis(t_front, drift_cutoff, [t_rear])
+        _, self.q_drift = self._compare(window, stride, dt, drift_cutoff, vehicle.wheelbase)
         self.n_drift = self.q_drift.shape[1]
-
-    def factors(self, p: NDArray[Float]) -> dict[str, float]:
-        out = dict.fromkeys(CALIBRATION_PARAMETERS, 1.0)
-        for n, v in zip(self.fit, p, strict=True):
-            out[n] = float(np.exp(v))
-        return out
 
     def _project(self, a: NDArray[Float]) -> NDArray[Float]:
         return a - self.q_drift @ (self.q_drift.T @ a)
@@ -136,7 +162,7 @@ class ApproachProblem:
         return r, self._project(jac)
 
 
-class ModelApproachProblem:
+class ModelApproachProblem(_ApproachWindow):
     """The approach mismatch of any registered model (its ``wheel_motion`` from the assumed state,
     the drift and its ``transient_basis`` projected out), the Jacobian by forward differences in
     the log-factors. The half-car has the analytic :class:`ApproachProblem`.
@@ -167,10 +193,7 @@ class ModelApproachProblem:
         q = max(int(record.sampling_rate // self.RATE), 1)
         self.dt = dt = q / record.sampling_rate
         x = record.position
-        lo, hi = window
-        f_min = FACTOR_BOUNDS["distance_factor"][0]
-        i0 = max(int(np.searchsorted(x, lo - settle)) - 1 - 64 * q, 0)
-        i1 = min(int(np.searchsorted(x, hi + vehicle.wheelbase / f_min)) + 8 + 64 * q, x.size)
+        i0, i1 = _window_indices(x, window, vehicle.wheelbase, settle, pad=64 * q)
         acc = record.acceleration[i0:i1]
         if q > 1:
             acc = scipy.signal.decimate(acc, q, ftype="fir", axis=0, zero_phase=True)
@@ -178,21 +201,8 @@ class ModelApproachProblem:
         self.x = x[i0:i1:q]
         self.state0 = np.asarray(vehicle.assumed_state, dtype=Float)
         stride = max(stride // q, 1)
-        self.front = np.arange(int(np.searchsorted(self.x, lo)), int(np.searchsorted(self.x, hi)), stride)
-        if self.front.size < 4 * (len(fit) + 8):
-            raise DataError(f"too few approach samples ({self.front.size})")
-        self.k_index = np.arange(self.x.size, dtype=float)
-        self.dxdk = np.gradient(self.x)
-        self.t_front = np.asarray(self.front * dt, dtype=Float)
-        t_rear = np.interp(self.x[self.front] + vehicle.wheelbase, self.x, self.k_index) * dt
-        self.drift = drift_basis(self.t_front, drift_cutoff, [t_rear])
+        self.t_front, self.drift = self._compare(window, stride, dt, drift_cutoff, vehicle.wheelbase)
         self.n_drift = self._projector(vehicle, self.factors(np.zeros(len(fit)))).shape[1]
-
-    def factors(self, p: NDArray[Float]) -> dict[str, float]:
-        out = dict.fromkeys(CALIBRATION_PARAMETERS, 1.0)
-        for n, v in zip(self.fit, p, strict=True):
-            out[n] = float(np.exp(v))
-        return out
 
     def _difference(self, w: NDArray[Float], fac: dict[str, float]) -> NDArray[Float]:
         """``w_1(x_j) − w_2(x_j)`` at the front samples (..., n_front), ``w`` (..., n, 2)."""
