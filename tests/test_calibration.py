@@ -7,6 +7,7 @@ identified with the configured (nominal) vehicle.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 from pathlib import Path
 
@@ -202,6 +203,21 @@ def test_the_calibrated_chain_reports_the_accelerometer_noise_of_the_raw_record(
         dataclasses.replace(IdentificationOptions().likelihood, noise_sigma=(0.1, -1.0))
 
 
+SNR20_BRIDGE = Bridge.preset("25m")
+
+
+@functools.cache
+def _snr20_crossing(k1_factor: float) -> AxleRecord:
+    """The record of the Wald tests' crossing: 25 m bridge at 25 m/s, SNR 20, noise seed 3, the
+    paper's half-car with K1 × ``k1_factor``."""
+    true = dataclasses.replace(HalfCar(), k1=HalfCar().k1 * k1_factor)
+    sc = Scenario(
+        bridge=SNR20_BRIDGE, vehicle=true, speed=25.0, approach=50.0, run_out=4.0, snr=20.0, noise_seed=3
+    )
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+    return rec
+
+
 @pytest.mark.parametrize("k1_factor", [1.0, 1.03])
 def test_the_calibrated_vehicle_is_used_only_when_the_approach_road_rejects_the_configured_one(
     k1_factor: float,
@@ -209,26 +225,16 @@ def test_the_calibrated_vehicle_is_used_only_when_the_approach_road_rejects_the_
     """At SNR 20 the true vehicle's fitted factors scatter (C ±2 %) and would move ξ by several per
     cent: the Wald test keeps the configured vehicle then; a 3 % stiffer front axle is rejected by
     it (W in the hundreds) and calibrated."""
-    true = dataclasses.replace(HalfCar(), k1=HalfCar().k1 * k1_factor)
-    sc = Scenario(
-        bridge=Bridge.preset("25m"),
-        vehicle=true,
-        speed=25.0,
-        approach=50.0,
-        run_out=4.0,
-        snr=20.0,
-        noise_seed=3,
-    )
-    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+    rec = _snr20_crossing(k1_factor)
     opts = IdentificationOptions(lowpass=100.0)
-    est = identify_calibrated(rec, HalfCar(), sc.bridge, options=opts)
+    est = identify_calibrated(rec, HalfCar(), SNR20_BRIDGE, options=opts)
     cal = est.calibration
     if k1_factor == 1.0:
         assert cal.status == "nominal"
         assert "agrees with the configured vehicle" in cal.reason
         assert cal.k1_factor == cal.c1_factor == cal.distance_factor == 1.0
         always = identify_calibrated(
-            rec, HalfCar(), sc.bridge, options=opts, calibration=CalibrationOptions(significance=0.0)
+            rec, HalfCar(), SNR20_BRIDGE, options=opts, calibration=CalibrationOptions(significance=0.0)
         )
         assert always.calibration.status == "calibrated"
         assert always.calibration.c1_factor != 1.0
@@ -242,18 +248,9 @@ def test_an_odometry_error_alone_calibrates_the_odometry_and_keeps_the_configure
     """The odometry's scale and the vehicle are tested apart: odometry reading 1 % short (its
     factor determined to ~0.03 %, W in the thousands) must not bring in the true vehicle's noisy
     refit at SNR 20 (C ±2 %), which a joint test of all the factors did."""
-    sc = Scenario(
-        bridge=Bridge.preset("25m"),
-        vehicle=HalfCar(),
-        speed=25.0,
-        approach=50.0,
-        run_out=4.0,
-        snr=20.0,
-        noise_seed=3,
-    )
-    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+    rec = _snr20_crossing(1.0)
     short = AxleRecord(rec.acceleration, rec.position / 1.01, rec.sampling_rate, rec.t0)
-    est = identify_calibrated(short, HalfCar(), sc.bridge, options=IdentificationOptions(lowpass=100.0))
+    est = identify_calibrated(short, HalfCar(), SNR20_BRIDGE, options=IdentificationOptions(lowpass=100.0))
     cal = est.calibration
     assert cal.status == "calibrated"
     assert cal.distance_factor == pytest.approx(1.01, abs=1e-3)

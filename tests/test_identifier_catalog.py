@@ -4,6 +4,7 @@ fused estimate per bridge, one store row per crossing."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,24 @@ from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import rejected
 
 rclpy = pytest.importorskip("rclpy")
+
+
+def _feed(node: Any, drive: Any, after_odom: Callable[[int, int], None] | None = None) -> None:
+    """Hand ``drive``'s messages to the identifier ``node`` one second (8192 samples) at a time,
+    as its subscriptions would, processing after each; ``after_odom(j, k)`` after odometry
+    message ``j`` (at sample ``k``)."""
+    step = 8192
+    for i in range(0, drive.stamps_ns.size, step):
+        for raw in drive.front[i : i + step]:
+            node._on_front(raw)
+        for raw in drive.rear[i : i + step]:
+            node._on_rear(raw)
+        for j, k in enumerate(drive.odom_index):
+            if i <= k < i + step:
+                node._on_odom(drive.odom[j])
+                if after_odom is not None:
+                    after_odom(j, k)
+        node._process()
 
 
 def test_the_identifier_cuts_every_catalogued_bridge_and_names_it(
@@ -67,16 +86,7 @@ def test_the_identifier_cuts_every_catalogued_bridge_and_names_it(
     try:
         assert set(node.fusions.by_bridge) == {"north_18m", "south_27m"}
         for d in drives:
-            step = 8192
-            for i in range(0, d.stamps_ns.size, step):
-                for raw in d.front[i : i + step]:
-                    node._on_front(raw)
-                for raw in d.rear[i : i + step]:
-                    node._on_rear(raw)
-                for j, k in enumerate(d.odom_index):
-                    if i <= k < i + step:
-                        node._on_odom(d.odom[j])
-                node._process()
+            _feed(node, d)
         node.flush()
         assert spin_until(ex, lambda: len(msgs) == 2 and len(fused) == 2, 10.0)
     finally:
@@ -132,20 +142,12 @@ def test_the_identifier_finds_the_bridges_by_gps_fix(
         for d in drives:
             x = np.array([float(decode_odometry([m])[1][0]) for m in d.odom])
             lat, lon = _latlon(START + x, np.zeros(x.size))
-            step = 8192
-            for i in range(0, d.stamps_ns.size, step):
-                for raw in d.front[i : i + step]:
-                    node._on_front(raw)
-                for raw in d.rear[i : i + step]:
-                    node._on_rear(raw)
-                for j, k in enumerate(d.odom_index):
-                    if i <= k < i + step:
-                        node._on_odom(d.odom[j])
-                        if j % 10 == 0:  # 10 Hz fixes
-                            node.gnss._on_fix(
-                                encode_navsatfix(int(d.stamps_ns[k]), float(lat[j]), float(lon[j]))
-                            )
-                node._process()
+
+            def fix(j: int, k: int, d: Any = d, lat: Any = lat, lon: Any = lon) -> None:
+                if j % 10 == 0:  # 10 Hz fixes
+                    node.gnss._on_fix(encode_navsatfix(int(d.stamps_ns[k]), float(lat[j]), float(lon[j])))
+
+            _feed(node, d, fix)
         node.flush()
     finally:
         node.destroy_node()
