@@ -12,8 +12,8 @@ for) resumes the same crossing, and closing it early split one crossing into two
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
-from typing import Literal, Protocol
+from collections.abc import Callable, Sequence
+from typing import Protocol
 
 __all__ = ["IDLE_CLOSE_S", "IDLE_STALLED_S", "IdleWatch"]
 
@@ -36,39 +36,40 @@ class IdleWatch:
     node : rclpy Node (anything with ``count_publishers``)
     topics : sequence of str
         The axle streams' resolved topic names.
+    log : callable
+        Takes the stall's and the resumption's log lines.
     """
 
-    def __init__(self, node: _Graph, topics: Sequence[str]) -> None:
+    def __init__(self, node: _Graph, topics: Sequence[str], log: Callable[[str], object]) -> None:
         self._node = node
         self._topics = tuple(topics)
+        self._log = log
         self.last = time.monotonic()
         #: True once closed (or nothing open since): no second close until samples come again.
         self.closed = True
-        #: True while the streams are stalled with a publisher still there (reported once).
+        #: True while the streams are stalled with a publisher still there (logged once).
         self.stalled = False
 
     def data(self, now: float) -> None:
         """Samples arrived at ``now`` (monotonic [s])."""
+        if self.stalled:
+            self._log(f"the axle streams resumed after {now - self.last:.1f} s")
         self.last, self.closed, self.stalled = now, False, False
 
-    def poll(self, now: float) -> Literal["close", "stalled"] | None:
-        """At ``now``, no sample since :attr:`last`: ``"close"`` (once per stop) when the open
-        crossing is to be closed, ``"stalled"`` (once per stall) when the streams are quiet but a
-        publisher is still there, else None."""
+    def poll(self, now: float) -> bool:
+        """No sample since :attr:`last`: True (once per stop) when the open crossing is to be
+        closed at ``now``; a stall with a publisher still there is logged once."""
         quiet = now - self.last
         if self.closed or quiet <= IDLE_CLOSE_S:
-            return None
+            return False
         if quiet <= IDLE_STALLED_S and any(self._node.count_publishers(t) > 0 for t in self._topics):
-            first, self.stalled = not self.stalled, True
-            return "stalled" if first else None
+            if not self.stalled:
+                self.stalled = True
+                self._log(
+                    f"no axle sample for {IDLE_CLOSE_S:g} s while their publisher is still there: the "
+                    f"open crossing is kept (a stalled stream, not an ended one; closed after "
+                    f"{IDLE_STALLED_S:g} s)"
+                )
+            return False
         self.closed = True
-        return "close"
-
-    def message(self, event: str, now: float) -> str:
-        """The log line of ``event`` (``"stalled"``, ``"resumed"``) at ``now``."""
-        if event == "stalled":
-            return (
-                f"no axle sample for {IDLE_CLOSE_S:g} s while their publisher is still there: the open "
-                f"crossing is kept (a stalled stream, not an ended one; closed after {IDLE_STALLED_S:g} s)"
-            )
-        return f"the axle streams resumed after {now - self.last:.1f} s"
+        return True

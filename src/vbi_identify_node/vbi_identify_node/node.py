@@ -136,7 +136,7 @@ class IdentifyNode(Node):
         self.create_timer(0.05, self._process, clock=steady)
         self.heartbeat = Heartbeat(self, self._status)
         topics = [self.resolve_topic_name(t) for t in ("axle_front/imu", "axle_rear/imu", "odom")]
-        self.idle = IdleWatch(self, topics[:2])
+        self.idle = IdleWatch(self, topics[:2], self.get_logger().info)
         self.type_watch = TypeWatch(self, dict(zip(topics, (IMU_TYPE, IMU_TYPE, ODOM_TYPE), strict=True)))
         self.get_logger().info(f"watching {watching(cfg)} on {', '.join(topics)}")
         # listening first (a restarted node must hear the next crossing), then the warm-up on the
@@ -227,12 +227,9 @@ class IdentifyNode(Node):
         self.received[2] += len(odom)
         self.peak_batch = max(self.peak_batch, n_front, n_rear)
         now = time.monotonic()
-        event = "data" if n_front or n_rear or odom else self.idle.poll(now)
-        if (event == "data" and self.idle.stalled) or event == "stalled":
-            self.get_logger().info(self.idle.message("resumed" if event == "data" else event, now))
-        if event == "data":
+        if n_front or n_rear or odom:
             self.idle.data(now)
-        elif event == "close":  # the streams stopped: an open crossing will not get its samples
+        elif self.idle.poll(now):  # the streams stopped: an open crossing will not get its samples
             self._submit(self.assembler.finish(), now)
             return
         try:
