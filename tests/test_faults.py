@@ -129,8 +129,12 @@ def test_recorder_killed_mid_stream_leaves_a_bag_readable_up_to_its_last_chunk(
     assert all(e.status == "rejected" for _, e in results)  # the crossing itself was cut short
 
 
-#: A slow crossing of the 35 m bridge at 10 m/s: 5.7 s of data (15 m approach, 3 m wheelbase, 4 m run-out).
+#: The benchmarks' crossing (benchmarks/fault_pipeline.py, soak_pipeline.py): the 35 m bridge at
+#: 10 m/s, 5.7 s of data (15 m approach, 3 m wheelbase, 4 m run-out).
 SLOW: dict[str, Any] = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0}
+#: The fault tests' crossing: every step waits for an event, none for the crossing's length, so
+#: a short drive that has a bridge to kill on: the 25 m bridge at 25 m/s, 1.9 s of data.
+DRIVE: dict[str, Any] = SETTINGS
 #: A reliable reader of both axle streams besides the pipeline's: it says when it listens and
 #: how many samples of each axle it has taken, twice a second.
 ECHO = """
@@ -168,9 +172,9 @@ def _text(log: Path) -> str:
 
 
 def _drive(ros_env: dict[str, str], log: Path, *, subscribers: int, start_stamp: float = 0.0) -> Any:
-    """One crossing of :data:`SLOW` at real time, once ``subscribers`` readers of each axle
+    """One crossing of :data:`DRIVE` at real time, once ``subscribers`` readers of each axle
     stream have matched (the simulator waits for them)."""
-    params = {**SLOW, "crossings": 1, "real_time_factor": 1.0, "exit_when_done": True}
+    params = {**DRIVE, "crossings": 1, "real_time_factor": 1.0, "exit_when_done": True}
     params.update(startup_wait=60.0, subscribers=subscribers, start_stamp=start_stamp)
     return spawn("vbi_sim_node.node", params, ros_env, log)
 
@@ -225,7 +229,7 @@ def test_a_killed_identifier_neither_stalls_the_streams_nor_leaves_shared_memory
     crossing (a second drive, started once it listens); what it got of the first is rejected."""
     bag = tmp_path / "bag"
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
-    first = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident1.log")
+    first = spawn("vbi_identify_node.node", DRIVE, ros_env, tmp_path / "ident1.log")
     second = sim1 = sim2 = None
     try:
         assert wait_for_line(tmp_path / "rec.log", "recording", WAIT_S)
@@ -238,7 +242,7 @@ def test_a_killed_identifier_neither_stalls_the_streams_nor_leaves_shared_memory
         assert left  # with LOCALHOST discovery rmw_fastrtps gives every participant a segment
         first.kill()
         first.wait(timeout=10)
-        second = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident2.log")
+        second = spawn("vbi_identify_node.node", DRIVE, ros_env, tmp_path / "ident2.log")
         assert sim1.wait(timeout=WAIT_S) == 0, (tmp_path / "sim1.log").read_text()
         published = _kept_pace(tmp_path / "sim1.log")
         assert wait_for_line(tmp_path / "ident2.log", "watching", WAIT_S), _text(tmp_path / "ident2.log")
@@ -275,7 +279,7 @@ def test_a_reader_killed_mid_crossing_neither_stalls_the_streams_nor_costs_the_o
     crossing `ok` and the surviving reader has every sample."""
     bag = tmp_path / "bag"
     rec = spawn("vbi_tools.recorder", {"bag": str(bag)}, ros_env, tmp_path / "rec.log")
-    ident = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident.log")
+    ident = spawn("vbi_identify_node.node", DRIVE, ros_env, tmp_path / "ident.log")
     echo = spawn_script(ECHO, ros_env, tmp_path / "echo.log")
     sim = None
     try:
@@ -329,7 +333,7 @@ def test_a_stream_stalled_mid_crossing_with_its_publisher_alive_stays_one_crossi
     says the streams are quiet while their publisher is still there, then continued: the crossing
     is identified whole and `ok`. (Closed after 3 s of quiet, as before, a writer held up by a
     busy machine split it into two rejected passes: the fault tests at load 9-12.)"""
-    ident = spawn("vbi_identify_node.node", SLOW, ros_env, tmp_path / "ident.log")
+    ident = spawn("vbi_identify_node.node", DRIVE, ros_env, tmp_path / "ident.log")
     sim = None
     try:
         assert wait_for_line(tmp_path / "ident.log", "watching", WAIT_S), _text(tmp_path / "ident.log")
@@ -510,7 +514,7 @@ def test_discovery_stays_on_localhost_unless_configured(monkeypatch: pytest.Monk
 
 
 def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(context: Any) -> None:
-    """The simulator publishes a 5.4 s crossing as fast as it can while the identifier's executor
+    """The simulator publishes a 2.75 s crossing as fast as it can while the identifier's executor
     is stalled. Its Imu queues hold the QoS depth of 16384 samples (2 s; the bringup's Fast DDS
     profiles lift the default cap of 5000), the rest never arrives; once the streams stop, the open
     crossing is closed. It must come out rejected, saying what is missing."""
@@ -520,7 +524,7 @@ def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(c
     from vbi_identify_node.node import IdentifyNode
     from vbi_sim_node.node import SimNode
 
-    burst = {**SETTINGS, "bridge.preset": "35m", "speed": 10.0, "crossings": 1, "run_out": 1.0}
+    burst = {**SETTINGS, "speed": 16.0, "crossings": 1, "run_out": 1.0}
     ident = IdentifyNode(
         context=context, parameter_overrides=[Parameter(k, value=v) for k, v in burst.items()]
     )
@@ -537,22 +541,23 @@ def test_a_burst_beyond_the_identifiers_queue_is_detected_and_never_identified(c
     while time.monotonic() < end and not sim.done.is_set():  # the identifier is not served
         ex_sim.spin_once(timeout_sec=0.05)
     published = sim.published
-    end = time.monotonic() + 30  # the streams have stopped: closed after IDLE_CLOSE_S
+    sim.stop()
+    ex_sim.shutdown()  # the executor let go of the node: its publishers go with it
+    sim.destroy_node()  # no publisher of the streams left: the open crossing is closed after 3 s
+    end = time.monotonic() + 30
     while time.monotonic() < end and not ident.estimates:
         ex_ident.spin_once(timeout_sec=0.05)
     for _ in range(10):
         ex_ident.spin_once(timeout_sec=0.02)
     received = list(ident.received)
-    sim.stop()
-    for n in (sim, ident):
-        n.destroy_node()
-    assert published == 44238  # (15 + 35 + 3 + 1) m / 10 m/s × 8192 Hz, + 1
+    ident.destroy_node()
+    assert published == 22529  # (15 + 25 + 3 + 1) m / 16 m/s × 8192 Hz, + 1
     assert received[0] < published  # the burst overflowed the queue
     assert len(ident.estimates) == 1, received
     crossing, est = ident.estimates[0]
     assert not crossing.complete
     assert est.status == "rejected"
-    # the queue kept the first 16384 samples (2 s), the crossing's window runs to 5.4 s
+    # the queue kept the first 16384 samples (2 s), the crossing's window runs to 2.75 s
     assert received[0] == SENSOR_QOS.depth
     assert "front axle" in est.reason, est.reason
 

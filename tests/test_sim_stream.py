@@ -62,3 +62,56 @@ def test_the_streams_keep_their_pace_while_the_next_crossing_is_simulated(
     finally:
         node.shutdown_gracefully(None)
         node.destroy_node()
+
+
+#: How long the stand-in for a stalled publishing thread (SIGSTOP, a descheduled process) holds
+#: one publish call [s]: four times the catch-up the pace allows.
+STALL_S = 1.0
+#: The axle streams' sample rate [Hz] (the topic contract, SPEC §4).
+RATE_HZ = 8192.0
+
+
+def test_a_stream_stalled_at_real_time_resumes_at_real_time_without_a_catch_up_burst(
+    context: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """After a stall of 1 s the samples go on at real time (a burst at 3x real time outran a
+    busy reader's socket buffer faster than the writer's history could repair it), and the
+    crossing's log says it resumed."""
+    from rclpy.parameter import Parameter
+
+    from vbi_ros.batch import BatchPublisher
+    from vbi_sim_node.node import CATCH_UP_S, SimNode
+
+    calls: list[tuple[float, int]] = []  # (time after the call, samples), front stream only
+    publish = BatchPublisher.publish
+
+    def stalling_publish(self: Any, data: Any, offsets: Any) -> None:
+        if self.publisher.topic_name.endswith("front/imu"):
+            if len(calls) == 100:
+                time.sleep(STALL_S)
+            calls.append((time.monotonic(), len(offsets) - 1))
+        publish(self, data, offsets)
+
+    monkeypatch.setattr(BatchPublisher, "publish", stalling_publish)
+    overrides = [
+        Parameter("approach", value=5.0),
+        Parameter("bridge.n_elements", value=10),
+        Parameter("speed", value=25.0),
+        Parameter("crossings", value=1),
+        Parameter("real_time_factor", value=1.0),
+        Parameter("subscribers", value=0),
+        Parameter("startup_wait", value=0.0),
+    ]
+    node = SimNode(context=context, parameter_overrides=overrides)
+    try:
+        assert node.done.wait(60), node.state
+        assert node.state == "done", node.state
+        ((data_s, wall_s),) = node.paces
+        # the stall is not made up for: the crossing took its data's duration and the stall
+        assert wall_s > data_s + STALL_S - CATCH_UP_S, (data_s, wall_s)
+        after = [(t, n) for t, n in calls[101:] if t <= calls[100][0] + 1.0]  # the second after it
+        rate = sum(n for _, n in after) / (after[-1][0] - calls[100][0])
+        assert rate < 1.3 * RATE_HZ, rate / RATE_HZ
+    finally:
+        node.shutdown_gracefully(None)
+        node.destroy_node()

@@ -57,6 +57,11 @@ CHUNK = 128  # samples published between yields when as fast as possible (see MA
 #: catches up in steps (at most 3x real time), and a burst of both streams (about 100 KB) stays
 #: within a reader's socket buffer (the OS's 208 KB, which the profile keeps).
 MAX_BATCH = 128
+#: At real time, a pace fallen behind by more than this [s of wall time] (the process stopped or
+#: descheduled that long) resumes at real time from where it stopped instead of catching up: a
+#: catch-up burst of seconds at 3x real time outran a busy reader's socket buffer faster than the
+#: writer's 2 s history could repair it (the stalled-stream fault test lost 547 and 2965 samples).
+CATCH_UP_S = 0.25
 #: As fast as possible, the samples published at most ahead of the readers' acknowledgements
 #: (a reliable KEEP_LAST history of 16384 drops what a reader has not acknowledged beyond it).
 AHEAD = 4096
@@ -254,11 +259,19 @@ class SimNode(PublishingNode):
         i = 0
         worker: _Prepare | None = None
         started, longest, held, stalls = time.monotonic(), 0.0, 0.0, 0
+        resumed = 0  # times the pace was re-anchored after falling behind by over CATCH_UP_S
         while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
                 rtf, wall0, sim0 = self.cfg.real_time_factor, time.monotonic(), int(stamps[i])
             if rtf > 0:
                 due_ns = sim0 + int((time.monotonic() - wall0) * rtf * 1e9)
+                if due_ns - int(stamps[i]) > CATCH_UP_S * rtf * 1e9:  # stalled: resume, no burst
+                    wall0, sim0, due_ns, resumed = (
+                        time.monotonic(),
+                        int(stamps[i]),
+                        int(stamps[i]),
+                        resumed + 1,
+                    )
                 due = int(np.searchsorted(stamps, due_ns, side="right"))
                 stop = min(n, max(i + 1, min(due, i + MAX_BATCH)))  # behind: catch up in steps
             else:
@@ -296,7 +309,7 @@ class SimNode(PublishingNode):
             time.sleep(0.005 if rtf > 0 else 0.0005)
         if i == n:
             wall = time.monotonic() - started
-            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, (longest, held, stalls), rtf)
+            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, (longest, held, stalls, resumed), rtf)
         if worker is not None:
             return self._prepared(worker.result())
         if prepare is not None and not self.stopping():
@@ -314,20 +327,20 @@ class SimNode(PublishingNode):
         return nxt
 
     def _log_pace(
-        self, n: int, data_s: float, wall_s: float, calls: tuple[float, float, int], rtf: float
+        self, n: int, data_s: float, wall_s: float, calls: tuple[float, float, int, int], rtf: float
     ) -> None:
         """Log how long a crossing's ``n`` samples (``data_s`` of data) took to go out, the
         next crossing simulated meanwhile (at ``rtf`` > 0 the pace kept, else the speed), and
         its publish calls: the longest, the time spent in calls over :data:`HELD_CALL_S` and the
         calls over :data:`STALL_S` per sample (a reader that blocks its writer shows there, a busy machine
-        in the pace)."""
-        longest, held, stalls = calls
+        in the pace), and how often the pace fell behind by over :data:`CATCH_UP_S` and resumed."""
+        longest, held, stalls, resumed = calls
         self.paces.append((data_s, wall_s))
         pace = f"{data_s / wall_s:.2f}x real time" if wall_s > 0 else "at once"
         self.get_logger().info(
             f"crossing {self.crossing}/{self.cfg.crossings} out: {n} samples in {wall_s:.2f} s "
             f"for {data_s:.2f} s of data ({pace}, real_time_factor {rtf:g}; longest publish "
-            f"{1e3 * longest:.1f} ms, held {held:.2f} s, {stalls} stalled)"
+            f"{1e3 * longest:.1f} ms, held {held:.2f} s, {stalls} stalled, resumed {resumed} times)"
         )
 
 
