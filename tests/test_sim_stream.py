@@ -16,11 +16,28 @@ rclpy = pytest.importorskip("rclpy")
 SLOW_PHYSICS_S = 0.6
 
 
+def _short_drive(context: Any, *, crossings: int) -> Any:
+    """A simulator node of ``crossings`` short drives (5 m approach, a coarse mesh, 25 m/s) at
+    real time, publishing at once (no subscriber awaited); it starts publishing as created."""
+    from rclpy.parameter import Parameter
+
+    from vbi_sim_node.node import SimNode
+
+    overrides = {
+        "approach": 5.0,
+        "bridge.n_elements": 10,
+        "speed": 25.0,
+        "crossings": crossings,
+        "real_time_factor": 1.0,
+        "subscribers": 0,
+        "startup_wait": 0.0,
+    }
+    return SimNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+
+
 def test_the_streams_keep_their_pace_while_the_next_crossing_is_simulated(
     context: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from rclpy.parameter import Parameter
-
     from vbi_ros.batch import BatchPublisher
     from vbi_sim_node.node import SimNode
 
@@ -40,16 +57,7 @@ def test_the_streams_keep_their_pace_while_the_next_crossing_is_simulated(
 
     monkeypatch.setattr(BatchPublisher, "publish", timed_publish)
     monkeypatch.setattr(SimNode, "_prepare", slow_prepare)
-    overrides = [
-        Parameter("approach", value=5.0),
-        Parameter("bridge.n_elements", value=10),
-        Parameter("speed", value=25.0),
-        Parameter("crossings", value=2),
-        Parameter("real_time_factor", value=1.0),
-        Parameter("subscribers", value=0),
-        Parameter("startup_wait", value=0.0),
-    ]
-    node = SimNode(context=context, parameter_overrides=overrides)
+    node = _short_drive(context, crossings=2)
     try:
         assert node.done.wait(60), node.state
         assert node.state == "done", node.state
@@ -77,10 +85,8 @@ def test_a_stream_stalled_at_real_time_resumes_at_real_time_without_a_catch_up_b
     """After a stall of 1 s the samples go on at real time (a burst at 3x real time outran a
     busy reader's socket buffer faster than the writer's history could repair it), and the
     crossing's log says it resumed."""
-    from rclpy.parameter import Parameter
-
     from vbi_ros.batch import BatchPublisher
-    from vbi_sim_node.node import CATCH_UP_S, SimNode
+    from vbi_sim_node.node import CATCH_UP_S
 
     calls: list[tuple[float, int]] = []  # (time after the call, samples), front stream only
     publish = BatchPublisher.publish
@@ -93,16 +99,7 @@ def test_a_stream_stalled_at_real_time_resumes_at_real_time_without_a_catch_up_b
         publish(self, data, offsets)
 
     monkeypatch.setattr(BatchPublisher, "publish", stalling_publish)
-    overrides = [
-        Parameter("approach", value=5.0),
-        Parameter("bridge.n_elements", value=10),
-        Parameter("speed", value=25.0),
-        Parameter("crossings", value=1),
-        Parameter("real_time_factor", value=1.0),
-        Parameter("subscribers", value=0),
-        Parameter("startup_wait", value=0.0),
-    ]
-    node = SimNode(context=context, parameter_overrides=overrides)
+    node = _short_drive(context, crossings=1)
     try:
         assert node.done.wait(60), node.state
         assert node.state == "done", node.state
