@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from .._validate import positive
 from ..parameters import check
+from .pitching_body import PitchingBody
 from .vehicle_model import WheelMotion, register_vehicle_model
 
 __all__ = ["STANDARD_GRAVITY", "HalfCar"]
@@ -30,7 +31,7 @@ Float = np.float64
 
 
 @dataclass(frozen=True)
-class HalfCar:
+class HalfCar(PitchingBody):
     """Half-car vehicle model (paper Fig. 1, Table 1).
 
     Parameters
@@ -121,19 +122,9 @@ class HalfCar:
         return 10.0 * max(self.c1 / self.k1, self.c2 / self.k2)
 
     @property
-    def wheelbase(self) -> float:
-        """Axle spacing ``D1 + D2`` [m]."""
-        return self.d1 + self.d2
-
-    @property
-    def contact_matrix(self) -> NDArray[Float]:
-        """``T`` (2, 2): vertical motion above axle i is ``(T q)_i`` (eq. 3 sign convention)."""
-        return np.array([[1.0, self.d1], [1.0, -self.d2]])
-
-    @property
     def mass_matrix(self) -> NDArray[Float]:
-        """``diag(m_s, I_s)`` (2, 2) [kg, kg m²]."""
-        return np.diag([self.body_mass, self.pitch_inertia])
+        """``diag(m_s, I_s)`` (2, 2) [kg, kg m²]: the body's (:attr:`body_mass_matrix`)."""
+        return self.body_mass_matrix
 
     @property
     def axle_stiffness(self) -> NDArray[Float]:

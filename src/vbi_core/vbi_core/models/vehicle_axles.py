@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from .._validate import one_of, positive
 from ..parameters import check
 from .axle_inversion import AxleInversion
+from .pitching_body import PitchingBody
 from .vehicle import STANDARD_GRAVITY, HalfCar
 from .vehicle_model import register_vehicle_model
 
@@ -40,7 +41,7 @@ SENSOR_PLACES: tuple[str, ...] = ("axle", "body")
 
 
 @dataclass(frozen=True)
-class HalfCarAxles(AxleInversion):
+class HalfCarAxles(AxleInversion, PitchingBody):
     """Half-car with axle masses on tyres (see the module docstring).
 
     Parameters
@@ -171,21 +172,6 @@ class HalfCarAxles(AxleInversion):
         )
 
     # --- the protocol ---------------------------------------------------------------------------
-    @property
-    def wheelbase(self) -> float:
-        """Axle spacing ``D1 + D2`` [m]."""
-        return self.d1 + self.d2
-
-    @property
-    def contact_matrix(self) -> NDArray[Float]:
-        """``T`` (2, 2): the body point above axle i moves with ``(T q_b)_i``."""
-        return np.array([[1.0, self.d1], [1.0, -self.d2]])
-
-    @property
-    def body_mass_matrix(self) -> NDArray[Float]:
-        """``M_b = diag(m_s, I_s)`` (2, 2)."""
-        return np.diag([self.body_mass, self.pitch_inertia])
-
     @property
     def mass_matrix(self) -> NDArray[Float]:
         """``diag(m_s, I_s, m_a1, m_a2)`` (4, 4)."""
