@@ -22,8 +22,6 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import re
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -33,10 +31,11 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from rosutil import reap, reserved_domain, spawn, spawn_script, wait_for_line
+from readers import Readers
+from rosutil import reserved_domain, spawn, wait_for_line
 from test_faults import ECHO, SLOW, _bag, _paced
 
-READY = {"identifier": "watching", "recorder": "recording", "subscriber": "listening"}
+VICTIMS = ("identifier", "recorder", "subscriber")
 
 
 def _shm() -> tuple[int, float]:
@@ -50,46 +49,9 @@ def _busy() -> None:
         pass
 
 
-class Readers:
-    """The three readers, each restartable."""
-
-    def __init__(self, env: dict[str, str], work: Path) -> None:
-        self.env, self.work = env, work
-        self.procs: dict[str, subprocess.Popen[bytes]] = {}
-        self.logs: dict[str, list[Path]] = {k: [] for k in READY}
-        self.bags: list[Path] = []
-
-    def start(self, name: str) -> float:
-        """Start ``name``; seconds until its ready line."""
-        log = self.work / f"{name}{len(self.logs[name])}.log"
-        self.logs[name].append(log)
-        t0 = time.monotonic()
-        if name == "identifier":
-            p = spawn("vbi_identify_node.node", SLOW, self.env, log)
-        elif name == "recorder":
-            bag = self.work / f"bag{len(self.bags)}"
-            self.bags.append(bag)
-            p = spawn("vbi_tools.recorder", {"bag": str(bag)}, self.env, log)
-        else:
-            p = spawn_script(ECHO, self.env, log)
-        self.procs[name] = p
-        if wait_for_line(log, READY[name], 60) is None:
-            raise RuntimeError(f"{name} did not start: {log.read_text(errors='replace')[-500:]}")
-        return time.monotonic() - t0
-
-    def stop(self) -> None:
-        for p in self.procs.values():
-            p.send_signal(signal.SIGINT)
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                reap(p)
-
-
 def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dict[str, Any]:
-    readers = Readers(env, work)
-    for name in READY:
+    readers = Readers(env, work, identifier=SLOW, subscriber=("subscriber", ECHO))
+    for name in VICTIMS:
         readers.start(name)
     paces: dict[str, list[float]] = {"killed": [], "next": []}
     held: list[int] = []
@@ -163,7 +125,7 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cycles", type=int, default=10)
-    ap.add_argument("--victims", nargs="+", default=list(READY), choices=list(READY))
+    ap.add_argument("--victims", nargs="+", default=list(VICTIMS), choices=list(VICTIMS))
     ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     args = ap.parse_args()
     from vbi_bringup.fastdds import use_profiles

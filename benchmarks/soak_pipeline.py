@@ -49,13 +49,13 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from rosutil import reap, reserved_domain, spawn, spawn_script, wait_for_line
+from readers import Readers
+from rosutil import reap, reserved_domain, spawn
 from test_faults import SLOW
 
 from vbi_core.io.messages import header_stamp_ns
 
-READY = {"identifier": "watching", "recorder": "recording", "echo": "listening"}
-VICTIMS = tuple(READY)
+VICTIMS = ("identifier", "recorder", "echo")
 RATE = 8192.0
 DT_NS = 1e9 / RATE
 START_STAMP = 1.8e9
@@ -188,37 +188,14 @@ class Estimates:
         self.thread.join(timeout=5)
 
 
-class Pipeline:
+class Pipeline(Readers):
     """The simulator, and the three readers, each restartable."""
 
     def __init__(self, env: dict[str, str], work: Path) -> None:
-        self.env, self.work = env, work
-        self.procs: dict[str, subprocess.Popen[bytes]] = {}
-        self.logs: dict[str, list[Path]] = {k: [] for k in READY}
-        self.bags: list[Path] = []
-        self.started: dict[str, list[float]] = {k: [] for k in READY}
+        super().__init__(env, work, identifier=SLOW, subscriber=("echo", ECHO))
         self.dead_held: list[str] = []  # /dev/shm files the killed processes held
         self.sim: subprocess.Popen[bytes] | None = None
         self.sim_log = work / "sim.log"
-
-    def start(self, name: str) -> float:
-        """Start ``name``; seconds until its ready line."""
-        log = self.work / f"{name}{len(self.logs[name])}.log"
-        self.logs[name].append(log)
-        t0 = time.monotonic()
-        if name == "identifier":
-            p = spawn("vbi_identify_node.node", SLOW, self.env, log)
-        elif name == "recorder":
-            bag = self.work / f"bag{len(self.bags)}"
-            self.bags.append(bag)
-            p = spawn("vbi_tools.recorder", {"bag": str(bag)}, self.env, log)
-        else:
-            p = spawn_script(ECHO, self.env, log)
-        self.procs[name] = p
-        if wait_for_line(log, READY[name], 60) is None:
-            raise RuntimeError(f"{name} did not start: {log.read_text(errors='replace')[-500:]}")
-        self.started[name].append(time.monotonic())
-        return time.monotonic() - t0
 
     def start_simulator(self) -> None:
         params = {**SLOW, "crossings": 100000, "real_time_factor": 1.0, "subscribers": 3}
@@ -246,7 +223,8 @@ class Pipeline:
         down = time.monotonic() - t_kill
         return {"victim": name, "crossing": seen + 1, "kill": wall_kill, "ready": time.time(), "down": down}
 
-    def stop(self) -> None:
+    def stop(self, timeout: float = 60.0) -> None:
+        """The simulator first (SIGINT), then, once its last crossing is identified, the readers."""
         if self.sim is not None:
             self.sim.send_signal(signal.SIGINT)
             try:
@@ -254,13 +232,7 @@ class Pipeline:
             except subprocess.TimeoutExpired:
                 reap(self.sim)
         time.sleep(5.0)  # the last crossing's identification
-        for p in self.procs.values():
-            p.send_signal(signal.SIGINT)
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                reap(p)
+        super().stop(timeout)
 
 
 def crossings_published(sim_log: Path) -> list[tuple[int, int, float, int]]:
@@ -465,7 +437,7 @@ def main() -> None:
         kills: list[dict[str, Any]] = []
         mem: list[tuple[float, dict[str, tuple[int, float]], tuple[int, float]]] = []
         try:
-            for name in READY:
+            for name in VICTIMS:
                 pipe.start(name)
             pipe.start_simulator()
             t0 = time.monotonic()
