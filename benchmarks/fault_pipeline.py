@@ -14,7 +14,10 @@ drive with the kill and the restart, and the next one; median and max), the simu
 victim listening (its ready line), what the surviving readers lost (samples published minus
 taken: the identifier's crossings not ``ok``, the subscriber's counts, the recorder's bags),
 the next crossings the restarted identifier identified ``ok``, and the Fast DDS files in
-``/dev/shm`` before and after (files, MB). ``--load`` keeps one core busy meanwhile.
+``/dev/shm`` before and after (files, MB). A second table gives each process's CPU time per
+second of data in the drives without a kill (the cores the pipeline asks for: when they add up
+to more than the machine has, no pace is kept, kill or not). ``--load`` keeps one core busy
+meanwhile.
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from readers import Readers
+from readers import Readers, cpu_s
 from rosutil import reserved_domain, spawn, wait_for_line
 from test_faults import ECHO, SLOW, _bag, _paced
 
@@ -56,6 +59,7 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
     paces: dict[str, list[float]] = {"killed": [], "next": []}
     held: list[int] = []
     restart_s: list[float] = []
+    cores: list[dict[str, float]] = []
     published, next_ok = 0, 0
     stamp = 0.0
     try:
@@ -66,6 +70,7 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                 params.update(startup_wait=60.0, subscribers=3, start_stamp=stamp)
                 sim = spawn("vbi_sim_node.node", params, env, log)
                 stamp += 100.0
+                cpu0 = {k: cpu_s(p.pid) for k, p in readers.procs.items()}
                 if drive == "killed":
                     if wait_for_line(log, "front axle on the bridge", 300) is None:  # a busy machine: minutes
                         raise RuntimeError(log.read_text())
@@ -78,6 +83,12 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                 published += n
                 paces[drive].append(wall / data)
                 held.append(h)
+                if drive == "next":  # every process's CPU per second of data, no kill
+                    sim_cpu = re.search(r"CPU ([\d.]+) s\)", log.read_text())
+                    use = {k: (cpu_s(p.pid) - cpu0[k]) / data for k, p in readers.procs.items()}
+                    cores.append(
+                        {"simulator": float(sim_cpu.group(1)) / data if sim_cpu else float("nan"), **use}
+                    )
             if victim == "identifier":  # the next crossing, after the restart
                 rx = r"crossing \d+: (\w+), xi = "
                 found = None
@@ -119,6 +130,7 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
         "lost": lost,
         "next_ok": next_ok if victim == "identifier" else None,
         "published": published,
+        "cores": cores,
     }
 
 
@@ -169,6 +181,20 @@ def main() -> None:
             f"{np.median(r['pace']['next']):.3f} / {max(r['pace']['next']):.3f} | "
             f"{sum(r['held'])} | {np.median(r['restart']):.2f} / {max(r['restart']):.2f} | {lost} | {nxt} | "
             f"{f0} files {b0:.1f} MB → {f1} files {b1:.1f} MB |"
+        )
+    print(
+        "\nCPU per second of data in the drives without a kill (cores per real-time s, median): what the "
+        "pipeline asks of the machine; over its cores the pace falls behind whatever dies\n"
+    )
+    names = ["simulator", *VICTIMS]
+    print("| victim's run | " + " | ".join(names) + " | sum |")
+    print("|---|" + "---|" * (len(names) + 1))
+    for r in rows:
+        med = {k: float(np.median([c[k] for c in r["cores"]])) for k in names}
+        print(
+            f"| {r['victim']} | "
+            + " | ".join(f"{med[k]:.2f}" for k in names)
+            + f" | {sum(med.values()):.2f} |"
         )
 
 

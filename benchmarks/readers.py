@@ -74,3 +74,15 @@ class Readers:
                 p.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
                 reap(p)
+
+
+def cpu_s(pid: int) -> float:
+    """CPU time [s] process ``pid`` has used so far (user + system, ``/proc/PID/stat``); 0 once
+    it is gone."""
+    import os
+
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")

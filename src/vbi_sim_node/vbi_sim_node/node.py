@@ -259,6 +259,7 @@ class SimNode(PublishingNode):
         i = 0
         worker: _Prepare | None = None
         started, longest, held, stalls = time.monotonic(), 0.0, 0.0, 0
+        cpu0 = time.process_time()
         resumed = 0  # times the pace was re-anchored after falling behind by over CATCH_UP_S
         while i < n and not self.stopping():
             if self.cfg.real_time_factor != rtf:  # changed at run time: re-anchor the pace
@@ -308,8 +309,10 @@ class SimNode(PublishingNode):
             # let the other threads of this process (an executor taking the messages) run
             time.sleep(0.005 if rtf > 0 else 0.0005)
         if i == n:
-            wall = time.monotonic() - started
-            self._log_pace(n, int(stamps[-1] - stamps[0]) * 1e-9, wall, (longest, held, stalls, resumed), rtf)
+            wall, cpu = time.monotonic() - started, time.process_time() - cpu0
+            self._log_pace(
+                n, int(stamps[-1] - stamps[0]) * 1e-9, wall, (longest, held, stalls, resumed), rtf, cpu
+            )
         if worker is not None:
             return self._prepared(worker.result())
         if prepare is not None and not self.stopping():
@@ -327,20 +330,28 @@ class SimNode(PublishingNode):
         return nxt
 
     def _log_pace(
-        self, n: int, data_s: float, wall_s: float, calls: tuple[float, float, int, int], rtf: float
+        self,
+        n: int,
+        data_s: float,
+        wall_s: float,
+        calls: tuple[float, float, int, int],
+        rtf: float,
+        cpu_s: float,
     ) -> None:
         """Log how long a crossing's ``n`` samples (``data_s`` of data) took to go out, the
         next crossing simulated meanwhile (at ``rtf`` > 0 the pace kept, else the speed), and
         its publish calls: the longest, the time spent in calls over :data:`HELD_CALL_S` and the
         calls over :data:`STALL_S` per sample (a reader that blocks its writer shows there, a busy machine
-        in the pace), and how often the pace fell behind by over :data:`CATCH_UP_S` and resumed."""
+        in the pace), how often the pace fell behind by over :data:`CATCH_UP_S` and resumed, and
+        the process's CPU time meanwhile ``cpu_s`` [s] (the next crossing's physics included)."""
         longest, held, stalls, resumed = calls
         self.paces.append((data_s, wall_s))
         pace = f"{data_s / wall_s:.2f}x real time" if wall_s > 0 else "at once"
         self.get_logger().info(
             f"crossing {self.crossing}/{self.cfg.crossings} out: {n} samples in {wall_s:.2f} s "
             f"for {data_s:.2f} s of data ({pace}, real_time_factor {rtf:g}; longest publish "
-            f"{1e3 * longest:.1f} ms, held {held:.2f} s, {stalls} stalled, resumed {resumed} times)"
+            f"{1e3 * longest:.1f} ms, held {held:.2f} s, {stalls} stalled, resumed {resumed} times; "
+            f"CPU {cpu_s:.2f} s)"
         )
 
 
