@@ -199,3 +199,26 @@ def test_the_warm_up_identifies_a_simulated_crossing_of_the_configured_bridge() 
     est = warm_up(cfg)
     assert est.status == "ok"
     np.testing.assert_allclose(est.damping_refined, 0.045, rtol=1e-3)
+
+
+def test_the_warm_up_of_a_slow_configured_speed_drives_fast(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A restarted identifier warms up while the streams go on: its crossing is the configured
+    bridge driven at WARM_UP_SPEED (35 m at 10 m/s cost 4.0 s of CPU, 2.2 s at 30 m/s), never
+    slower, and a faster configured speed is kept."""
+    from vbi_core import simulate_crossing
+    from vbi_core.pipeline import offline
+
+    driven: list[Any] = []
+
+    def simulate(sc: Any, **kw: Any) -> Any:
+        driven.append(sc)
+        return simulate_crossing(sc, **kw)
+
+    monkeypatch.setattr(offline, "simulate_crossing", simulate)
+    for speed, acceleration, want in ((10.0, 0.1, offline.WARM_UP_SPEED), (35.0, 0.0, 35.0)):
+        cfg = PipelineConfig.from_params(
+            {"bridge.preset": "15m", "speed": speed, "acceleration": acceleration}
+        )
+        assert offline.warm_up(cfg).status == "ok"
+        assert (driven[-1].speed, driven[-1].acceleration) == (want, 0.0)
+        assert driven[-1].bridge == cfg.scenario.bridge

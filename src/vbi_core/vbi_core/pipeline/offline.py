@@ -64,11 +64,20 @@ def identify_crossing(
     return est
 
 
+#: The warm-up's crossing is driven at least this fast [m/s]: its first-time costs (imports, the
+#: bridge's FE modes, FFT plans) do not depend on the speed, its simulation and identification
+#: do. 35 m at 10 m/s: 4.0 s of CPU for the configured speed, 2.2 s at 30 m/s, and the first
+#: crossing after either takes what the second does (1.3-1.4 s, 2.6 s without a warm-up).
+WARM_UP_SPEED = 30.0
+
+
 def warm_up(cfg: PipelineConfig) -> DampingEstimate:
-    """Identify a simulated, noise-free crossing of ``cfg``'s scenario once, as a long-running
-    identifier does at start-up: the lazy imports, the bridge's FE modes (cached per bridge), FFT
-    plans and BLAS's thread control are then ready for the first real crossing, whose latency
-    was 0.05-0.1 s longer than the others' (``benchmarks/bench_pipeline.py``).
+    """Identify a simulated, noise-free crossing of ``cfg``'s bridge and vehicle once, as a
+    long-running identifier does at start-up: the lazy imports, the bridge's FE modes (cached per
+    bridge), FFT plans and BLAS's thread control are then ready for the first real crossing,
+    whose latency was 0.05-0.1 s longer than the others' (``benchmarks/bench_pipeline.py``). It
+    drives at a steady :data:`WARM_UP_SPEED` or the configured speed if faster: a restarted
+    identifier warms up while the streams go on, and every second of its CPU is theirs.
 
     Examples
     --------
@@ -76,7 +85,10 @@ def warm_up(cfg: PipelineConfig) -> DampingEstimate:
     >>> warm_up(PipelineConfig.from_params({"approach": 50.0})).status
     'ok'
     """
-    sc = cfg.scenario.replace(approach=cfg.record_approach + 5.0, snr=0.0, run_out=5.0)
+    speed = max(cfg.scenario.speed, WARM_UP_SPEED)
+    sc = cfg.scenario.replace(
+        approach=cfg.record_approach + 5.0, snr=0.0, run_out=5.0, speed=speed, acceleration=0.0
+    )
     rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=cfg.record_approach, run_out=4.0)
     return identify_crossing(AssembledCrossing(-1, rec, (), 0, 0, rec.n_samples), cfg)
 
