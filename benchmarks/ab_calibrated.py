@@ -15,15 +15,12 @@ them bit for bit the same (the committed study results are checked so).
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import pickle
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
+from ab import alternate, run_workload, sides
 
 WORKLOAD = r"""
 import dataclasses, json, pickle, sys, time
@@ -69,21 +66,6 @@ def _cases(spans: list[str], speeds: list[float], snrs: list[float]) -> dict[str
     return cases
 
 
-def _run(core: Path, cases: Path, repeat: int) -> dict[str, dict[str, object]]:
-    env = dict(os.environ, PYTHONPATH=str(core))
-    res = subprocess.run(
-        [sys.executable, "-c", WORKLOAD, str(cases), str(repeat)],
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    data = json.loads(res.stdout.strip().splitlines()[-1])
-    if not str(data.pop("file")).startswith(str(core)):
-        raise SystemExit(f"the workload did not import vbi_core from {core}")
-    return data
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("base", help="git revision to compare against (A)")
@@ -95,23 +77,18 @@ def main() -> None:
     args = ap.parse_args()
     best: dict[str, dict[str, float]] = {"A": {}, "B": {}}
     estimates: dict[str, dict[str, object]] = {"A": {}, "B": {}}
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, sides(args.base, Path(tmp)) as cores:
         cases = Path(tmp) / "cases.pkl"
         cases.write_bytes(pickle.dumps(_cases(args.spans, args.speeds, args.snr)))
-        wt = Path(tmp) / "base"
-        subprocess.run(
-            ["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(wt), args.base], check=True
-        )
-        try:
-            sides = {"A": wt / "src" / "vbi_core", "B": ROOT / "src" / "vbi_core"}
-            for _ in range(args.rounds):
-                for side, core in sides.items():
-                    for name, val in _run(core, cases, args.repeat).items():
-                        cpu = float(val["cpu"])  # type: ignore[arg-type]
-                        best[side][name] = min(best[side].get(name, cpu), cpu)
-                        estimates[side][name] = val["estimate"]
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(wt)], check=True)
+
+        def run(core: Path) -> dict[str, Any]:
+            return run_workload(core, WORKLOAD, str(cases), str(args.repeat))
+
+        for side, data in alternate(cores, args.rounds, run):
+            for name, val in data.items():
+                cpu = float(val["cpu"])
+                best[side][name] = min(best[side].get(name, cpu), cpu)
+                estimates[side][name] = val["estimate"]
     print(f"A = {args.base}, B = this tree; CPU time [s], min of {args.repeat} × {args.rounds} rounds")
     print("| crossing | A [s] | B [s] | B/A | ≤ 0.5 s | estimates |")
     print("|---|---|---|---|---|---|")

@@ -12,15 +12,11 @@ the ratio of the minima (B/A; < 1 is faster). Uses only the public API that both
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import statistics
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from ab import alternate, run_workload, sides
 
 WORKLOAD = r"""
 import json, sys, time
@@ -39,36 +35,16 @@ print(json.dumps(out))
 """
 
 
-def run(core: Path) -> dict[str, float]:
-    env = dict(os.environ, PYTHONPATH=str(core))
-    res = subprocess.run(
-        [sys.executable, "-c", WORKLOAD], env=env, capture_output=True, text=True, check=True
-    )
-    data = json.loads(res.stdout.strip().splitlines()[-1])
-    if not str(data.pop("file")).startswith(str(core)):
-        raise SystemExit(f"the workload did not import vbi_core from {core}")
-    return data
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("base", help="git revision to compare against (A)")
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        wt = Path(tmp) / "base"
-        subprocess.run(
-            ["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(wt), args.base], check=True
-        )
-        try:
-            sides = {"A": wt / "src" / "vbi_core", "B": ROOT / "src" / "vbi_core"}
-            times: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
-            for _ in range(args.rounds):
-                for side, core in sides.items():
-                    for key, val in run(core).items():
-                        times[side].setdefault(key, []).append(val)
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(wt)], check=True)
+    times: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
+    with tempfile.TemporaryDirectory() as tmp, sides(args.base, Path(tmp)) as cores:
+        for side, data in alternate(cores, args.rounds, lambda core: run_workload(core, WORKLOAD)):
+            for key, val in data.items():
+                times[side].setdefault(key, []).append(val)
     print(f"A = {args.base}, B = this tree; {args.rounds} alternating rounds, fresh process each")
     print("| workload | A min [s] | A median [s] | B min [s] | B median [s] | B/A (min) |")
     print("|---|---|---|---|---|---|")

@@ -66,7 +66,8 @@ def main() -> None:
     args = ap.parse_args()
     base = scaled_vehicle(args.axle_scale, args.tyre_scale)
     print(
-        f"axles {base.axle_mass1:.0f} / {base.axle_mass2:.0f} kg, tyres {base.kt1:.3g} / {base.kt2:.3g} N/m"
+        f"axles {base.axle_mass1:.0f} / {base.axle_mass2:.0f} kg, tyres {base.kt1:.3g} / {base.kt2:.3g} N/m, "
+        f"simulated tyre footprint {args.footprint:g} m (identified as a point contact)"
     )
     rows: list[tuple[str, float, str, float, str]] = []
     print("| span | speed | sensors | 4-DOF model | status | 2-DOF model | status | s |")
@@ -84,6 +85,7 @@ def main() -> None:
                     approach=70.0,
                     run_out=5.0,
                     integrator="newmark",
+                    tyre_footprint=args.footprint,
                     snr=args.snr,
                     noise_seed=args.seed,
                 )
