@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vbi_core import HalfCarAxles
+from vbi_core import HalfCar, HalfCarAxles
 from vbi_core.cli import main as vbi
 from vbi_core.config.scenario import Scenario
 from vbi_core.dynamics.recurrence import make_integrator
@@ -115,6 +115,27 @@ def test_simulated_response_on_a_rigid_road_is_the_closed_form_transfer_function
         q = VehicleSolver(car, make_integrator(integrator, dt)).solve(ww, wr, x0)[:, :4]
         coef = np.linalg.lstsq(basis, q, rcond=None)[0]
         np.testing.assert_allclose(coef[0] + 1j * coef[1], exact, rtol=0, atol=1e-3 * np.abs(exact).max())
+
+
+@pytest.mark.parametrize("integrator", ["wilson", "newmark"])
+def test_simulated_axle_acceleration_at_the_hop_frequency_is_the_closed_form(integrator: str) -> None:
+    # what the axle sensors read, at 20 Hz (the rear axle hops at 19.7 Hz): −ω² Q_a of the closed
+    # form. One step per sample at 8192 Hz leaves (ωΔt)²-sized errors (Wilson-θ 4e-4, Newmark
+    # 1.8e-4 of the amplitude), which steps 1-3 turn into tyre forces (S − m_a ÿ_a)
+    car, fs, f = TRUCK, 8192.0, 20.0
+    exact = _phasor(car, f)
+    om, dt = 2 * np.pi * f, 1.0 / fs
+    t = np.arange(int(1.0 * fs)) * dt
+    ww = np.stack([1e-3 * np.sin(om * t)] * 2, axis=1)
+    wr = np.stack([1e-3 * om * np.cos(om * t)] * 2, axis=1)
+    x0 = np.concatenate([exact.imag, om * exact.real, -(om**2) * exact.imag])
+    solver = VehicleSolver(car, make_integrator(integrator, dt))
+    acc = car.axle_accelerations(solver.solve(ww, wr, x0)[:, 8:])
+    coef = np.linalg.lstsq(np.stack([np.sin(om * t), np.cos(om * t)], axis=1), acc, rcond=None)[0]
+    expected = -(om**2) * exact[2:]
+    np.testing.assert_array_less(np.abs(coef[0] + 1j * coef[1] - expected) / np.abs(expected), 5e-5)
+    # the paper's half-car keeps one step per sample (its committed studies are unchanged)
+    assert VehicleSolver(HalfCar.paper(), make_integrator(integrator, dt)).substeps == 1
 
 
 def _crossing(car: HalfCarAxles, span_preset: str, speed: float, **kw: object) -> tuple[AxleRecord, Bridge]:

@@ -32,12 +32,16 @@ from .pitching_body import PitchingBody
 from .vehicle import STANDARD_GRAVITY, HalfCar
 from .vehicle_model import register_vehicle_model
 
-__all__ = ["SENSOR_PLACES", "HalfCarAxles"]
+__all__ = ["MAX_OMEGA_DT", "SENSOR_PLACES", "HalfCarAxles"]
 
 Float = np.float64
 
 #: Where the two accelerometers can be.
 SENSOR_PLACES: tuple[str, ...] = ("axle", "body")
+#: Largest ``ω Δt`` of the vehicle's highest mode in the simulator's integration
+#: (:meth:`HalfCarAxles.simulation_substeps`): Wilson-θ's and Newmark's acceleration errors are
+#: ``O((ω Δt)²)``; at 0.004 the issue's truck is integrated 5 steps per sample at 8192 Hz.
+MAX_OMEGA_DT = 0.004
 
 
 @dataclass(frozen=True)
@@ -196,6 +200,17 @@ class HalfCarAxles(AxleInversion, PitchingBody):
         """Undamped natural frequencies [Hz], ascending (two body, two axle-hop modes)."""
         w2 = np.linalg.eigvals(np.linalg.solve(self.mass_matrix, self.stiffness_matrix))
         return tuple(float(f) for f in np.sort(np.sqrt(w2.real)) / (2.0 * np.pi))
+
+    def simulation_substeps(self, dt: float) -> int:
+        """Integrator steps per sample the simulator takes for this vehicle (sampling interval
+        ``dt`` [s]): enough that ``ω_max Δt/k ≤`` :data:`MAX_OMEGA_DT` on the axle-hop modes.
+
+        The axle accelerometers read the axles directly, and steps 1-3 turn their acceleration
+        into the tyre force ``S − m_a ÿ_a``: an integrator's acceleration error of order
+        ``(ω Δt)²`` on the 10-25 Hz hop modes becomes a contact-displacement error the whitened
+        likelihood weights heavily (35 m at 30 m/s, Wilson-θ at 8192 Hz: ξ −9.7 %, docs/vehicle_axles.md)."""
+        w_max = 2.0 * np.pi * max(self.natural_frequencies())
+        return max(1, int(np.ceil(w_max * positive("dt", dt) / MAX_OMEGA_DT - 1e-9)))
 
     @property
     def assumed_state(self) -> tuple[float, ...]:

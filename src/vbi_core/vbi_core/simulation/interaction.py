@@ -17,6 +17,7 @@ enters, as it is at rest until then; the vehicle before that sample is solved on
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Literal
 
 import numpy as np
@@ -58,7 +59,16 @@ class VehicleSolver:
         self.wilson = wilson
         self.method = method
         self._mck = (vehicle.mass_matrix, vehicle.damping_matrix, vehicle.stiffness_matrix)
-        self._rec = wilson.recurrence(*self._mck) if method == "fast" else None
+        #: integrator steps per sample: the model's ``simulation_substeps(dt)`` (a vehicle with
+        #: stiff modes its sensors read directly, e.g. axle hop), else 1
+        substeps = getattr(vehicle, "simulation_substeps", None)
+        self.substeps = 1 if substeps is None else int(substeps(wilson.dt))
+        self._step = wilson
+        if self.substeps > 1:
+            if not dataclasses.is_dataclass(wilson):
+                raise ConfigError(f"{type(wilson).__name__} cannot take sub-steps (not a dataclass with dt)")
+            self._step = dataclasses.replace(wilson, dt=wilson.dt / self.substeps)
+        self._rec = self._step.recurrence(*self._mck) if method == "fast" else None
 
     def solve(
         self, w: NDArray[Float], w_rate: NDArray[Float], x0: NDArray[Float] | None = None
@@ -67,6 +77,9 @@ class VehicleSolver:
 
         ``x0 = None`` starts at rest in static equilibrium on the initial contact displacement.
         """
+        ks = self.substeps
+        if ks > 1:  # the contact motion between samples: the cubic Hermite of (w, ẇ)
+            w, w_rate = _hermite_substeps(w, w_rate, self.wilson.dt, ks)
         load = self.vehicle.road_load(w, w_rate)
         m, c, k = self._mck
         if x0 is None:
@@ -75,12 +88,12 @@ class VehicleSolver:
             acc0 = np.linalg.solve(m, load[0] - k @ q0)
             x0 = np.concatenate([q0, np.zeros(q0.size), acc0])
         if self._rec is not None:
-            return self._rec.run(load, x0)
+            return self._rec.run(load, x0)[::ks]
         nd = self.vehicle.n_dof
-        res = _loop_reference(self.wilson).integrate(
+        res = _loop_reference(self._step).integrate(
             m, c, k, load, x0[:nd], x0[nd : 2 * nd], a0=x0[2 * nd :], method="loop"
         )
-        return np.hstack([res.u, res.v, res.a])
+        return np.hstack([res.u, res.v, res.a])[::ks]
 
 
 class ModalBeamSolver:
@@ -291,6 +304,21 @@ def _simpson_weights(n: int) -> NDArray[Float]:
     w = np.ones(n)
     w[1:-1:2], w[2:-1:2] = 4.0, 2.0
     return w / w.sum()
+
+
+def _hermite_substeps(
+    w: NDArray[Float], w_rate: NDArray[Float], dt: float, k: int
+) -> tuple[NDArray[Float], NDArray[Float]]:
+    """``w`` (n, m) [m] and ``ẇ`` [m/s] at ``k`` points per sample interval ``dt`` [s], ((n−1) k + 1, m):
+    the cubic Hermite interpolant of the samples and its derivative (error ``O(Δt⁴)``, ``O(Δt³)``)."""
+    s = (np.arange(k) / k)[None, :, None]  # (1, k, 1)
+    w0, w1 = w[:-1, None], w[1:, None]
+    d0, d1 = dt * w_rate[:-1, None], dt * w_rate[1:, None]
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    g00, g10, g01, g11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+    ws = (h00 * w0 + h10 * d0 + h01 * w1 + h11 * d1).reshape(-1, w.shape[1])
+    wr = ((g00 * w0 + g10 * d0 + g01 * w1 + g11 * d1) / dt).reshape(-1, w.shape[1])
+    return np.concatenate([ws, w[-1:]]), np.concatenate([wr, w_rate[-1:]])
 
 
 def _loop_reference(integrator: LinearStepIntegrator) -> WilsonTheta:
