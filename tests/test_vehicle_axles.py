@@ -138,6 +138,23 @@ def test_simulated_axle_acceleration_at_the_hop_frequency_is_the_closed_form(int
     assert VehicleSolver(HalfCar.paper(), make_integrator(integrator, dt)).substeps == 1
 
 
+def test_steps_1_3_on_exact_samples_of_the_hop_recover_the_road_to_fourth_order() -> None:
+    # the closed-form steady state on a rigid road at 20 Hz, its axle accelerations sampled
+    # exactly at 8192 Hz: the linear-acceleration rule alone leaves (ωΔt)²/12 of the axle motion
+    # (9.8e-5 of the road here: w = y_a − F_t/K_t is small beside y_a at the hop)
+    car, fs, f = dataclasses.replace(TRUCK, sensors="axle"), 8192.0, 20.0
+    exact = _phasor(car, f)
+    om, dt = 2 * np.pi * f, 1.0 / fs
+    t = np.arange(int(1.0 * fs)) * dt
+    acc = np.imag(-(om**2) * exact[2:] * np.exp(1j * om * t)[:, None])
+    motion = car.wheel_motion(acc, dt, np.concatenate([exact.imag, om * exact.real]), 9.81)
+    err = motion.wheel_displacement - 1e-3 * np.sin(om * t)[:, None]
+    # its harmonic part (an affine drift from the initial state is the linear correction's)
+    basis = np.stack([np.sin(om * t), np.cos(om * t), np.ones_like(t), t], axis=1)
+    coef = np.linalg.lstsq(basis, err, rcond=None)[0]
+    np.testing.assert_array_less(np.abs(coef[0] + 1j * coef[1]), 1e-5 * 1e-3)
+
+
 def _crossing(car: HalfCarAxles, span_preset: str, speed: float, **kw: object) -> tuple[AxleRecord, Bridge]:
     bridge = dataclasses.replace(Bridge.preset(span_preset), damping_ratio=0.021)
     sc = Scenario(bridge=bridge, vehicle=car, speed=speed, approach=60.0, run_out=5.0, **kw)  # type: ignore[arg-type]

@@ -98,7 +98,7 @@ class AxleInversion:
         acc = [acceleration[..., 0], acceleration[..., 1]]
         q0, v0 = np.asarray(initial_state[:4], dtype=Float), np.asarray(initial_state[4:], dtype=Float)
         if self.sensors == "axle":
-            motion = [_integrate(acc[i], dt, float(q0[2 + i]), float(v0[2 + i])) for i in range(2)]
+            motion = [_integrate_sampled(acc[i], dt, float(q0[2 + i]), float(v0[2 + i])) for i in range(2)]
             ya, ya_rate = [m[0] for m in motion], [m[1] for m in motion]
             qb, qb_rate = self._body_response(ya, ya_rate, dt, q0[:2], v0[:2])
             t = self.contact_matrix
@@ -202,6 +202,23 @@ class AxleInversion:
             ya_acc.append(acc[i] - s_acc)
         qb, qb_rate = _mix(t_inv, list(z)), _mix(t_inv, list(z_rate))
         return ya, ya_rate, ya_acc, susp, qb, qb_rate
+
+
+def _integrate_sampled(
+    acc: NDArray[Float], dt: float, x0: float, v0: float
+) -> tuple[NDArray[Float], NDArray[Float]]:
+    """Displacement and velocity (..., n) of a smooth motion from samples of its acceleration
+    (..., n) [m/s²], from ``x0`` [m], ``v0`` [m/s] at the first sample: the linear-acceleration rule
+    with its ``O(Δt²)`` error removed (the Numerov/Störmer correction, e.g. Hairer, Nørsett and
+    Wanner, *Solving ODEs I*, 1993, §III.10). On samples of ``e^{iωt}`` the rule's displacement and
+    velocity are the exact ones times ``1 − (ωΔt)²/12 + O((ωΔt)⁴)`` (its transfer functions
+    ``Δt² (2 + cos ωΔt) / (6 (cos ωΔt − 1))`` and ``(Δt/2) cot(ωΔt/2)``); ``−Δt²/12 · a`` and
+    ``−Δt²/12 · ȧ`` cancel that term. With axle sensors this matters: the axles' hop (10-25 Hz)
+    sits on stiff tyres, and ``w = y_a − F_t/K_t`` is small beside ``y_a`` there."""
+    disp, vel = _integrate(acc, dt, x0, v0)
+    jerk = np.gradient(acc, dt, axis=-1) if acc.shape[-1] > 1 else np.zeros_like(acc)
+    c = dt * dt / 12.0
+    return disp - c * (acc - acc[..., :1]), vel - c * (jerk - jerk[..., :1])
 
 
 @functools.lru_cache(maxsize=32)
