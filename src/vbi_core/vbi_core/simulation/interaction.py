@@ -50,6 +50,11 @@ class VehicleSolver:
     method : {"fast", "loop"}
         ``"fast"``: the integrator's recurrence (:meth:`LinearStepIntegrator.recurrence`);
         ``"loop"``: Wilson-θ step by step (the reference).
+
+    A model that declares ``simulation_substeps(dt)`` (``HalfCarAxles``: its axle hop) is
+    integrated with that many steps per sample, the contact motion between the samples by the
+    cubic Hermite of ``(w, ẇ)``; the states returned are those at the samples. Others (the
+    paper's half-car): one step per sample.
     """
 
     def __init__(
