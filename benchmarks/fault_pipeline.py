@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from readers import Readers, cpu_s
+from readers import Readers, cpu_s, graph_env
 from rosutil import reserved_domain, spawn, wait_for_line
 from test_faults import ECHO, SLOW, _bag, _paced
 
@@ -140,8 +140,6 @@ def main() -> None:
     ap.add_argument("--victims", nargs="+", default=list(VICTIMS), choices=list(VICTIMS))
     ap.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     args = ap.parse_args()
-    from vbi_bringup.fastdds import use_profiles
-
     busy = multiprocessing.Process(target=_busy, daemon=True) if args.load else None
     if busy is not None:
         busy.start()
@@ -149,14 +147,7 @@ def main() -> None:
     try:
         for victim in args.victims:
             with tempfile.TemporaryDirectory() as tmp, reserved_domain() as domain:
-                env = {
-                    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                    "ROS_DOMAIN_ID": str(domain),
-                    "ROS_LOG_DIR": str(Path(tmp) / "log"),
-                }
-                profiles: dict[str, str] = {}
-                use_profiles(profiles)
-                env.update(profiles)
+                env = graph_env(domain, Path(tmp))
                 before = _shm()
                 row = run_victim(victim, args.cycles, env, Path(tmp))
                 row["shm"] = (before, _shm())

@@ -86,3 +86,17 @@ def cpu_s(pid: int) -> float:
     except OSError:
         return 0.0
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def graph_env(domain: int, tmp: Path) -> dict[str, str]:
+    """The environment of one benchmark's ROS graph: LOCALHOST discovery, its own ``domain``,
+    the logs under ``tmp`` and the bringup's Fast DDS profiles (as the tests run the nodes)."""
+    from vbi_bringup.fastdds import use_profiles
+
+    env = {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "ROS_DOMAIN_ID": str(domain),
+        "ROS_LOG_DIR": str(tmp / "log"),
+    }
+    use_profiles(env)
+    return env

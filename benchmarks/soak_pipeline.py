@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from readers import Readers
+from readers import Readers, graph_env
 from rosutil import reap, reserved_domain, spawn
 from test_faults import SLOW
 
@@ -415,22 +415,13 @@ def main() -> None:
         return
     import multiprocessing
 
-    from vbi_bringup.fastdds import use_profiles
-
     busy = multiprocessing.Process(target=_busy, daemon=True) if args.load else None
     if busy is not None:
         busy.start()
     with tempfile.TemporaryDirectory() as tmp, reserved_domain() as domain:
         work = Path(tmp) if args.keep is None else args.keep
         work.mkdir(parents=True, exist_ok=True)
-        env = {
-            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-            "ROS_DOMAIN_ID": str(domain),
-            "ROS_LOG_DIR": str(work / "log"),
-        }
-        profiles: dict[str, str] = {}
-        use_profiles(profiles)
-        env.update(profiles)
+        env = graph_env(domain, work)
         shm0 = shm_total()
         watch = Estimates(env)
         pipe = Pipeline(env, work)

@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from readers import cpu_s
+from readers import cpu_s, graph_env
 from rosutil import reap, reserved_domain, spawn, spawn_script, wait_for_line
 from test_faults import ECHO, SLOW
 
@@ -97,18 +97,9 @@ def main() -> None:
     ap.add_argument("--readers", nargs="+", type=int, default=[0, 1, 2, 3])
     ap.add_argument("--batched-readers", action="store_true", help="readers that take by batch")
     args = ap.parse_args()
-    from vbi_bringup.fastdds import use_profiles
-
     rows = []
     with tempfile.TemporaryDirectory() as tmp, reserved_domain() as domain:
-        env = {
-            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-            "ROS_DOMAIN_ID": str(domain),
-            "ROS_LOG_DIR": str(Path(tmp) / "log"),
-        }
-        profiles: dict[str, str] = {}
-        use_profiles(profiles)
-        env.update(profiles)
+        env = graph_env(domain, Path(tmp))
         script = BATCHED if args.batched_readers else ECHO
         for n in args.readers:
             rows.append((n, *drive(n, script, env, Path(tmp))))
