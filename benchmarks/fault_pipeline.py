@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from readers import Readers, cpu_s, graph_env
+from readers import Readers, cpu_s, graph_env, simulator_cpu_s
 from rosutil import reserved_domain, spawn, wait_for_line
 from test_faults import ECHO, SLOW, _bag, _paced
 
@@ -84,11 +84,8 @@ def run_victim(victim: str, cycles: int, env: dict[str, str], work: Path) -> dic
                 paces[drive].append(wall / data)
                 held.append(h)
                 if drive == "next":  # every process's CPU per second of data, no kill
-                    sim_cpu = re.search(r"CPU ([\d.]+) s\)", log.read_text())
                     use = {k: (cpu_s(p.pid) - cpu0[k]) / data for k, p in readers.procs.items()}
-                    cores.append(
-                        {"simulator": float(sim_cpu.group(1)) / data if sim_cpu else float("nan"), **use}
-                    )
+                    cores.append({"simulator": simulator_cpu_s(log) / data, **use})
             if victim == "identifier":  # the next crossing, after the restart
                 rx = r"crossing \d+: (\w+), xi = "
                 found = None

@@ -100,3 +100,12 @@ def graph_env(domain: int, tmp: Path) -> dict[str, str]:
     }
     use_profiles(env)
     return env
+
+
+def simulator_cpu_s(log: Path) -> float:
+    """The process CPU time [s] of the simulator's last crossing, from its ``out:`` log line
+    (NaN if the line has none)."""
+    import re
+
+    found = re.findall(r"out: .*; CPU ([\d.]+) s\)", log.read_text(errors="replace"))
+    return float(found[-1]) if found else float("nan")

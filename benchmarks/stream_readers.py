@@ -15,16 +15,15 @@ synchronous UDPv4 datagram each reader gets per sample.
 from __future__ import annotations
 
 import argparse
-import re
 import signal
 import sys
 import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from readers import cpu_s, graph_env
+from readers import cpu_s, graph_env, simulator_cpu_s
 from rosutil import reap, reserved_domain, spawn, spawn_script, wait_for_line
-from test_faults import ECHO, SLOW
+from test_faults import ECHO, SLOW, _paced
 
 #: A reliable reader of both axle streams that takes them by batch on a 20 Hz timer.
 BATCHED = """
@@ -78,16 +77,12 @@ def drive(
         if sim.wait(timeout=300) != 0:
             raise RuntimeError(log.read_text())
         used = [cpu_s(p.pid) - c for p, c in zip(subs, cpu0, strict=True)]
-        out = re.search(
-            r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*CPU ([\d.]+) s\)", log.read_text()
-        )
-        if out is None:
-            raise RuntimeError(log.read_text())
+        samples, wall, data, _, _ = _paced(log)
         for p in subs:
             p.send_signal(signal.SIGINT)
         for p in subs:
             p.wait(timeout=30)
-        return float(out.group(3)), float(out.group(2)), float(out.group(4)), int(out.group(1)), used
+        return data, wall, simulator_cpu_s(log), samples, used
     finally:
         reap(sim, *subs)
 
