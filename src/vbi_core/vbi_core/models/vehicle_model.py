@@ -141,6 +141,10 @@ class VehicleModel(Protocol):
     # scale; ``default_calibration: ClassVar[tuple[str, ...]]`` — those fitted by default.
     # ``transient_basis(n, dt)`` — what the unknown initial state adds to ``wheel_motion``'s
     # wheel displacements and tyre forces beyond an affine drift, ((k, n, 2), (k, n, 2)).
+    #
+    # Optional, for the simulation (:class:`vbi_core.simulation.interaction.VehicleSolver`):
+    # ``simulation_substeps(dt)`` — integrator steps per sampling interval ``dt`` [s] for a model
+    # whose sensors read stiff modes directly (``HalfCarAxles``: the axle hop); without it, one.
 
 
 def calibration_fields(vehicle: Any) -> Mapping[str, str]:
