@@ -267,12 +267,8 @@ class SimNode(PublishingNode):
             if rtf > 0:
                 due_ns = sim0 + int((time.monotonic() - wall0) * rtf * 1e9)
                 if due_ns - int(stamps[i]) > CATCH_UP_S * rtf * 1e9:  # stalled: resume, no burst
-                    wall0, sim0, due_ns, resumed = (
-                        time.monotonic(),
-                        int(stamps[i]),
-                        int(stamps[i]),
-                        resumed + 1,
-                    )
+                    wall0, sim0 = time.monotonic(), int(stamps[i])
+                    due_ns, resumed = sim0, resumed + 1
                 due = int(np.searchsorted(stamps, due_ns, side="right"))
                 stop = min(n, max(i + 1, min(due, i + MAX_BATCH)))  # behind: catch up in steps
             else:
