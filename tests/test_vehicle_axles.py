@@ -117,15 +117,21 @@ def test_simulated_response_on_a_rigid_road_is_the_closed_form_transfer_function
         np.testing.assert_allclose(coef[0] + 1j * coef[1], exact, rtol=0, atol=1e-3 * np.abs(exact).max())
 
 
+def _hop(car: HalfCarAxles) -> tuple[np.ndarray, float, float, np.ndarray]:
+    """The closed-form steady state on a rigid road at 20 Hz (the rear axle hops at 19.7 Hz),
+    sampled at 8192 Hz for 1 s: (its phasor, ω [rad/s], Δt [s], the sample times [s])."""
+    fs, f = 8192.0, 20.0
+    dt = 1.0 / fs
+    return _phasor(car, f), 2 * np.pi * f, dt, np.arange(int(1.0 * fs)) * dt
+
+
 @pytest.mark.parametrize("integrator", ["wilson", "newmark"])
 def test_simulated_axle_acceleration_at_the_hop_frequency_is_the_closed_form(integrator: str) -> None:
     # what the axle sensors read, at 20 Hz (the rear axle hops at 19.7 Hz): −ω² Q_a of the closed
     # form. One step per sample at 8192 Hz leaves (ωΔt)²-sized errors (Wilson-θ 4e-4, Newmark
     # 1.8e-4 of the amplitude), which steps 1-3 turn into tyre forces (S − m_a ÿ_a)
-    car, fs, f = TRUCK, 8192.0, 20.0
-    exact = _phasor(car, f)
-    om, dt = 2 * np.pi * f, 1.0 / fs
-    t = np.arange(int(1.0 * fs)) * dt
+    car = TRUCK
+    exact, om, dt, t = _hop(car)
     ww = np.stack([1e-3 * np.sin(om * t)] * 2, axis=1)
     wr = np.stack([1e-3 * om * np.cos(om * t)] * 2, axis=1)
     x0 = np.concatenate([exact.imag, om * exact.real, -(om**2) * exact.imag])
@@ -142,10 +148,8 @@ def test_steps_1_3_on_exact_samples_of_the_hop_recover_the_road_to_fourth_order(
     # the closed-form steady state on a rigid road at 20 Hz, its axle accelerations sampled
     # exactly at 8192 Hz: the linear-acceleration rule alone leaves (ωΔt)²/12 of the axle motion
     # (9.8e-5 of the road here: w = y_a − F_t/K_t is small beside y_a at the hop)
-    car, fs, f = dataclasses.replace(TRUCK, sensors="axle"), 8192.0, 20.0
-    exact = _phasor(car, f)
-    om, dt = 2 * np.pi * f, 1.0 / fs
-    t = np.arange(int(1.0 * fs)) * dt
+    car = dataclasses.replace(TRUCK, sensors="axle")
+    exact, om, dt, t = _hop(car)
     acc = np.imag(-(om**2) * exact[2:] * np.exp(1j * om * t)[:, None])
     motion = car.wheel_motion(acc, dt, np.concatenate([exact.imag, om * exact.real]), 9.81)
     err = motion.wheel_displacement - 1e-3 * np.sin(om * t)[:, None]
