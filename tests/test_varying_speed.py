@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vbi_core import AxleRecord, Bridge, ConfigError, RoadSpec, Scenario, identify_damping, simulate_crossing
-from vbi_core.identification import IdentificationOptions, ProfileInversion
+from vbi_core.identification import IdentificationOptions, ProfileInversion, identify_calibrated
 
 
 def _drive(acceleration: float, *, span: str = "25m", approach: float = 30.0) -> Scenario:
@@ -47,6 +47,24 @@ def test_braking_or_accelerating_over_the_bridge_is_identified_within_one_percen
     est = identify_damping(record, sc.vehicle, sc.bridge)
     assert est.status == "ok"
     assert est.damping_refined == pytest.approx(0.03, rel=0.01)
+
+
+def test_the_pipeline_s_low_pass_keeps_an_accelerating_crossing_consistent() -> None:
+    # noise-free, a bridge of no preset, +2 m/s² at 20 m/s, the pipeline's 100 Hz low-pass: filtered
+    # in time, the two wheels' road content (passed at speeds 0.2 m/s apart) was cut at different
+    # wavenumbers and the chain said model_mismatch (misfit 1.83; ξ +0.34 %); filtered along the
+    # distance, misfit 0.06, ξ within 0.01 %
+    bridge = Bridge(
+        span=18.0, youngs_modulus=3.5e10, second_moment=0.8, mass_per_length=26000.0, damping_ratio=0.024
+    )
+    sc = Scenario(
+        bridge=bridge, road=RoadSpec(road_class="A", seed=5), speed=20.0, acceleration=2.0, approach=50.0
+    )
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+    est = identify_calibrated(rec, sc.vehicle, sc.bridge, options=IdentificationOptions(lowpass=100.0))
+    assert est.status == "ok"
+    assert est.calibration.misfit_ratio < 0.5
+    assert est.damping_refined == pytest.approx(0.024, rel=1e-3)
 
 
 def test_the_paper_s_position_correction_fails_when_the_speed_varies(

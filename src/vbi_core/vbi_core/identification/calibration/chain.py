@@ -29,7 +29,7 @@ import numpy as np
 
 from ..._blas import one_blas_thread
 from ...models.bridge import Bridge
-from ...models.measurement import lowpass as lowpass_filter
+from ...models.measurement import lowpass_along
 from ...models.vehicle_model import VehicleModel
 from ..estimate import DampingEstimate, _estimate
 from ..inversion import ProfileInversion
@@ -180,7 +180,9 @@ def identify_calibrated(
         none: status ``nominal`` with the reason), body mass and CG from its weighed axle loads.
     bridge : Bridge
     options : IdentificationOptions, optional
-        ``lowpass`` filters the whole record once, before everything.
+        ``lowpass`` filters the whole record once, before everything, along the distance
+        travelled (:func:`~vbi_core.models.measurement.lowpass_along`: at a constant speed the
+        same as in time).
     calibration : CalibrationOptions, optional
 
     Returns
@@ -208,7 +210,7 @@ def _identify_calibrated(
         if lk.noise_sigma is None:  # the likelihood's σ̂ from above the signal, before the low-pass
             sigma = estimate_noise_sigma(record.acceleration, record.sampling_rate, band=lk.noise_band)
             lk = dataclasses.replace(lk, noise_sigma=(float(sigma[0]), float(sigma[1])))
-        acc = lowpass_filter(record.acceleration, record.sampling_rate, opts.lowpass)
+        acc = lowpass_along(record.acceleration, record.position, record.sampling_rate, opts.lowpass)
         record = AxleRecord(acc, record.position, record.sampling_rate, record.t0)
         opts = dataclasses.replace(opts, lowpass=0.0, likelihood=lk)
     fit: ApproachFit | None = None
