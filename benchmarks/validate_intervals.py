@@ -9,9 +9,12 @@ simulated with 2× the elements and Δt/2 and decimated, the true vehicle pertur
 gets the configured one, body mass and CG from the weighed axle loads), the odometry distorted,
 ξ = 3 %, class A, road seed 1. Each span × speed × perturbation is simulated once, noise-free;
 noise σ = std(true on-bridge acceleration)/SNR per axle is added afterwards (seeds
-``1000 s + 10 v + SNR``, s = 0 … seeds − 1; SNR 0 = noise-free: one run). ``identify_calibrated``
+``1000 s + 10 v + SNR + 10⁶ c``, s = 0 … seeds − 1, c = CRC-32 of the perturbation's name mod 1000:
+each run its own draw; until session 32 the perturbations of a drive shared theirs, so a cell's
+36 runs were 6 independent draws; SNR 0 = noise-free: one run). ``identify_calibrated``
 (100 Hz low-pass when noisy) on the record the pipeline keeps (45 m before, 3.5 m after).
-Prints per SNR and span: runs, coverage of the 90 % interval (all runs, and the ``ok`` ones),
+Prints per SNR and span: runs, coverage of the 90 % interval with its 95 % binomial (Wilson score)
+interval (all runs; 36 runs leave ±10 points, 100 runs ±6), and of the ``ok`` ones,
 ``ok`` share, ``ok`` runs more than 10 % off, mean absolute error, median relative width.
 """
 
@@ -23,6 +26,7 @@ import itertools
 import json
 import math
 import time
+import zlib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -58,7 +62,9 @@ def _runs(job: tuple[str, float, str, tuple[float, ...], int]) -> list[dict[str,
         on = cr.acceleration[cr.window][::2]
         for snr in snrs:
             for s in range(n_seeds if snr > 0 else 1):
-                seed = 1000 * s + round(10 * speed) + int(snr)
+                seed = (
+                    1000 * s + round(10 * speed) + int(snr) + 1_000_000 * (zlib.crc32(pert.encode()) % 1000)
+                )
                 acc = rec.acceleration
                 if snr > 0:
                     rng = np.random.default_rng(seed)
@@ -85,9 +91,18 @@ def _runs(job: tuple[str, float, str, tuple[float, ...], int]) -> list[dict[str,
     return out
 
 
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion ``k/n`` (95 % for ``z`` = 1.96; Wilson 1927,
+    *J. Am. Stat. Assoc.* 22, 209)."""
+    p = k / n
+    centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
+    half = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
+    return centre - half, centre + half
+
+
 def _table(res: list[dict[str, Any]]) -> list[str]:
     lines = [
-        "| SNR | span | runs | coverage | `ok` | coverage of `ok` | `ok` and > 10 % off | mean abs. error "
+        "| SNR | span | runs | coverage [95 % CI] | `ok` | coverage of `ok` | `ok` and > 10 % off | mean abs. error "
         "| median rel. width |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
@@ -107,10 +122,11 @@ def _table(res: list[dict[str, Any]]) -> list[str]:
                 continue
             ok = [r for r in sel if r["status"] == "ok"]
             cov_ok = f"{100 * np.mean([covered(r) for r in ok]):.0f} %" if ok else "-"
+            lo, hi = _wilson(sum(covered(r) for r in sel), len(sel))
             width = np.median([(r["interval"][1] - r["interval"][0]) / r["xi"] for r in sel])
             lines.append(
                 f"| {'∞' if snr == 0 else f'{snr:g}'} | {span} | {len(sel)} | "
-                f"{100 * np.mean([covered(r) for r in sel]):.1f} % | {len(ok)} | {cov_ok} | "
+                f"{100 * np.mean([covered(r) for r in sel]):.1f} % [{100 * lo:.0f}, {100 * hi:.0f}] | {len(ok)} | {cov_ok} | "
                 f"{sum(err(r) > 10 for r in ok)} | {np.mean([min(err(r), 100.0) for r in sel]):.3f} % | "
                 f"{100 * width:.3f} % |"
             )
