@@ -12,9 +12,10 @@ entrance). The approach road is 100 m, or less when the speed at its start would
 30 m and the configured vehicle is used, status ``nominal``); drives on which the vehicle would
 fall below half its bridge speed after the bridge are skipped. Goal: within 1 % and ``ok``.
 ``--compare-zero`` also identifies the drive stamped from 0 and prints the difference;
-``--lowpass 0`` identifies without the pipeline's 100 Hz low-pass (noise-free data need none: at
-a varying speed the low-pass in time treats the two wheels' road content differently, their speeds
-differing by ``a × wheelbase / v``, which at +2 m/s² on 15 m shows as a misfit of 1.5 and 1.2 %).
+``--lowpass 0`` identifies without the pipeline's 100 Hz low-pass (noise-free data need none).
+Until session 32 that low-pass filtered in time, which at a varying speed cut the two wheels' road
+content at different wavenumbers (their speeds differ by ``a × wheelbase / v``): +2 m/s² on 15 m
+gave misfits of 1.57 and 0.81 at 20 and 28 m/s; it now filters along the distance travelled.
 """
 
 from __future__ import annotations
