@@ -13,13 +13,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import IdentificationOptions, identify_calibrated
-from vbi_core.identification.calibration.position_share import MAX_POSITION_SHARE, stencil_fit
+from vbi_core.identification.calibration import chain, uncertainty
+from vbi_core.identification.calibration.options import CalibrationOptions
+from vbi_core.identification.calibration.position_share import (
+    MAX_POSITION_SHARE,
+    PositionFit,
+    profiled_shift,
+    stencil_fit,
+)
+from vbi_core.models.vehicle_model import VehicleModel, with_factors
 
 
 def _quadratic_stencil(cov: np.ndarray, centre: tuple[float, float], hu: float, hd: float) -> np.ndarray:
@@ -91,3 +100,62 @@ def test_an_entrance_off_between_the_scan_steps_is_found_under_noise(seed: int) 
     assert est.damping_refined == pytest.approx(XI, rel=0.05)
     lo, hi = est.interval
     assert lo <= XI <= hi, (lo, hi)
+
+
+class _Quadratic:
+    """An objective whose ℓ is ``Q(d) = ‖d‖²``."""
+
+    @staticmethod
+    def nll_of_differences(d: np.ndarray) -> np.ndarray:
+        return np.asarray(np.sum(np.asarray(d) ** 2, axis=-1))
+
+
+def test_a_mismatch_change_moves_the_joint_minimum_as_least_squares_does() -> None:
+    # d(u, δ) = u a + δ b + r: ℓ = ‖d + Δ‖² is least squares in (u, δ), whose minimum moves by
+    # −(AᵀA)⁻¹ Aᵀ Δ (A = [a b]) with δ free and by −aᵀΔ/aᵀa with δ held
+    rng = np.random.default_rng(5)
+    a, b, delta = rng.standard_normal((3, 200))
+    b += 0.8 * a  # ln ξ and δ correlated
+    mat = np.stack([a, b], axis=1)
+    fit = PositionFit(0.5, 0.0, 0.01, hessian=2.0 * mat.T @ mat, tangents=mat.T)
+    free = -np.linalg.lstsq(mat, delta, rcond=None)[0][0]
+    held = -(a @ delta) / (a @ a)
+    assert profiled_shift(_Quadratic(), fit, delta) == pytest.approx(free - held, rel=1e-9)
+    assert profiled_shift(_Quadratic(), dataclasses.replace(fit, hessian=None), delta) == 0.0
+
+
+def test_the_calibration_share_follows_the_wheels_placed_again(monkeypatch: pytest.MonkeyPatch) -> None:
+    # ξ̂'s first-order sensitivity to the calibrated suspension, which ξ's interval carries, must
+    # be that of the whole chain, whose position search takes up part of a vehicle error as a
+    # shift of the wheels: compared with identifying again with the vehicle perturbed (K1 up,
+    # K2 down by h: δ̂ moves by ~0.1 m, ξ̂ by 1.4 % of itself). With δ held the sensitivity was
+    # 11× too small (3.0e-5 for 3.4e-4; noise-free, a bridge of no preset, 27 m/s).
+    bridge = Bridge(
+        span=31.0, youngs_modulus=3.5e10, second_moment=2.6, mass_per_length=21000.0, damping_ratio=XI
+    )
+    sc = Scenario(bridge=bridge, road=RoadSpec(road_class="A", seed=3), speed=27.0, approach=50.0)
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+    seen: dict[str, Any] = {}
+    variance = uncertainty.calibration_variance
+
+    def spy(
+        objective: Any, inv: Any, model: Any, fit: Any, cov: Any, xi: float, *, position: Any = None
+    ) -> float:
+        seen.update(objective=objective, inv=inv, model=model, xi=xi, position=position)
+        return variance(objective, inv, model, fit, cov, xi, position=position)
+
+    monkeypatch.setattr(chain, "calibration_variance", spy)
+    chain.identify_calibrated(rec, sc.vehicle, bridge, calibration=CalibrationOptions(significance=0.0))
+    model: VehicleModel = seen["model"]
+    xi = float(seen["xi"])
+    h = 2e-3
+    cov = h**2 * np.array([[1.0, -1.0], [-1.0, 1.0]])  # ln K1 = −ln K2, each of standard error h
+    predicted = math.sqrt(
+        spy(seen["objective"], seen["inv"], model, ("k1", "k2"), cov, xi, position=seen["position"])
+    )
+    off = CalibrationOptions(calibrate=False)
+    again = [
+        chain.identify_calibrated(rec, v, bridge, calibration=off).damping_refined
+        for v in (model, with_factors(model, {"k1": math.exp(h), "k2": math.exp(-h)}))
+    ]
+    assert predicted == pytest.approx(abs(again[1] - again[0]), rel=0.15)

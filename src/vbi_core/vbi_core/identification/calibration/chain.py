@@ -308,7 +308,7 @@ def _identify_calibrated(
             share = 0.0
             if fitted and fit is not None and supports_calibration(model):
                 xi = est.damping_refined
-                var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, xi)
+                var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, xi, position=pos)
                 if var > 0.0 and std > 0.0:
                     share += var / std**2
             if pos is not None:

@@ -6,7 +6,7 @@ for the position itself is :mod:`.location`."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +21,7 @@ __all__ = [
     "POSITION_STENCIL",
     "PositionFit",
     "position_fit",
+    "profiled_shift",
     "stencil_fit",
 ]
 
@@ -52,11 +53,18 @@ class PositionFit:
     delta_std : float
         Marginal standard error of δ under ℓ [m] (its over-dispersion and sandwich factors taken
         from ξ's interval).
+    hessian : ndarray, shape (2, 2), optional
+        ``H`` of ℓ in ``(u, δ)`` (None when ℓ has no minimum in δ).
+    tangents : ndarray, shape (2, n_front), optional
+        ``∂d/∂u`` and ``∂d/∂δ`` of the mismatch ``d`` at the stencil's centre [m] (for
+        :func:`profiled_shift`; None from :func:`stencil_fit` alone).
     """
 
     correlation: float
     delta_step: float
     delta_std: float
+    hessian: NDArray[Float] | None = field(default=None, repr=False, compare=False)
+    tangents: NDArray[Float] | None = field(default=None, repr=False, compare=False)
 
 
 def position_fit(
@@ -112,10 +120,49 @@ def position_fit(
         return None
     hu = float(np.clip(std / xi, 0.005, 0.1)) if math.isfinite(std) else 0.02
     us = math.log(xi) + hu * np.array([-1.0, 0.0, 1.0])
-    e = np.array(
-        [nll_of(np.stack([shifted.difference(math.exp(float(u)), dd) for u in us])) for dd in (-hd, 0.0, hd)]
+    d = np.stack(
+        [np.stack([shifted.difference(math.exp(float(u)), dd) for u in us]) for dd in (-hd, 0.0, hd)]
     )
-    return stencil_fit(e, hu, hd, conditional_var=(std / xi) ** 2 if math.isfinite(std) else math.nan)
+    e = np.array([nll_of(row) for row in d])
+    fit = stencil_fit(e, hu, hd, conditional_var=(std / xi) ** 2 if math.isfinite(std) else math.nan)
+    if fit is None or fit.hessian is None:
+        return fit
+    tangents = np.stack([(d[1, 2] - d[1, 0]) / (2.0 * hu), (d[2, 1] - d[0, 1]) / (2.0 * hd)])
+    return replace(fit, tangents=tangents)
+
+
+def profiled_shift(objective: object, fit: PositionFit | None, delta: NDArray[Float]) -> float:
+    """How much further ``u = ln ξ̂`` moves when the mismatch changes by ``delta`` and the wheels
+    are placed again, than with them held: ``Δu(δ free) − Δu(δ held)`` to first order [-].
+
+    A change ``Δ`` of the mismatch (another vehicle's ``w_v``: the calibration's error) moves the
+    likelihood's joint minimum in ``(u, δ)`` by ``−H⁻¹ b``, ``b = ∇_{(u,δ)} ℓ`` of ``Δ``: ``ℓ`` is a
+    quadratic form ``Q(d)`` of the mismatch, so ``b = 2 ⟨∂d/∂(u, δ), Δ⟩_Q``, with
+    ``⟨a, c⟩_Q = (Q(a + c) − Q(a − c))/4``. With δ held the move is ``−b_u/H_uu``. The two differ
+    where ``H_uδ ≠ 0``: the position search then takes up part of a vehicle error as a shift of
+    the wheels, and ξ follows it (a 1 % error of K1 moves ξ̂ 4× as far with δ searched as with δ
+    held, noise-free; issue 22). 0 when ``fit`` carries no Hessian or tangents (nothing to say).
+
+    Parameters
+    ----------
+    objective : WhittleLikelihood
+        The crossing's likelihood (its ``nll_of_differences`` is ``Q``).
+    fit : PositionFit or None
+        :func:`position_fit` of the crossing.
+    delta : ndarray, shape (n_front,)
+        ``Δ`` [m], on the compared samples of ``fit.tangents``.
+    """
+    nll_of = getattr(objective, "nll_of_differences", None)
+    if fit is None or fit.hessian is None or fit.tangents is None or nll_of is None:
+        return 0.0
+    t = fit.tangents
+    if t.shape[1] != np.shape(delta)[-1]:
+        return 0.0
+    q = nll_of(np.concatenate([t + delta, t - delta]))
+    b = 0.5 * (q[:2] - q[2:])  # 2 ⟨t_i, Δ⟩_Q
+    h = fit.hessian
+    total = float(np.linalg.solve(h, b)[0])
+    return float(b[0] / h[0, 0] - total)
 
 
 def stencil_fit(
@@ -155,4 +202,5 @@ def stencil_fit(
         correlation=float(rho2),
         delta_step=float(np.clip(step, -MAX_POSITION_STEP, MAX_POSITION_STEP)),
         delta_std=float(math.sqrt(scale * h_uu / det)) if scale > 0 else math.nan,
+        hessian=np.array([[h_uu, h_ud], [h_ud, h_dd]], dtype=Float),
     )

@@ -18,6 +18,8 @@ the interval must carry the calibration's uncertainty too.
    suspension's K and C enter (the contact forces, and so the bridge response, do not depend on
    them: a perturbed vehicle changes only ``w_v``, a shift of the spectrum ``X(ξ)``; cheap). The
    pitch inertia and the distance factor are determined 5-60× better (report) and are left out.
+   With the bridge position searched, each ``g`` follows the wheels placed again (the search
+   takes up part of a vehicle error as a shift of δ: :func:`~.position_share.profiled_shift`).
 
 The likelihood's interval is then widened as if its curve were flatter by
 ``F = 1 + σ_cal²/σ_lik²`` (:attr:`~.likelihood.WhittleLikelihood.inflation`), which the fusion of
@@ -42,6 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...models.vehicle_model import VehicleModel, with_factors
 from ..inversion import ProfileInversion
 from ..likelihood import bridge_window
+from .position_share import PositionFit, profiled_shift
 
 __all__ = [
     "SUSPENSION",
@@ -157,6 +160,8 @@ def calibration_variance(
     fit: tuple[str, ...],
     covariance: NDArray[Float],
     damping: float,
+    *,
+    position: PositionFit | None = None,
 ) -> float:
     """First-order variance of ξ̂ from the calibrated K and C (module docstring) [-²].
 
@@ -172,6 +177,13 @@ def calibration_variance(
         The fitted names (order of ``covariance``) and the covariance of their ``ln(factor)``.
     damping : float
         ξ̂ of ``objective``.
+    position : PositionFit, optional
+        The likelihood around its joint minimum in ``(ln ξ, δ)`` when the bridge position was
+        searched (:func:`~.position_share.position_fit`): each sensitivity then follows the
+        wheels placed again (:func:`~.position_share.profiled_shift`). The search takes up part
+        of a vehicle error as a shift of the wheels: noise-free, a 1 % error of K1 on a 35 m
+        bridge at 29 m/s moved δ̂ by 0.43 m and ξ̂ by 9.9 % (2.2 % with δ held), so the
+        calibration's share of the variance, with δ held, was several times too small (issue 22).
     """
     shifted = getattr(objective, "shifted_minimum", None)
     idx = [i for i, nm in enumerate(fit) if nm in SUSPENSION]
@@ -194,7 +206,8 @@ def calibration_variance(
         h = max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4)
         scaled = with_factors(vehicle, {name: math.exp(h)})
         other = ProfileInversion(record, scaled, inv.span, None, inv.options)
-        g[j] = (shifted(other.profile_difference(other.w_v_corrected) - base) - damping) / h
+        delta = other.profile_difference(other.w_v_corrected) - base
+        g[j] = (shifted(delta) - damping + damping * profiled_shift(objective, position, delta)) / h
     return float(g @ c @ g)
 
 
