@@ -203,6 +203,7 @@ def _identify_calibrated(
     opts = options or IdentificationOptions()
     copts = calibration or CalibrationOptions()
     record = smooth_record(record, knot_spacing=copts.odometry_knot_spacing)  # noisy odometry
+    filtered = opts.lowpass
     if opts.lowpass > 0.0:
         lk = opts.likelihood
         if lk.noise_sigma is None:  # the likelihood's σ̂ from above the signal, before the low-pass
@@ -213,6 +214,13 @@ def _identify_calibrated(
         opts = dataclasses.replace(opts, lowpass=0.0, likelihood=lk)
     fit: ApproachFit | None = None
     reason = ""
+    # σ̂ for the noise's pull on the approach fit (:mod:`.noise_bias`)
+    noise_sigma = opts.likelihood.noise_sigma
+    if noise_sigma is None:  # not low-passed: from the record itself
+        measured = estimate_noise_sigma(
+            record.acceleration, record.sampling_rate, band=opts.likelihood.noise_band
+        )
+        noise_sigma = (float(measured[0]), float(measured[1]))
     if supports_calibration(vehicle):
         names = () if not copts.calibrate else tuple(n for n in default_fit(vehicle) if n not in copts.fixed)
         fit = calibrate_vehicle(
@@ -223,6 +231,8 @@ def _identify_calibrated(
             margin=copts.max_offset,
             fit=names,
             drift_cutoff=copts.drift_cutoff,
+            noise_sigma=noise_sigma,
+            noise_lowpass=filtered,
         )
         if not fit.ok:
             reason = "the configured vehicle is used"

@@ -32,7 +32,7 @@ from typing import Literal
 
 import numpy as np
 import scipy
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ...errors import ConfigError
 from ...models.measurement import lowpass as lowpass_filter
@@ -46,6 +46,7 @@ from .approach_problem import (
     ApproachProblem,
     ModelApproachProblem,
 )
+from .noise_bias import noise_bias
 from .uncertainty import group_wald, hac_covariance, wald_dof
 
 __all__ = [
@@ -182,6 +183,8 @@ def calibrate_vehicle(
     max_condition: float = 1e4,
     xtol: float = 1e-8,
     max_nfev: int = 30,
+    noise_sigma: ArrayLike | None = None,
+    noise_lowpass: float = 0.0,
 ) -> ApproachFit:
     """Calibrate the vehicle model on the approach road before the bridge (see the module doc).
 
@@ -214,6 +217,13 @@ def calibrate_vehicle(
         Above this Jacobian condition the status is ``ill_conditioned`` (estimate kept).
     xtol, max_nfev
         Solver tolerance on the log-factors and evaluation cap.
+    noise_sigma : array_like, shape (2,), optional
+        White-noise standard deviation of the accelerometers [m/s²] (before any low-pass): the
+        least-squares estimate is moved by the noise's own pull on it (:mod:`.noise_bias`),
+        which at SNR 10 biased the suspension damping by 1.3 standard errors. None or 0: not.
+    noise_lowpass : float
+        The low-pass the record went through before this call [Hz] (0: none; a ``lowpass`` of
+        this call replaces it).
     """
     fit_t = default_fit(vehicle) if fit is None else tuple(fit)
     allowed = (*calibration_fields(vehicle), "distance_factor")
@@ -285,12 +295,23 @@ def calibrate_vehicle(
         max_nfev=max_nfev,
     )
     r, jac = _eval(res.x)
+    x_fit = res.x
+    if noise_sigma is not None:
+        step = noise_bias(
+            lambda rec: type(prob)(rec, vehicle, fit_t, (lo, hi), **kw),  # type: ignore[arg-type]
+            record,
+            res.x,
+            jac,
+            noise_sigma,
+            lowpass=lowpass if lowpass > 0.0 else noise_lowpass,
+        )
+        x_fit = np.clip(res.x + step, lower, upper)
     rms = float(np.sqrt(np.mean(r**2)))
     floor = rms * float(np.sqrt(n / max(n - len(fit_t) - prob.n_drift, 1)))
     _, sv, vt = np.linalg.svd(jac / np.sqrt(n), full_matrices=False)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-    fac = prob.factors(res.x)
-    near = np.minimum(np.abs(res.x - lower), np.abs(res.x - upper)) < 1e-6
+    fac = prob.factors(x_fit)
+    near = np.minimum(np.abs(x_fit - lower), np.abs(x_fit - upper)) < 1e-6
     at_bound = [nm for j, nm in enumerate(fit_t) if near[j]]
     common = {"residual_rms": rms, "nominal_residual_rms": rms0, "noise_floor": floor}
     common["approach_used"] = hi - lo
@@ -321,8 +342,8 @@ def calibrate_vehicle(
         reason=reason,
         nfev=int(res.nfev),
         covariance=cov,
-        wald_dof=wald_dof(jac, r, res.x, cov),
-        group_tests=_group_tests(jac, r, res.x, cov, fit_t),
+        wald_dof=wald_dof(jac, r, x_fit, cov),
+        group_tests=_group_tests(jac, r, x_fit, cov, fit_t),
     )
 
 
