@@ -5,16 +5,20 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
    (:mod:`~.odometry`, issue 14; centimetre odometry noise otherwise biases the estimate and
    still passes the misfit check).
 1. :func:`~.fit.calibrate_vehicle` on the approach road: ``K1, K2, C1, C2, I_s`` and the
-   odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads).
+   odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads),
+   the noise's own pull on the least-squares fit removed (:mod:`~.noise_bias`).
 2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
    against the bridge (entrance error plus ``v τ`` of an odometry lag) found with ξ on the bridge
    section (:func:`~.location.locate_bridge`): a scan at 1.5 m steps with ξ minimised at each
-   step, then the minimum of that profile in δ.
+   step, then the minimum of that profile in δ, on the objective's own (for the likelihood:
+   noise-weighted) mismatch.
 3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error`` (the
    default objective, the likelihood: the wheels moved to its joint minimum in ``(ξ, δ)`` and
    the position's share of ξ's variance in the interval, :func:`~.position_share.position_fit`).
 4. Misfit check: ``bridge_rms / sqrt(noise_floor² + (1e-3 · signal_rms)²)`` above
-   ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason.
+   ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason. The noise
+   floor is the approach fit's residual; for a model whose free vibration the approach fit
+   projects out (axle masses), at least the noise's own on the bridge (:mod:`~.noise_floor`).
 
 Method, where its thresholds come from (the session-11 prototype study) and what it measures on
 this code: ``docs/calibration.md``.
@@ -41,6 +45,7 @@ from ..response import BridgeResponse
 from ..uncertainty import MODEL_TOLERANCE
 from .fit import ApproachFit, calibrate_vehicle, default_fit, supports_calibration
 from .location import DriftProjectedRError, locate_bridge
+from .noise_floor import misfit_noise
 from .odometry import smooth_record
 from .options import (
     CALIBRATABLE,
@@ -330,7 +335,14 @@ def _identify_calibrated(
         rms = math.sqrt(projected(xi) / projected.front.size) if math.isfinite(xi) else math.nan
         w_b = response.displacement(xi)
         signal = float(np.sqrt(np.mean(w_b[projected.front, 0] ** 2)))
-        floor = math.hypot(cal.approach_residual, MODEL_TOLERANCE * signal)
+        noise = cal.approach_residual
+        if inv.transient.shape[0] and math.isfinite(xi):  # the approach projects the free vibration
+            level = copts.significance or CALIBRATION_SIGNIFICANCE
+            args = (inv, response, xi, projected.q, noise_sigma)
+            noise = max(
+                noise, misfit_noise(*args, lowpass=filtered, level=level, threshold=copts.mismatch_threshold)
+            )
+        floor = math.hypot(noise, MODEL_TOLERANCE * signal)
         return est, rms, floor, rms / floor if floor > 0 else math.nan, st
 
     def first_estimate(st: Stage) -> tuple[Objective, DampingEstimate]:

@@ -3,8 +3,9 @@
 A configured entrance off by ``ε`` and an odometry lagging the accelerometers by ``τ`` are
 invisible on the approach road; on the bridge they shift the wheels against the bridge model.
 At constant speed both are one offset ``δ = −ε + v τ``: bridge coordinate = record position + δ.
-It is found with ξ by minimising the drift-projected mismatch (:class:`DriftProjectedRError`)
-over ``(ξ, δ)`` (:func:`locate_bridge`): a scan of ``δ`` with ξ minimised at each scanned offset
+It is found with ξ by minimising the mismatch ξ's objective minimises (the drift-projected
+:class:`DriftProjectedRError`, or the likelihood's noise-weighted one) over ``(ξ, δ)``
+(:func:`locate_bridge`): a scan of ``δ`` with ξ minimised at each scanned offset
 (held at one assumed ξ, the scan picked a wrong offset when the true ξ was far from it: issue 22),
 then a polish of that profile in δ (:func:`_profile_polish`; Gauss-Newton in ``(ξ, δ)`` stalled
 under noise). The likelihood then places the wheels at its own joint minimum and gives the
@@ -15,6 +16,7 @@ offset is one fractional resampling of the vehicle-derived signals (:mod:`~.shif
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import scipy
@@ -24,7 +26,7 @@ from ...errors import DataError
 from ...models.bridge import Bridge
 from ...models.vehicle_model import VehicleModel
 from ..inversion import ProfileInversion
-from ..objectives import RError, register_objective
+from ..objectives import RError, make_objective, register_objective
 from ..options import IdentificationOptions
 from ..record import AxleRecord
 from ..response import BridgeResponse
@@ -111,6 +113,14 @@ def locate_bridge(
     (:func:`_profile_scan`: the mismatch minimised over ξ, not evaluated at one assumed ξ, whose
     error picks a wrong ``δ`` when the true ξ is far from it: issue 22), then the profile's
     minimum within a step of the best scanned offset (:func:`_profile_polish`).
+
+    The mismatch is the one ξ's estimate minimises: the drift-projected ``r_error`` for the
+    paper's objective, the likelihood's quadratic form (the mismatch weighted by its noise's
+    spectrum, ``nll_of_differences``) for the likelihood (the default). Unweighted, the noise
+    steps 1-3 amplify decides: with axle sensors (a model with axle masses) its narrowband residue
+    at the body-on-suspension modes swung the projected mismatch in δ with a period of ~2.5 m at
+    20 m/s, and the wheels were found 0.4-2.9 m off at SNR 50 with the true vehicle configured
+    (issue 24; the likelihood: 0.03-0.34 m).
     """
     inv = ProfileInversion(record, vehicle, bridge.span, None, opts)
     shifted = ShiftedCrossing(inv, BridgeResponse(inv, bridge, opts), max_offset, cutoff)
@@ -121,8 +131,13 @@ def locate_bridge(
     scan = np.unique(
         np.concatenate([np.arange(0.0, lo - 1e-9, -step), np.arange(0.0, hi + 1e-9, step), [lo, hi]])
     )
-    d0, xi0, n_profile = _profile_scan(shifted, scan, xi_lo, xi_hi)
-    d, _, n_polish = _profile_polish(shifted, d0, xi0, (max(lo, d0 - step), min(hi, d0 + step)), xi_lo, xi_hi)
+    error: Callable[[float, float], float] = shifted.error
+    if opts.objective != "r_error":  # the likelihood's weighting
+        nll_of = getattr(make_objective(opts.objective, inv, shifted.response), "nll_of_differences", None)
+        if nll_of is not None:
+            error = lambda xi, d: float(nll_of(shifted.difference(xi, d)))  # noqa: E731
+    d0, xi0, n_profile = _profile_scan(error, scan, xi_lo, xi_hi)
+    d, _, n_polish = _profile_polish(error, d0, xi0, (max(lo, d0 - step), min(hi, d0 + step)), xi_lo, xi_hi)
     return d, n_profile + n_polish
 
 
@@ -135,7 +150,7 @@ _POLISH_STAGES = ((math.nan, 2e-2, 0.15), (0.04, 5e-4, 0.05), (4e-3, 5e-5, 0.02)
 
 
 def _profile_polish(
-    shifted: ShiftedCrossing,
+    error: Callable[[float, float], float],
     d0: float,
     xi0: float,
     bracket: tuple[float, float],
@@ -167,7 +182,7 @@ def _profile_polish(
         lo, hi = bracket if math.isnan(width) else (max(bracket[0], d - width), min(bracket[1], d + width))
         if hi - lo <= xatol:
             continue
-        profile = _ParabolicProfile(shifted, xi, h, xi_lo, xi_hi, adapt=math.isnan(width))
+        profile = _ParabolicProfile(error, xi, h, xi_lo, xi_hi, adapt=math.isnan(width))
         profile(d)
         scipy.optimize.minimize_scalar(profile, bounds=(lo, hi), method="bounded", options={"xatol": xatol})
         n_eval += profile.n_eval
@@ -187,9 +202,16 @@ class _ParabolicProfile:
     (a smooth function of δ)."""
 
     def __init__(
-        self, shifted: ShiftedCrossing, xi: float, h: float, xi_lo: float, xi_hi: float, *, adapt: bool
+        self,
+        error: Callable[[float, float], float],
+        xi: float,
+        h: float,
+        xi_lo: float,
+        xi_hi: float,
+        *,
+        adapt: bool,
     ) -> None:
-        self.shifted, self.h, self.adapt = shifted, h, adapt
+        self.error, self.h, self.adapt = error, h, adapt
         self.u_lo, self.u_hi = math.log(xi_lo) + h, math.log(xi_hi) - h
         self.u0 = self._clip(math.log(xi))
         self.n_eval = 0
@@ -201,7 +223,7 @@ class _ParabolicProfile:
     def _vertex(self, d: float) -> tuple[float, float, float]:
         """(value, ln ξ, the vertex's offset from the centre in steps h)."""
         us = self.u0 + self.h * np.array([-1.0, 0.0, 1.0])
-        e = np.array([self.shifted.error(math.exp(float(x)), d) for x in us])
+        e = np.array([self.error(math.exp(float(x)), d) for x in us])
         self.n_eval += 3
         den = e[0] - 2.0 * e[1] + e[2]
         if den > 0.0:
@@ -248,7 +270,7 @@ def _xi_bounds(opts: IdentificationOptions) -> tuple[float, float]:
 
 
 def _profile_scan(
-    shifted: ShiftedCrossing, scan: NDArray[Float], lo: float, hi: float
+    error: Callable[[float, float], float], scan: NDArray[Float], lo: float, hi: float
 ) -> tuple[float, float, int]:
     """The scanned offset whose mismatch minimised over ξ in ``[lo, hi]`` is smallest: returns
     ``(δ [m], its ξ, evaluations)``.
@@ -257,7 +279,7 @@ def _profile_scan(
     smallest value is within :data:`_PROFILE_RANGE` of the best, bounded Brent in ``ln ξ`` between
     the neighbours of that smallest value."""
     u = np.linspace(math.log(lo), math.log(hi), _PROFILE_POINTS)
-    coarse = np.array([[shifted.error(math.exp(float(x)), float(d)) for x in u] for d in scan])
+    coarse = np.array([[error(math.exp(float(x)), float(d)) for x in u] for d in scan])
     n_eval = coarse.size
     best = (math.inf, 0.0, 0.0)
     floor = float(coarse.min())
@@ -267,7 +289,7 @@ def _profile_scan(
             continue
         dd = float(d)
         res = scipy.optimize.minimize_scalar(
-            lambda x, dd=dd: shifted.error(math.exp(float(x)), dd),
+            lambda x, dd=dd: error(math.exp(float(x)), dd),
             bounds=(float(u[max(k - 1, 0)]), float(u[min(k + 1, u.size - 1)])),
             method="bounded",
             options={"xatol": _PROFILE_XATOL},
