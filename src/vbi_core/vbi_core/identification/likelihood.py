@@ -114,6 +114,36 @@ class WhittleLikelihood:
     name = "whittle"
 
     def __init__(self, inv: ProfileInversion, response: BridgeResponse) -> None:
+        self._setup(inv, response)
+        lk = self.options
+        spec = np.empty((self.grid.size, self.n_band), dtype=Complex)
+        for s0 in range(0, self.grid.size, 12):
+            spec[s0 : s0 + 12] = self._tapered_fft(self.r_error.differences(self.grid[s0 : s0 + 12]))
+        self._spline = scipy.interpolate.CubicSpline(np.log(self.grid), spec, axis=0)
+        self.xi_fine = np.geomspace(self.grid[0], self.grid[-1], lk.n_fine)
+        if lk.n_bootstrap > 0:
+            _, pilot, _ = curve_minimum(self.xi_fine, self.nll(self.xi_fine))
+            self._bootstrap(pilot)
+        self.nll_fine = self.nll(self.xi_fine)
+
+    @classmethod
+    def weighting(cls, inv: ProfileInversion, response: BridgeResponse, xi_pilot: float) -> WhittleLikelihood:
+        """Only ℓ's weighting of a mismatch (:meth:`nll_of_differences`), its noise spectrum
+        bootstrapped at ``xi_pilot``: no curve over ξ (e.g. for the bridge-position search,
+        :func:`~.calibration.location.locate_bridge`)."""
+        out = object.__new__(cls)
+        out._setup(inv, response)
+        count = min(out.options.n_bootstrap, _WEIGHTING_DRAWS)
+        if count > 0:
+            out._bootstrap(xi_pilot, count=count, smooth=_WEIGHTING_SMOOTH)
+        m = out.window.size
+        if out.n_band * m <= _DFT_SIZE:  # the band's bins by one product: cheaper than the FFT
+            k = out.bins[:, None] * np.arange(m)[None, :]
+            out._dft = np.asarray(np.exp(-2j * np.pi * (k % m) / m) * out.window[None, :], dtype=Complex)
+        return out
+
+    def _setup(self, inv: ProfileInversion, response: BridgeResponse) -> None:
+        """σ̂, the taper, the band and the closed-form noise spectrum."""
         self.inv, self.response = inv, response
         opts = inv.options
         self.options = lk = opts.likelihood
@@ -141,19 +171,11 @@ class WhittleLikelihood:
         self.freqs = freqs[self.bins]
         self.n_band = int(self.bins.size)
         self.grid = np.asarray(lk.grid, dtype=float)
-        spec = np.empty((self.grid.size, self.n_band), dtype=Complex)
-        for s0 in range(0, self.grid.size, 12):
-            spec[s0 : s0 + 12] = self._tapered_fft(self.r_error.differences(self.grid[s0 : s0 + 12]))
-        self._spline = scipy.interpolate.CubicSpline(np.log(self.grid), spec, axis=0)
         theory = residual_psd(inv.vehicle, rec.speed, fs, self.freqs, sig, lowpass=opts.lowpass)
         self.psd_theory = theory
         self.psd = theory if theory is not None else np.ones(self.n_band)
-        self.xi_fine = np.geomspace(self.grid[0], self.grid[-1], lk.n_fine)
         self._mc: NDArray[Complex] | None = None
-        if lk.n_bootstrap > 0:
-            _, pilot, _ = curve_minimum(self.xi_fine, self.nll(self.xi_fine))
-            self._bootstrap(pilot)
-        self.nll_fine = self.nll(self.xi_fine)
+        self._dft: NDArray[Complex] | None = None  # the band's DFT (:meth:`weighting` only)
         #: Factor ≥ 1 by which the interval's threshold (and the curve's dispersion, for fusion)
         #: is widened for uncertainty outside the noise model (the calibration's,
         #: :mod:`.calibration.uncertainty`).
@@ -164,6 +186,8 @@ class WhittleLikelihood:
 
     # -- the spectrum of D² d ------------------------------------------------------------------
     def _tapered_fft(self, d: NDArray[Float]) -> NDArray[Complex]:
+        if self._dft is not None:
+            return np.asarray(np.diff(d, 2, axis=-1) @ self._dft.T, dtype=Complex)
         out = np.fft.rfft(self.window * np.diff(d, 2, axis=-1), axis=-1)[..., self.bins]
         return np.asarray(out, dtype=Complex)
 
@@ -171,12 +195,15 @@ class WhittleLikelihood:
         """Tapered spectrum ``X_k(ξ)`` on the band, (len(xis), n_band) [m]."""
         return np.asarray(self._spline(np.log(np.atleast_1d(xis))), dtype=Complex)
 
-    def _bootstrap(self, xi_pilot: float) -> None:
-        """Noise spectrum and sandwich draws: white noise (σ̂) through steps 1-5 at ``xi_pilot``.
+    def _bootstrap(self, xi_pilot: float, *, count: int | None = None, smooth: int = 1) -> None:
+        """Noise spectrum and sandwich draws: white noise (σ̂) through steps 1-5 at ``xi_pilot``
+        (``count`` draws: default the options' ``n_bootstrap``; ``smooth``: the periodogram averaged
+        over that many neighbouring bins).
 
         The pipeline is affine in the accelerations, so the noise's own residual is that of a
         pure-noise record started at rest, with the static axle loads taken out of the forces."""
         lk, inv = self.options, self.inv
+        n_draws = lk.n_bootstrap if count is None else count
         rng = np.random.default_rng(lk.seed)
         rec, offset = bridge_window(inv)
         rest = np.zeros(inv.initial_state.size)
@@ -192,9 +219,9 @@ class WhittleLikelihood:
             self.response if offset == 0 and rec is inv.record else self.response.window(geometry, offset)
         )
         objective = RError(geometry, response)
-        mc = np.empty((lk.n_bootstrap, self.n_band), dtype=Complex)
-        for s0 in range(0, lk.n_bootstrap, _DRAWS_PER_BATCH):
-            n = min(_DRAWS_PER_BATCH, lk.n_bootstrap - s0)
+        mc = np.empty((n_draws, self.n_band), dtype=Complex)
+        for s0 in range(0, n_draws, _DRAWS_PER_BATCH):
+            n = min(_DRAWS_PER_BATCH, n_draws - s0)
             noise = rng.standard_normal((n, *rec.acceleration.shape)) * self._sig
             motion = geometry.motion(noise)
             dv = geometry.profile_difference(geometry.linear_correction(motion.wheel_displacement))
@@ -203,6 +230,8 @@ class WhittleLikelihood:
             mc[s0 : s0 + n] = self._tapered_fft(draws.differences(np.array([xi_pilot])))[:, 0]
         self._mc = mc
         per = np.mean(np.abs(mc) ** 2, axis=0) / self.w2
+        if smooth > 1:
+            per = np.convolve(np.pad(per, smooth // 2, mode="edge"), np.ones(smooth) / smooth, mode="valid")
         floor = self.psd_theory if self.psd_theory is not None else 1e-6 * float(per.max())
         self.psd = np.maximum(per, floor)
 
@@ -304,6 +333,12 @@ class WhittleLikelihood:
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)
 
+
+#: Draws of :meth:`WhittleLikelihood.weighting`'s noise spectrum, and the bins its periodogram is
+#: averaged over (χ²₄₀/40 per bin: ±22 %; the weighting need not be the interval's).
+_WEIGHTING_DRAWS, _WEIGHTING_SMOOTH = 4, 1
+#: Largest DFT matrix (bins × samples) :meth:`WhittleLikelihood.weighting` keeps (8 MB).
+_DFT_SIZE = 500_000
 
 #: Bootstrap draws propagated together (memory: ~1 MB per draw and 10⁴ samples).
 _DRAWS_PER_BATCH = 8

@@ -26,7 +26,8 @@ from ...errors import DataError
 from ...models.bridge import Bridge
 from ...models.vehicle_model import VehicleModel
 from ..inversion import ProfileInversion
-from ..objectives import RError, make_objective, register_objective
+from ..likelihood import WhittleLikelihood
+from ..objectives import RError, register_objective
 from ..options import IdentificationOptions
 from ..record import AxleRecord
 from ..response import BridgeResponse
@@ -132,12 +133,13 @@ def locate_bridge(
         np.concatenate([np.arange(0.0, lo - 1e-9, -step), np.arange(0.0, hi + 1e-9, step), [lo, hi]])
     )
     error: Callable[[float, float], float] = shifted.error
-    if opts.objective != "r_error":  # the likelihood's weighting
-        nll_of = getattr(make_objective(opts.objective, inv, shifted.response), "nll_of_differences", None)
-        if nll_of is not None:
-            error = lambda xi, d: float(nll_of(shifted.difference(xi, d)))  # noqa: E731
+    if opts.objective == WhittleLikelihood.name:  # its weighting, the noise bootstrapped mid-range
+        weighting = WhittleLikelihood.weighting(inv, shifted.response, math.sqrt(xi_lo * xi_hi))
+        nll_of = weighting.nll_of_differences
+        error = lambda xi, d: float(nll_of(shifted.difference(xi, d)))  # noqa: E731
     d0, xi0, n_profile = _profile_scan(error, scan, xi_lo, xi_hi)
-    d, _, n_polish = _profile_polish(error, d0, xi0, (max(lo, d0 - step), min(hi, d0 + step)), xi_lo, xi_hi)
+    bracket = (max(lo, d0 - step), min(hi, d0 + step))
+    d, _, n_polish = _profile_polish(error, d0, xi0, bracket, xi_lo, xi_hi, fine=shifted.error)
     return d, n_profile + n_polish
 
 
@@ -156,6 +158,8 @@ def _profile_polish(
     bracket: tuple[float, float],
     xi_lo: float,
     xi_hi: float,
+    *,
+    fine: Callable[[float, float], float] | None = None,
 ) -> tuple[float, float, int]:
     """The offset minimising the mismatch profiled over ξ, ``min_ξ E(ξ, δ)``, within ``bracket``:
     returns ``(δ [m], its ξ, evaluations)``.
@@ -167,6 +171,10 @@ def _profile_polish(
     ``(δ, ξ)``, the three fixed around its ξ and closer (a smooth function of δ for Brent, whose
     error, which moves the minimum by up to a few mm, shrinks with the distance of the centre from
     the profile's ξ): :data:`_POLISH_STAGES`.
+
+    ``fine``: the mismatch of the later stages (default ``error``): the unweighted one after the
+    likelihood's first stage (cheaper; the chain's likelihood then moves the wheels to its own
+    minimum, :func:`~.position_share.position_fit`).
 
     Not Gauss-Newton on the residual (``least_squares`` in ``(ξ, δ)``, until issue 22's last
     part): shifting the wheels by δ also shifts the record's noise against the bridge. Its
@@ -182,7 +190,8 @@ def _profile_polish(
         lo, hi = bracket if math.isnan(width) else (max(bracket[0], d - width), min(bracket[1], d + width))
         if hi - lo <= xatol:
             continue
-        profile = _ParabolicProfile(error, xi, h, xi_lo, xi_hi, adapt=math.isnan(width))
+        stage_error = error if math.isnan(width) or fine is None else fine
+        profile = _ParabolicProfile(stage_error, xi, h, xi_lo, xi_hi, adapt=math.isnan(width))
         profile(d)
         scipy.optimize.minimize_scalar(profile, bounds=(lo, hi), method="bounded", options={"xatol": xatol})
         n_eval += profile.n_eval

@@ -41,6 +41,9 @@ __all__ = ["NOISE_DRAWS", "noise_bias"]
 Float = np.float64
 #: White-noise draws of ``E[J_Nᵀ N]`` (:func:`noise_bias`).
 NOISE_DRAWS = 4
+#: Noise below this fraction of the record's rms acceleration (SNR > 10⁴, e.g. a synthetic
+#: noise-free record's σ̂) is not drawn: its pull, second order in σ, is below 1e-8 of the signal's.
+NEGLIGIBLE = 1e-4
 #: Their seed (the draws estimate an expectation: the same for every record).
 NOISE_SEED = 20221
 
@@ -83,10 +86,11 @@ def noise_bias(
     Returns
     -------
     ndarray, shape (n_fit,)
-        Zeros when ``sigma`` is 0 or ``JᵀJ`` is singular.
+        Zeros when ``sigma`` is below :data:`NEGLIGIBLE` of the record's rms acceleration.
     """
     sig = np.asarray(sigma, dtype=float)
-    if not (np.all(np.isfinite(sig)) and float(sig.max()) > 0.0) or draws < 1:
+    level = np.sqrt(np.mean(record.acceleration**2, axis=0))
+    if not (np.all(np.isfinite(sig)) and np.any(sig > NEGLIGIBLE * level)) or draws < 1:
         return np.zeros(p.size)
     rng = np.random.default_rng(NOISE_SEED)
     fs = record.sampling_rate
