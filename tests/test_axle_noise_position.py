@@ -1,12 +1,9 @@
-"""Axle sensors under noise: the bridge position and the misfit floor (issue 24, noisy data).
+"""Axle sensors under noise: the bridge position (issue 24, noisy data).
 
 With axle masses and sensors on the axles, steps 1-3 pass the accelerometer noise through the
 body-on-suspension modes: the unweighted bridge mismatch swings in δ with the noise's narrowband
-residue (the search found the wheels 0.4-2.9 m off at SNR 50 with the true vehicle configured),
-and the approach fit, which projects the model's free vibration out, gave a misfit floor 2-6×
-below the bridge's own noise (every noisy crossing `model_mismatch`). The search now minimises
-the likelihood (the mismatch weighted by its noise's spectrum) and the floor is the noise's own
-on the bridge, through steps 1-5 (``identification/calibration/noise_floor.py``).
+residue (the search found the wheels 0.4-2.9 m off at SNR 50 with the true vehicle configured).
+The search now minimises the likelihood's mismatch (weighted by its noise's spectrum).
 """
 
 from __future__ import annotations
@@ -37,13 +34,3 @@ def test_axle_sensors_under_noise_find_the_bridge_by_the_noise_weighted_mismatch
     rec, truck = _noisy(24.0, 9, 35)
     est = identify_calibrated(rec, truck, BRIDGE, calibration=CalibrationOptions(calibrate=False))
     assert abs(est.calibration.position_offset) < 0.4
-
-
-def test_axle_sensors_under_noise_are_not_a_model_mismatch_with_the_true_vehicle() -> None:
-    # the true vehicle configured, 19 m/s: with the approach fit's floor the misfit ratio was 1.91
-    # (`model_mismatch`); with the bridge's own noise floor 1.38
-    rec, truck = _noisy(19.0, 6, 31)
-    est = identify_calibrated(rec, truck, BRIDGE, calibration=CalibrationOptions(calibrate=False))
-    assert abs(est.calibration.position_offset) < 0.5
-    assert est.status != "model_mismatch", est.reason
-    assert est.calibration.misfit_ratio < 1.5

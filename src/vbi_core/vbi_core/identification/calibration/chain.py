@@ -16,9 +16,7 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
    default objective, the likelihood: the wheels moved to its joint minimum in ``(ξ, δ)`` and
    the position's share of ξ's variance in the interval, :func:`~.position_share.position_fit`).
 4. Misfit check: ``bridge_rms / sqrt(noise_floor² + (1e-3 · signal_rms)²)`` above
-   ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason. The noise
-   floor is the approach fit's residual; for a model whose free vibration the approach fit
-   projects out (axle masses), at least the noise's own on the bridge (:mod:`~.noise_floor`).
+   ``mismatch_threshold`` (1.5) → status ``model_mismatch``, the ratio in the reason.
 
 Method, where its thresholds come from (the session-11 prototype study) and what it measures on
 this code: ``docs/calibration.md``.
@@ -45,7 +43,6 @@ from ..response import BridgeResponse
 from ..uncertainty import MODEL_TOLERANCE
 from .fit import ApproachFit, calibrate_vehicle, default_fit, supports_calibration
 from .location import DriftProjectedRError, locate_bridge
-from .noise_floor import misfit_noise
 from .odometry import smooth_record
 from .options import (
     CALIBRATABLE,
@@ -335,14 +332,7 @@ def _identify_calibrated(
         rms = math.sqrt(projected(xi) / projected.front.size) if math.isfinite(xi) else math.nan
         w_b = response.displacement(xi)
         signal = float(np.sqrt(np.mean(w_b[projected.front, 0] ** 2)))
-        noise = cal.approach_residual
-        if inv.transient.shape[0] and math.isfinite(xi):  # the approach projects the free vibration
-            level = copts.significance or CALIBRATION_SIGNIFICANCE
-            args = (inv, response, xi, projected.q, noise_sigma)
-            noise = max(
-                noise, misfit_noise(*args, lowpass=filtered, level=level, threshold=copts.mismatch_threshold)
-            )
-        floor = math.hypot(noise, MODEL_TOLERANCE * signal)
+        floor = math.hypot(cal.approach_residual, MODEL_TOLERANCE * signal)
         return est, rms, floor, rms / floor if floor > 0 else math.nan, st
 
     def first_estimate(st: Stage) -> tuple[Objective, DampingEstimate]:
