@@ -5,11 +5,13 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
    (:mod:`~.odometry`, issue 14; centimetre odometry noise otherwise biases the estimate and
    still passes the misfit check).
 1. :func:`~.fit.calibrate_vehicle` on the approach road: ``K1, K2, C1, C2, I_s`` and the
-   odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads).
+   odometry distance factor ``f_x`` (body mass and CG from the configured, weighed axle loads),
+   the noise's own pull on the least-squares fit removed (:mod:`~.noise_bias`).
 2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
    against the bridge (entrance error plus ``v τ`` of an odometry lag) found with ξ on the bridge
    section (:func:`~.location.locate_bridge`): a scan at 1.5 m steps with ξ minimised at each
-   step, then the minimum of that profile in δ.
+   step, then the minimum of that profile in δ, on the objective's own (for the likelihood:
+   noise-weighted) mismatch.
 3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error`` (the
    default objective, the likelihood: the wheels moved to its joint minimum in ``(ξ, δ)`` and
    the position's share of ξ's variance in the interval, :func:`~.position_share.position_fit`).
@@ -203,6 +205,7 @@ def _identify_calibrated(
     opts = options or IdentificationOptions()
     copts = calibration or CalibrationOptions()
     record = smooth_record(record, knot_spacing=copts.odometry_knot_spacing)  # noisy odometry
+    filtered = opts.lowpass
     if opts.lowpass > 0.0:
         lk = opts.likelihood
         if lk.noise_sigma is None:  # the likelihood's σ̂ from above the signal, before the low-pass
@@ -213,6 +216,13 @@ def _identify_calibrated(
         opts = dataclasses.replace(opts, lowpass=0.0, likelihood=lk)
     fit: ApproachFit | None = None
     reason = ""
+    # σ̂ for the noise's pull on the approach fit (:mod:`.noise_bias`)
+    noise_sigma = opts.likelihood.noise_sigma
+    if noise_sigma is None:  # not low-passed: from the record itself
+        measured = estimate_noise_sigma(
+            record.acceleration, record.sampling_rate, band=opts.likelihood.noise_band
+        )
+        noise_sigma = (float(measured[0]), float(measured[1]))
     if supports_calibration(vehicle):
         names = () if not copts.calibrate else tuple(n for n in default_fit(vehicle) if n not in copts.fixed)
         fit = calibrate_vehicle(
@@ -223,6 +233,8 @@ def _identify_calibrated(
             margin=copts.max_offset,
             fit=names,
             drift_cutoff=copts.drift_cutoff,
+            noise_sigma=noise_sigma,
+            noise_lowpass=filtered,
         )
         if not fit.ok:
             reason = "the configured vehicle is used"
@@ -308,7 +320,7 @@ def _identify_calibrated(
             share = 0.0
             if fitted and fit is not None and supports_calibration(model):
                 xi = est.damping_refined
-                var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, xi)
+                var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, xi, position=pos)
                 if var > 0.0 and std > 0.0:
                     share += var / std**2
             if pos is not None:
