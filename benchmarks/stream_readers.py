@@ -15,16 +15,15 @@ synchronous UDPv4 datagram each reader gets per sample.
 from __future__ import annotations
 
 import argparse
-import re
 import signal
 import sys
 import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from readers import cpu_s
+from readers import cpu_s, graph_env, simulator_cpu_s
 from rosutil import reap, reserved_domain, spawn, spawn_script, wait_for_line
-from test_faults import ECHO, SLOW
+from test_faults import ECHO, SLOW, _paced
 
 #: A reliable reader of both axle streams that takes them by batch on a 20 Hz timer.
 BATCHED = """
@@ -78,16 +77,12 @@ def drive(
         if sim.wait(timeout=300) != 0:
             raise RuntimeError(log.read_text())
         used = [cpu_s(p.pid) - c for p, c in zip(subs, cpu0, strict=True)]
-        out = re.search(
-            r"out: (\d+) samples in ([\d.]+) s for ([\d.]+) s of data .*CPU ([\d.]+) s\)", log.read_text()
-        )
-        if out is None:
-            raise RuntimeError(log.read_text())
+        samples, wall, data, _, _ = _paced(log)
         for p in subs:
             p.send_signal(signal.SIGINT)
         for p in subs:
             p.wait(timeout=30)
-        return float(out.group(3)), float(out.group(2)), float(out.group(4)), int(out.group(1)), used
+        return data, wall, simulator_cpu_s(log), samples, used
     finally:
         reap(sim, *subs)
 
@@ -97,18 +92,9 @@ def main() -> None:
     ap.add_argument("--readers", nargs="+", type=int, default=[0, 1, 2, 3])
     ap.add_argument("--batched-readers", action="store_true", help="readers that take by batch")
     args = ap.parse_args()
-    from vbi_bringup.fastdds import use_profiles
-
     rows = []
     with tempfile.TemporaryDirectory() as tmp, reserved_domain() as domain:
-        env = {
-            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-            "ROS_DOMAIN_ID": str(domain),
-            "ROS_LOG_DIR": str(Path(tmp) / "log"),
-        }
-        profiles: dict[str, str] = {}
-        use_profiles(profiles)
-        env.update(profiles)
+        env = graph_env(domain, Path(tmp))
         script = BATCHED if args.batched_readers else ECHO
         for n in args.readers:
             rows.append((n, *drive(n, script, env, Path(tmp))))
