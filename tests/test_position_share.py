@@ -159,3 +159,16 @@ def test_the_calibration_share_follows_the_wheels_placed_again(monkeypatch: pyte
         for v in (model, with_factors(model, {"k1": math.exp(h), "k2": math.exp(-h)}))
     ]
     assert predicted == pytest.approx(abs(again[1] - again[0]), rel=0.15)
+
+
+def test_a_narrow_basin_of_the_position_between_the_scan_steps_is_found_noise_free() -> None:
+    # the 35 m bridge at 10 m/s, noise-free, the configured entrance 1 m before the real one:
+    # the profiled mismatch's basin around the true offset is ±0.6 m wide (the road's roughness);
+    # at 1.5 m steps the scan's points missed it and its best (−1.5 m) led to +1.337 m, 4.35 %
+    # model_mismatch for 3 % (the likelihood's noise-weighted mismatch; regeneration of issue 22)
+    from vbi_core.studies.model_error import ModelErrorCase
+
+    res = ModelErrorCase(span="35m", speed=10.0, perturbation="entrance-1", refinement=1).run()
+    assert res.entrance_offset == pytest.approx(-1.0, abs=0.01)
+    assert res.after == pytest.approx(0.03, rel=1e-3)
+    assert res.after_status == "ok"

@@ -9,7 +9,7 @@ bridge section and the fit checked (issue 11): the default chain of the pipeline
    the noise's own pull on the least-squares fit removed (:mod:`~.noise_bias`).
 2. Positions scaled by ``f_x`` (pivot at the configured entrance); the offset ``δ`` of the wheels
    against the bridge (entrance error plus ``v τ`` of an odometry lag) found with ξ on the bridge
-   section (:func:`~.location.locate_bridge`): a scan at 1.5 m steps with ξ minimised at each
+   section (:func:`~.location.locate_bridge`): a scan at 0.75 m steps with ξ minimised at each
    step, then the minimum of that profile in δ, on the objective's own (for the likelihood:
    noise-weighted) mismatch.
 3. The paper's grid search and refinement of ξ at ``δ`` on the drift-projected ``r_error`` (the

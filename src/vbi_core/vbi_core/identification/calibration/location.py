@@ -147,7 +147,8 @@ def locate_bridge(
 #: first: the scan's step), tolerance in ``δ`` [m] and the step of the three-point profile in
 #: ``ln ξ``. ξ moves by up to ~4 % of itself per cm of ``δ`` (the default bridge at 22 m/s, ξ
 #: 2.6 %): the last stage's 0.05 mm keeps the noise-free estimate within 0.1 %; the first stage's
-#: 0.15 covers ξ(δ) over the scan's step (it moves by 10-20 % over 1.5 m on the 35 m bridge).
+#: 0.15 covers ξ(δ) over the scan's step (it moves by 10-20 % over 1.5 m, twice the default step,
+#: on the 35 m bridge).
 _POLISH_STAGES = ((math.nan, 2e-2, 0.15), (0.04, 5e-4, 0.05), (4e-3, 5e-5, 0.02))
 
 

@@ -69,8 +69,10 @@ class CalibrationOptions:
         searches between the neighbours of the minimum): half the cost. A grid given by the user,
         or no refinement, uses the grid as it is.
     scan_step : float
-        Step of the initial scan of the bridge position [m] (the basin of the minimum is about
-        ±1 m wide at 10-30 m/s).
+        Step of the initial scan of the bridge position [m]. The basin of the minimum can be as
+        narrow as the road's roughness makes it: ±0.6 m measured noise-free on the 35 m bridge at
+        10 m/s, where 1.5 m steps (until issue 22's regeneration) picked the wrong basin and gave
+        4.35 % ``model_mismatch`` for 3 % (0.75 m: 3.000 % ``ok``, the search's CPU unchanged).
     odometry_knot_spacing : float
         Knot spacing of the penalised cubic B-spline ``x(t)`` fitted to the record's positions
         before everything (:mod:`~.odometry`; smoothing by GCV, exact for constant speed and
@@ -92,7 +94,7 @@ class CalibrationOptions:
     drift_cutoff: float = BRIDGE_CUTOFF
     mismatch_threshold: float = MISMATCH_THRESHOLD
     grid_stride: int = 2
-    scan_step: float = 1.5
+    scan_step: float = 0.75
     odometry_knot_spacing: float = ODOMETRY_KNOT_SPACING
     significance: float = CALIBRATION_SIGNIFICANCE
 
