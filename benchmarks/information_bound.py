@@ -33,6 +33,7 @@ achieves on the same records; then the bound of N fused crossings at N distinct 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -93,6 +94,47 @@ def noise_seed(speed: float, index: int) -> int:
     return 1000 * index + round(10 * speed) + int(SNR)
 
 
+@dataclasses.dataclass(frozen=True)
+class Fisher:
+    """ξ's Fisher information from ``y = T d`` of one crossing, and what it is made of."""
+
+    info: float  # I(ξ) [1/ξ²]
+    p: int  # dim y
+    op: Any  # T
+    chol: NDArray[np.float64]  # Cholesky factor of Σ⁻¹ (the GLS whitening)
+    signal_rms: float  # rms of ∂μ/∂ξ [m per unit ξ, after T]
+    noise_rms: float  # sqrt(mean diag Σ) [m, after T]
+
+
+def fisher(wl: WhittleLikelihood, draws: int, cutoff: float, rate: float, seed: int) -> Fisher:
+    """``I(ξ) = ∂μᵀ Σ⁻¹ ∂μ`` at the true ξ (:data:`vu.XI`): Σ from ``draws`` pure-noise records
+    with ``wl``'s σ (:func:`noise_differences`), ∂μ a central difference of ``wl``'s r_error."""
+    op = band_operator(wl.inv.record.sampling_rate, cutoff, rate)
+    y = op(noise_differences(wl, vu.XI, draws, seed=seed))
+    n, p = y.shape
+    cov = y.T @ y / n
+    s_inv = np.linalg.inv(cov) * (n - p - 1) / n
+    h = 1e-3 * vu.XI
+    d = op(wl.r_error.differences(np.array([vu.XI - h, vu.XI + h])))
+    dmu = (d[1] - d[0]) / (2 * h)
+    return Fisher(
+        info=float(dmu @ s_inv @ dmu),
+        p=p,
+        op=op,
+        chol=np.linalg.cholesky(s_inv),
+        signal_rms=float(np.sqrt(np.mean(dmu**2))),
+        noise_rms=float(np.sqrt(np.mean(np.diag(cov)))),
+    )
+
+
+def gls_estimate(wl: WhittleLikelihood, f: Fisher) -> float:
+    """The oracle estimator: GLS with ``f``'s Σ on ``wl``'s record, minimised as the likelihood is
+    (a spline in ln ξ over its grid)."""
+    whitened = f.op(wl.r_error.differences(wl.grid)) @ f.chol
+    spline = scipy.interpolate.CubicSpline(np.log(wl.grid), whitened, axis=0)
+    return curve_minimum(wl.xi_fine, np.sum(spline(np.log(wl.xi_fine)) ** 2, axis=-1))[1]
+
+
 def crossing(job: tuple[str, float, int, float, float]) -> list[dict[str, Any]]:
     """The bound of one crossing (its first noise seed's σ̂) and both estimators on every seed."""
     from threadpoolctl import threadpool_limits
@@ -101,31 +143,17 @@ def crossing(job: tuple[str, float, int, float, float]) -> list[dict[str, Any]]:
     model = Case(span=span, damping=vu.XI).scenario()
     opts = IdentificationOptions(lowpass=100.0)
     out: list[dict[str, Any]] = []
-    s_inv = chol = op = None
-    info, p = math.nan, 0
+    f: Fisher | None = None
     for index in SEEDS:
         rec, x0 = vu.noisy_record(span, "A", speed, SNR, noise_seed(speed, index))
         with threadpool_limits(limits=1, user_api="blas"):
             inv = ProfileInversion(rec, model.vehicle, model.bridge.span, x0, opts)
             wl = WhittleLikelihood(inv, BridgeResponse(inv, model.bridge, opts))
             whittle = wl.uncertainty().damping
-            if s_inv is None:
-                op = band_operator(rec.sampling_rate, cutoff, rate)
-                y = op(noise_differences(wl, vu.XI, draws, seed=round(10 * speed)))
-                n, p = y.shape
-                s_inv = np.linalg.inv(y.T @ y / n) * (n - p - 1) / n
-                h = 1e-3 * vu.XI
-                d = op(wl.r_error.differences(np.array([vu.XI - h, vu.XI + h])))
-                dmu = (d[1] - d[0]) / (2 * h)
-                info = float(dmu @ s_inv @ dmu)
-                chol = np.linalg.cholesky(s_inv)
-            assert op is not None
-            assert chol is not None
-            # the oracle estimator: GLS with this Σ, minimised as the likelihood is (spline over its grid)
-            whitened = op(wl.r_error.differences(wl.grid)) @ chol
-            spline = scipy.interpolate.CubicSpline(np.log(wl.grid), whitened, axis=0)
-            gls = curve_minimum(wl.xi_fine, np.sum(spline(np.log(wl.xi_fine)) ** 2, axis=-1))[1]
-        out.append({"span": span, "speed": speed, "info": info, "p": p, "whittle": whittle, "gls": gls})
+            if f is None:
+                f = fisher(wl, draws, cutoff, rate, seed=round(10 * speed))
+            gls = gls_estimate(wl, f)
+        out.append({"span": span, "speed": speed, "info": f.info, "p": f.p, "whittle": whittle, "gls": gls})
     return out
 
 
