@@ -16,7 +16,8 @@ body free vibration fitted as the identification does (its ``transient_basis``, 
 road and the supports). The data: the vehicle-form study's vehicles (:data:`ISSUE_TRUCK` and its
 ``equivalent_half_car``, the 2-DOF data), class A road, Newmark on a mesh twice as fine, noise
 ``σ = std(true on-bridge acceleration)/SNR`` per accelerometer (the simulator's ``snr``, each data
-set its own), seeds ``100 + k`` as ``vehicle_axles_noise.py``. Σ is computed once per crossing
+set its own), seeds ``100 + k`` as ``vehicle_axles_noise.py``. ``∂μ/∂ξ`` is taken on the
+noise-free record (the mean's derivative). Σ is computed once per crossing
 at the first SNR and scaled by ``(SNR_1/SNR)²`` (steps 1-5 are linear in the noise; the record at
 another SNR is the same draw scaled).
 
