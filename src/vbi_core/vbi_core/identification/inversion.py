@@ -71,6 +71,7 @@ class ProfileInversion:
         x_rear = x_front - vehicle.wheelbase
         self.x = np.stack([x_front, x_rear], axis=1)
         self._steady: bool | None = None
+        self._drift: _DriftSystem | tuple[()] | None = None  # :meth:`_drift_system`, once
         self._check_coverage()
         motion = self.motion(record.acceleration)  # steps 1-3
         self.tyre_force = motion.tyre_force
@@ -179,6 +180,28 @@ class ProfileInversion:
         """``(A, B, C, a_1 … a_k)`` (..., 3 + k) of :meth:`linear_correction` fitted on the approach
         road subject to the supports, or None for the paper's correction (steady speed and no
         transient, or fewer than 16 approach samples)."""
+        system = self._drift_system()
+        if system is None:
+            return None
+        approach, front_ends, rear_ends, rear_app, g, kkt = system
+        front, rear = w_v[..., 0], w_v[..., 1]
+        delta = front_ends(front) - rear_ends(rear)  # (..., 2)
+        # constrained least squares: min |d_app − G c|² subject to H c = (Δ0, ΔL)
+        d_app = front[..., approach] - rear_app(rear)
+        m = g.shape[1]
+        rhs = np.concatenate([2.0 * d_app @ g, delta], axis=-1)  # (..., m + 2)
+        sol = np.linalg.lstsq(kkt, rhs.reshape(-1, m + 2).T, rcond=None)[0][:m]  # (m, records)
+        return np.asarray(sol.T.reshape(*rhs.shape[:-1], m), dtype=Float)
+
+    def _drift_system(self) -> _DriftSystem | None:
+        """What :meth:`_drift_coefficients` needs of the positions alone, computed once (the
+        positions and the transient do not change; the position search and the bootstrap ask
+        for it once per shifted record): the approach samples, the interpolations at the supports
+        and at the approach samples with their brackets found, ``G`` and the KKT matrix. None for
+        the paper's correction."""
+        if self._drift is not None:
+            return self._drift or None
+        self._drift = ()
         if not self.uses_approach:
             return None
         approach = self._approach_samples()
@@ -186,25 +209,20 @@ class ProfileInversion:
             return None
         xf, xr = self.x[:, 0], self.x[:, 1]
         ends = np.array([0.0, self.span])
-        front, rear = w_v[..., 0], w_v[..., 1]
-        delta = _interp(ends, xf, front) - _interp(ends, xr, rear)  # (..., 2)
         t = self.record.elapsed  # from the record's start: the columns 1, t, t_rear well scaled
         t1_ends, t2_ends = self._support_times()
-        # constrained least squares: min |d_app − G c|² subject to H c = (Δ0, ΔL)
         x_app = xf[approach]
-        d_app = front[..., approach] - _interp(x_app, xr, rear)
+        front_ends, rear_ends, rear_app = _Interp(ends, xf), _Interp(ends, xr), _Interp(x_app, xr)
         hs = self.transient
         g_cols = [np.ones(x_app.size), t[approach], np.interp(x_app, xr, t)]
-        g_cols += [hk[approach, 0] - _interp(x_app, xr, hk[:, 1]) for hk in hs]
+        g_cols += [hk[approach, 0] - rear_app(hk[:, 1]) for hk in hs]
         h_cols = [np.ones(2), t1_ends, t2_ends]
-        h_cols += [_interp(ends, xf, hk[:, 0]) - _interp(ends, xr, hk[:, 1]) for hk in hs]
+        h_cols += [front_ends(hk[:, 0]) - rear_ends(hk[:, 1]) for hk in hs]
         g = np.stack(g_cols, axis=1)
         hm = np.stack(h_cols, axis=1)
-        m = g.shape[1]
         kkt = np.block([[2.0 * g.T @ g, hm.T], [hm, np.zeros((2, 2))]])
-        rhs = np.concatenate([2.0 * d_app @ g, delta], axis=-1)  # (..., m + 2)
-        sol = np.linalg.lstsq(kkt, rhs.reshape(-1, m + 2).T, rcond=None)[0][:m]  # (m, records)
-        return np.asarray(sol.T.reshape(*rhs.shape[:-1], m), dtype=Float)
+        self._drift = (approach, front_ends, rear_ends, rear_app, g, kkt)
+        return self._drift
 
     @property
     def uses_approach(self) -> bool:
@@ -282,3 +300,25 @@ def _interp(x: NDArray[Float], xp: NDArray[Float], fp: NDArray[Float]) -> NDArra
     j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, xp.size - 2)
     slope = (fp[..., j + 1] - fp[..., j]) / (xp[j + 1] - xp[j])
     return np.asarray(slope * (x - xp[j]) + fp[..., j], dtype=Float)
+
+
+class _Interp:
+    """:func:`_interp` at fixed ``x`` in fixed ``xp``, the brackets found once (bit for bit the same
+    values): ``_Interp(x, xp)(fp)``."""
+
+    __slots__ = ("j", "offset", "step")
+
+    def __init__(self, x: NDArray[Float], xp: NDArray[Float]) -> None:
+        self.j = j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, xp.size - 2)
+        self.step = xp[j + 1] - xp[j]
+        self.offset = x - xp[j]
+
+    def __call__(self, fp: NDArray[Float]) -> NDArray[Float]:
+        j = self.j
+        slope = (fp[..., j + 1] - fp[..., j]) / self.step
+        return np.asarray(slope * self.offset + fp[..., j], dtype=Float)
+
+
+#: :meth:`ProfileInversion._drift_system`: the approach samples, the interpolations at the
+#: supports (front, rear wheel) and at the approach samples (rear wheel), ``G`` and the KKT matrix.
+_DriftSystem = tuple[NDArray[np.intp], _Interp, _Interp, _Interp, NDArray[Float], NDArray[Float]]
