@@ -14,11 +14,17 @@ bridge-position search, drift-projected ξ search, misfit check) on the record t
 issue 25 (item 6): ≤ 0.5 s of CPU for every crossing of 15-35 m at 10-30 m/s. Its columns are
 process CPU times, the minimum of ``--repeat`` (other processes on the machine inflate wall
 times); ``--calibrated-only`` skips the first table.
+
+Then (issue 24) the same chain with the 4-DOF ``half_car_axles`` (the truck of
+``benchmarks/vehicle_axles.py``, configured as it drives, its sensors on the axles, then on the
+body) on honest data (Newmark's rule, twice the FE elements); goal ≤ 0.5 s for 15 m at 20 m/s.
+``--axles-only`` runs that table alone, ``--speeds`` and ``--spans`` narrow it.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import statistics
 import time
@@ -38,6 +44,7 @@ from vbi_core import (
     simulate_crossing,
 )
 from vbi_core.identification import identify_calibrated
+from vbi_core.studies.vehicle_form import ISSUE_TRUCK
 
 
 def _median_time(
@@ -56,11 +63,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--snr", type=float, default=20.0, help="measurement SNR (0 = noise-free)")
-    ap.add_argument("--calibrated-only", action="store_true", help="only the calibrated chain's table")
+    ap.add_argument("--calibrated-only", action="store_true", help="only the calibrated chains' tables")
+    ap.add_argument("--axles-only", action="store_true", help="only the 4-DOF half_car_axles table")
+    ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"], help="calibrated tables' spans")
+    ap.add_argument("--speeds", nargs="+", type=float, default=[10.0, 15.0, 20.0, 25.0, 30.0], help="[m/s]")
     args = ap.parse_args()
-    if not args.calibrated_only:
+    if not (args.calibrated_only or args.axles_only):
         _plain(args)
-    _calibrated(args.repeat)
+    if not args.axles_only:
+        _calibrated(args.repeat, args.spans, args.speeds)
+    _axles(args.repeat, args.spans, args.speeds)
 
 
 def _plain(args: argparse.Namespace) -> None:
@@ -105,12 +117,12 @@ def _cpu_min(fn: Callable[[], object], repeat: int) -> float:
     return min(ts)
 
 
-def _calibrated(repeat: int) -> None:
+def _calibrated(repeat: int, spans: list[str], speeds: list[float]) -> None:
     print(f"\nCalibrated chain (issues 11, 25), noise-free, CPU time [s], min of {repeat}")
     print("| span | speed | samples | identify_damping [s] | identify_calibrated [s] | ratio | estimate |")
     print("|---|---|---|---|---|---|---|")
-    for span in ("15m", "25m", "35m"):
-        for speed in (10.0, 15.0, 20.0, 25.0, 30.0):
+    for span in spans:
+        for speed in speeds:
             sc = Scenario(
                 bridge=Bridge.preset(span, damping_ratio=0.03), speed=speed, approach=50.0, run_out=4.0
             )
@@ -126,6 +138,36 @@ def _calibrated(repeat: int) -> None:
             )
     print("\nGoals: calibration + identification, 15 m at 20 m/s, <= 0.3 s (issue 11); every crossing")
     print("<= 0.5 s of CPU (issue 25).")
+
+
+def _axles(repeat: int, spans: list[str], speeds: list[float]) -> None:
+    """The calibrated chain with the 4-DOF ``half_car_axles`` on honest 4-DOF data (issue 24)."""
+    print(f"\nCalibrated chain, 4-DOF half_car_axles (issue 24), noise-free, CPU time [s], min of {repeat}")
+    print("| span | speed | sensors | samples | identify_calibrated [s] | estimate | status |")
+    print("|---|---|---|---|---|---|---|")
+    with threadpool_limits(limits=1, user_api="blas"):
+        for span in spans:
+            bridge = Bridge.preset(span)
+            truth = dataclasses.replace(bridge, n_elements=2 * bridge.n_elements)
+            for speed in speeds:
+                for sensors in ("axle", "body"):
+                    car = dataclasses.replace(ISSUE_TRUCK, sensors=sensors)
+                    sc = Scenario(
+                        bridge=truth,
+                        vehicle=car,
+                        speed=speed,
+                        approach=70.0,
+                        run_out=5.0,
+                        integrator="newmark",
+                    )
+                    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=50.0, run_out=4.0)
+                    t_cal = _cpu_min(functools.partial(identify_calibrated, rec, car, bridge), repeat)
+                    est = identify_calibrated(rec, car, bridge)
+                    print(
+                        f"| {span} | {speed:g} | {sensors} | {rec.n_samples} | {t_cal:.3f} | "
+                        f"{100 * est.damping_refined:.3f} % | {est.status} |"
+                    )
+    print("\nGoal: 15 m at 20 m/s <= 0.5 s of CPU (issue 24).")
 
 
 if __name__ == "__main__":
