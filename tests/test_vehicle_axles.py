@@ -19,6 +19,7 @@ from vbi_core.errors import ConfigError
 from vbi_core.identification.calibration.chain import identify_calibrated
 from vbi_core.identification.calibration.fit import calibrate_vehicle
 from vbi_core.identification.estimate import identify_damping
+from vbi_core.identification.inversion import ProfileInversion, _interp
 from vbi_core.identification.options import IdentificationOptions
 from vbi_core.identification.record import AxleRecord
 from vbi_core.io.bag_writer import write_drive_bag
@@ -344,3 +345,35 @@ def test_the_cached_transient_basis_is_the_computed_one_read_only_and_per_model(
         w[0, 0, 0] = 1.0
     stiffer = with_factors(truck, {"k1": 1.01})
     assert not np.array_equal(stiffer.transient_basis(512, 1.0 / 8192.0)[0], w)
+
+
+def _direct_drift(inv: ProfileInversion, w_v: np.ndarray) -> np.ndarray:
+    """The approach-road drift fit of :meth:`ProfileInversion.linear_correction` computed from
+    scratch (every bracket searched again), as before the fit's geometry was kept."""
+    approach, xf, xr = inv._approach_samples(), inv.x[:, 0], inv.x[:, 1]
+    ends, t = np.array([0.0, inv.span]), inv.record.elapsed
+    delta = _interp(ends, xf, w_v[..., 0]) - _interp(ends, xr, w_v[..., 1])
+    x_app = xf[approach]
+    d_app = w_v[..., approach, 0] - _interp(x_app, xr, w_v[..., 1])
+    g_cols = [np.ones(x_app.size), t[approach], np.interp(x_app, xr, t)]
+    g_cols += [hk[approach, 0] - _interp(x_app, xr, hk[:, 1]) for hk in inv.transient]
+    h_cols = [np.ones(2), *inv._support_times()]
+    h_cols += [_interp(ends, xf, hk[:, 0]) - _interp(ends, xr, hk[:, 1]) for hk in inv.transient]
+    g, hm = np.stack(g_cols, axis=1), np.stack(h_cols, axis=1)
+    kkt = np.block([[2.0 * g.T @ g, hm.T], [hm, np.zeros((2, 2))]])
+    rhs = np.concatenate([2.0 * d_app @ g, delta], axis=-1)
+    sol = np.linalg.lstsq(kkt, rhs.reshape(-1, g.shape[1] + 2).T, rcond=None)[0][: g.shape[1]]
+    return np.asarray(sol.T.reshape(*rhs.shape[:-1], g.shape[1]))
+
+
+def test_the_kept_drift_fit_geometry_gives_the_direct_fit_s_coefficients_bit_for_bit() -> None:
+    """The position search and the bootstrap correct many records at the same positions: the
+    fit's geometry (brackets, G, the KKT matrix) is computed once, the coefficients unchanged."""
+    rec, bridge = _crossing(TRUCK, "15m", 25.0)
+    inv = ProfileInversion(rec, TRUCK, bridge.span)
+    assert inv.uses_approach
+    assert inv.transient.shape[0] == 4
+    noise = np.random.default_rng(5).standard_normal((3, *inv.w_v.shape)) * 1e-4
+    for w_v in (inv.w_v, inv.w_v + noise):  # one record, then three stacked
+        np.testing.assert_array_equal(inv._drift_coefficients(w_v), _direct_drift(inv, w_v))
+    assert inv._drift_system() is inv._drift_system()

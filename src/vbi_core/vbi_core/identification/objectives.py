@@ -64,9 +64,11 @@ class RError:
         f_idx, r_idx = self.front - r0, self.rear - r0
         w = self.weight
         p1, p2 = response.phi_dynamic
-        self._a = p1[:, f_idx]
-        self._b = (1.0 - w) * p2[:, r_idx]
-        self._c = w * p2[:, r_idx + 1]
+        # C order, like the modal histories they multiply (the gathers of the mode-major shapes
+        # come out in Fortran order, and einsum over mismatched layouts took 2.5× as long)
+        self._a = np.ascontiguousarray(p1[:, f_idx])
+        self._b = np.ascontiguousarray((1.0 - w) * p2[:, r_idx])
+        self._c = np.ascontiguousarray(w * p2[:, r_idx + 1])
         self._static = self._static_term(response)
         #: the modal histories' samples the comparison reads (they are causal: the later ones are
         #: not computed)
