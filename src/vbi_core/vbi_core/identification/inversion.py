@@ -72,6 +72,7 @@ class ProfileInversion:
         self.x = np.stack([x_front, x_rear], axis=1)
         self._steady: bool | None = None
         self._drift: _DriftSystem | tuple[()] | None = None  # :meth:`_drift_system`, once
+        self._rear_time: NDArray[Float] | None = None  # :meth:`_front_time_at_rear`, once
         self._check_coverage()
         motion = self.motion(record.acceleration)  # steps 1-3
         self.tyre_force = motion.tyre_force
@@ -171,7 +172,7 @@ class ProfileInversion:
         t = self.record.elapsed
         c = c[..., None, :]
         # added to the rear wheel's samples: its own time, and when the front wheel was there
-        out[..., 1] += c[..., 0] + c[..., 1] * np.interp(xr, xf, t) + c[..., 2] * t
+        out[..., 1] += c[..., 0] + c[..., 1] * self._front_time_at_rear() + c[..., 2] * t
         for k in range(self.transient.shape[0]):
             out -= c[..., 3 + k, None] * self.transient[k]
         return out
@@ -192,6 +193,14 @@ class ProfileInversion:
         rhs = np.concatenate([2.0 * d_app @ g, delta], axis=-1)  # (..., m + 2)
         sol = np.linalg.lstsq(kkt, rhs.reshape(-1, m + 2).T, rcond=None)[0][:m]  # (m, records)
         return np.asarray(sol.T.reshape(*rhs.shape[:-1], m), dtype=Float)
+
+    def _front_time_at_rear(self) -> NDArray[Float]:
+        """When the front wheel was where the rear wheel is at each sample, (n,) [s after the
+        record's first sample]; computed once (read-only)."""
+        if self._rear_time is None:
+            self._rear_time = np.interp(self.x[:, 1], self.x[:, 0], self.record.elapsed)
+            self._rear_time.flags.writeable = False
+        return self._rear_time
 
     def _drift_system(self) -> _DriftSystem | None:
         """What :meth:`_drift_coefficients` needs of the positions alone, computed once (the
