@@ -15,11 +15,13 @@ import math
 import numpy as np
 import pytest
 
-from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
+from vbi_core import AxleRecord, Bridge, HalfCarAxles, RoadSpec, Scenario, simulate_crossing
+from vbi_core.identification.calibration.approach_problem import ModelApproachProblem
 from vbi_core.identification.calibration.fit import calibrate_vehicle
 from vbi_core.identification.calibration.noise_bias import noise_bias
 from vbi_core.models.measurement import lowpass
 from vbi_core.models.vehicle import HalfCar
+from vbi_core.models.vehicle_model import with_factors
 
 
 class _Regression:
@@ -78,3 +80,25 @@ def test_the_suspension_damping_is_not_pulled_up_by_the_noise() -> None:
         sd = np.sqrt(np.diag(fit.covariance))
         z += [math.log(fit.factors[n]) / sd[fit.fit.index(n)] for n in ("c1", "c2")]
     assert abs(float(np.mean(z))) < 0.4, np.round(z, 2)
+
+
+def test_a_noise_draw_at_the_fit_s_positions_reuses_its_nuisance_basis_bit_for_bit() -> None:
+    """The noise draws evaluate the fit's optimum again on records at the same positions: the
+    4-DOF model's nuisance basis (drift and transient, a QR per model) is computed once per model
+    and positions, read-only, and is what the computation gives."""
+    truck = HalfCarAxles.two_axle_truck()
+    sc = Scenario(bridge=Bridge.preset("15m"), vehicle=truck, speed=25.0, approach=40.0, run_out=4.0)
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=35.0, run_out=3.5)
+    fit, window, settle = ("k1", "c1", "kt1"), (-30.0, -1.0), truck.settling_time * 25.0
+    prob = ModelApproachProblem(rec, truck, fit, window, stride=4, drift_cutoff=2.0, settle=settle)
+    noise = np.random.default_rng(2).standard_normal(rec.acceleration.shape)
+    noisy = AxleRecord(noise, rec.position, rec.sampling_rate)
+    draw = ModelApproachProblem(noisy, truck, fit, window, stride=4, drift_cutoff=2.0, settle=settle)
+    fac = prob.factors(np.array([0.01, -0.02, 0.03]))
+    veh = with_factors(truck, fac)
+    q = prob._projector(veh, fac)
+    assert draw._projector(veh, fac) is q
+    np.testing.assert_array_equal(q, prob._nuisance_basis(veh, fac))
+    assert not q.flags.writeable
+    other = prob.factors(np.array([0.01, -0.02, 0.04]))
+    assert not np.array_equal(prob._projector(with_factors(truck, other), other), q)

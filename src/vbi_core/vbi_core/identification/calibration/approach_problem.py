@@ -162,6 +162,12 @@ class ApproachProblem(_ApproachWindow):
         return r, self._project(jac)
 
 
+#: :meth:`ModelApproachProblem._projector`'s last bases, by (positions, model, factors): one
+#: Jacobian's worth (a model per fitted factor and the optimum's) for each of a few fits.
+_PROJECTORS: dict[tuple[object, ...], NDArray[Float]] = {}
+_PROJECTORS_KEPT = 32
+
+
 class ModelApproachProblem(_ApproachWindow):
     """The approach mismatch of any registered model (its ``wheel_motion`` from the assumed state,
     the drift and its ``transient_basis`` projected out), the Jacobian by forward differences in
@@ -202,6 +208,9 @@ class ModelApproachProblem(_ApproachWindow):
         self.state0 = np.asarray(vehicle.assumed_state, dtype=Float)
         stride = max(stride // q, 1)
         self.t_front, self.drift = self._compare(window, stride, dt, drift_cutoff, vehicle.wheelbase)
+        # what the projector depends on besides the model: the positions compared (the noise
+        # draws of :func:`~.noise_bias.noise_bias` are problems at the same positions)
+        self._geometry = (dt, self.x.tobytes(), self.front.tobytes(), self.drift.tobytes())
         self.n_drift = self._projector(vehicle, self.factors(np.zeros(len(fit)))).shape[1]
 
     def _difference(self, w: NDArray[Float], fac: dict[str, float]) -> NDArray[Float]:
@@ -214,7 +223,21 @@ class ModelApproachProblem(_ApproachWindow):
     def _projector(self, veh: VehicleModel, fac: dict[str, float]) -> NDArray[Float]:
         """Orthonormal basis of the nuisances for the model ``veh``: the drift and the model's
         transient (``transient_basis``, which depends on the fitted parameters: a variable
-        projection, Golub and Pereyra 1973)."""
+        projection, Golub and Pereyra 1973). The last few are kept (read-only), by model and
+        positions: the noise draws evaluate the fit's optimum at the same ones."""
+        key = (self._geometry, veh, tuple(sorted(fac.items())))
+        kept = _PROJECTORS.get(key)
+        if kept is None:
+            if len(_PROJECTORS) >= _PROJECTORS_KEPT:
+                _PROJECTORS.pop(next(iter(_PROJECTORS)))
+            kept = self._nuisance_basis(veh, fac)
+            if kept is self.drift:  # no transient: nothing computed
+                return kept
+            _PROJECTORS[key] = kept
+            kept.flags.writeable = False
+        return kept
+
+    def _nuisance_basis(self, veh: VehicleModel, fac: dict[str, float]) -> NDArray[Float]:
         basis = getattr(veh, "transient_basis", None)
         cols = [self.drift]
         if basis is not None:
