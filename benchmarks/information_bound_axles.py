@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 from information_bound import fisher, gls_estimate
+from numpy.typing import NDArray
 
 from vbi_core import AxleRecord, IdentificationOptions
 from vbi_core.config.scenario import Scenario
@@ -203,6 +204,37 @@ def summary(res: list[dict[str, Any]], forms: list[str], snrs: list[float]) -> N
             )
 
 
+def transfer(spans: list[str]) -> None:
+    """The closed-form noise transfer of steps 1-3 (``noise_transfer``): ``ω² ‖G_i(iω)‖`` per unit
+    σ on both accelerometers (root sum of squares over them), front / rear wheel, at each bridge's
+    first frequency and at the body-on-suspension modes (axles held: ``Tᵀ K T q = ω² M_b q``)."""
+    print("| f₁ (span) | " + " | ".join(DATA_FORMS) + " |")
+    print("|---|" + "---|" * len(DATA_FORMS))
+
+    def gains(f: float) -> list[NDArray[np.float64]]:
+        w = 2.0 * math.pi * f
+        return [
+            np.sqrt(np.sum(np.abs(vehicle(form).noise_transfer(np.array([1j * w]))[0]) ** 2, axis=1)) * w**2
+            for form in DATA_FORMS
+        ]
+
+    for span in sorted(spans, key=lambda s: -float(s.rstrip("m"))):
+        f = Bridge.preset(span).analytical_frequency()
+        print(f"| {f:.2f} Hz ({span}) | " + " | ".join(f"{g[0]:.2f} / {g[1]:.2f}" for g in gains(f)) + " |")
+    t = ISSUE_TRUCK.contact_matrix
+    k = np.diag([ISSUE_TRUCK.k1, ISSUE_TRUCK.k2])
+    modes = np.sort(
+        np.sqrt(np.linalg.eigvals(np.linalg.solve(ISSUE_TRUCK.body_mass_matrix, t.T @ k @ t)).real)
+    )
+    f1, f2 = modes / (2.0 * math.pi)
+    cells = [f"{a[0]:.2f} / {b[1]:.2f}" for a, b in zip(gains(f1), gains(f2), strict=True)]
+    print(
+        f"| front at {f1:.2f} / rear at {f2:.2f} Hz (the body on its suspension) | "
+        + " | ".join(cells)
+        + " |"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--forms", nargs="+", default=list(DATA_FORMS), choices=DATA_FORMS)
@@ -220,9 +252,12 @@ def main() -> None:
     ap.add_argument("--check", nargs=3, metavar=("SPAN", "SPEED", "FORM"))
     ap.add_argument("--out", type=Path, help="write the runs as JSON (for --summary)")
     ap.add_argument("--summary", nargs="+", type=Path, help="only the table of these --out files")
+    ap.add_argument("--transfer", action="store_true", help="only the noise transfer table of --spans")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    if args.summary:
+    if args.transfer:
+        transfer(args.spans)
+    elif args.summary:
         res = [r for p in args.summary for r in json.loads(p.read_text())]
         forms = [f for f in DATA_FORMS if any(r["form"] == f for r in res)]
         summary(res, forms, list(dict.fromkeys(r["snr"] for r in res)))
