@@ -17,7 +17,9 @@ It reports:
   log times) and what it lost: the samples missing from its stream (as holes, maximal runs of
   missing samples, per axle) and by how much the hole exceeds what was published while it was
   down (the time to match the writers after its ready line; for the recorder the last chunk a
-  SIGKILL loses unwritten; for the echo up to its last 0.1 s print). A hole beyond one per kill,
+  SIGKILL loses unwritten; for the echo up to its last 0.1 s print); for the echo also the time
+  from the kill until its new subscription matched a writer (its ``matched`` event: before it,
+  no reader can receive) and its loss beyond what was published until then. A hole beyond one per kill,
   or a loss of a reader that was not killed, is a defect. The recorder's stream is what its
   bags hold (each incarnation's, salvaged), the echo's what it printed (the runs of consecutive
   stamps it took);
@@ -65,6 +67,7 @@ START_STAMP = 1.8e9
 ECHO = """
 import time
 import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from sensor_msgs.msg import Imu
@@ -84,8 +87,15 @@ def counter(i):
         run[1] = s
         run[2] += 1
     return take
-node.create_subscription(Imu, "axle_front/imu", counter(0), SENSOR_QOS, raw=True)
-node.create_subscription(Imu, "axle_rear/imu", counter(1), SENSOR_QOS, raw=True)
+matched = [False, False]
+def on_match(i):
+    def seen(info):  # the first writer matched: from here on it can receive
+        if info.current_count > 0 and not matched[i]:
+            matched[i] = True
+            print("matched", i, time.time(), flush=True)
+    return SubscriptionEventCallbacks(matched=seen)
+node.create_subscription(Imu, "axle_front/imu", counter(0), SENSOR_QOS, raw=True, event_callbacks=on_match(0))
+node.create_subscription(Imu, "axle_rear/imu", counter(1), SENSOR_QOS, raw=True, event_callbacks=on_match(1))
 print("listening", flush=True)
 ex = EventsExecutor()
 ex.add_node(node)
@@ -335,6 +345,13 @@ def published_between(progress: Progress, t0: float, t1: float) -> int | None:
     return int(idx[after] - idx[before])
 
 
+def first_matched(log: Path | None) -> float | None:
+    """The wall time [s] the echo's front-axle subscription matched its first writer (its log's
+    ``matched 0`` line; None without one)."""
+    found = re.search(r"^matched 0 ([\d.]+)$", log.read_text(errors="replace"), re.M) if log else None
+    return float(found.group(1)) if found else None
+
+
 def echo_samples(logs: list[Path], timeline: Timeline) -> list[np.ndarray]:
     """Sample numbers per axle the echo took (its runs; a killed one's last open run)."""
     out: list[list[np.ndarray]] = [[], []]
@@ -496,21 +513,27 @@ def report(
     print(
         "| # | victim | at [s] | in crossing | its publish calls stalled | down [s] | published while down "
         "(kill to ready) | its loss in that crossing and the next (front / rear) | loss − published while down "
-        "[s of data] |"
+        "[s of data] | echo: kill to its writers matched [s] | loss − published until matched [s of data] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    echo_logs = iter(pipe.logs["echo"][1:])  # the incarnation each echo kill started
     for i, kill in enumerate(kills):
         victim, k = kill["victim"], kill["crossing"] - 1
-        own, extra = "identified: below", ""
+        own, extra, until, past = "identified: below", "", "", ""
         missed = published_between(witness[victim], kill["kill"], kill["ready"])
+        matched = first_matched(next(echo_logs, None)) if victim == "echo" else None
         if victim in lost and k < len(crossings):
             got = [int(axle[k : k + 2].sum()) for axle in lost[victim]]
             own = " / ".join(map(str, got))
             extra = "" if missed is None else f"{(max(got) - missed) / RATE:+.2f}"
+            if matched is not None:
+                until = f"{matched - kill['kill']:.2f}"
+                unmatched = published_between(witness[victim], kill["kill"], matched)
+                past = "" if unmatched is None else f"{(max(got) - unmatched) / RATE:+.2f}"
         stalled = crossings[k][3] if k < len(crossings) else "—"
         print(
             f"| {i + 1} | {victim} | {kill['at']:.0f} | {k + 1} | {stalled} | {kill['down']:.2f} | "
-            f"{'?' if missed is None else missed} | {own} | {extra} |"
+            f"{'?' if missed is None else missed} | {own} | {extra} | {until} | {past} |"
         )
     print()
     killed = {(k["victim"], c) for k in kills for c in (k["crossing"], k["crossing"] + 1)}

@@ -1,7 +1,8 @@
 """Coverage of the default chain's 90 % interval on honest data, noise-free included (issue 22).
 
     nice -n 10 .venv/bin/python benchmarks/validate_intervals.py [--spans 15m 25m 35m]
-        [--speeds 12 21 29] [--perturbations none k1+3 c1+20 distance+1 entrance+1 timing+20]
+        [--speeds 12 21 29] [--perturbations none distance+1 entrance+1 timing+20 k1+3 c1+20
+        k1+1 c1+5 k2-1 c2-5]
         [--snrs 0 50 20 10] [--seeds 2] [--workers 1] [--out FILE.json]
 
 Honest data as the model-error study makes them (:mod:`vbi_core.studies.model_error`): the drive
@@ -38,7 +39,15 @@ from vbi_core.identification import identify_calibrated
 from vbi_core.models.bridge import Bridge
 from vbi_core.studies.model_error import ModelErrorCase, _odometry, _truth, feasible
 
-PERTURBATIONS = ("none", "k1+3", "c1+20", "distance+1", "entrance+1", "timing+20")
+#: The vehicle as configured (odometry and position errors only), a vehicle error the approach
+#: road's Wald test refits, and vehicle errors below its power at low SNR (a real vehicle is never
+#: exactly the configured one; until session 33 the benchmark had the first two groups only).
+GROUPS = {
+    "vehicle as configured": ("none", "distance+1", "entrance+1", "timing+20"),
+    "vehicle error, refitted": ("k1+3", "c1+20"),
+    "small vehicle error": ("k1+1", "c1+5", "k2-1", "c2-5"),
+}
+PERTURBATIONS = tuple(p for group in GROUPS.values() for p in group)
 #: The perturbations that move the wheels against the bridge (found by the position search).
 POSITION = ("entrance", "timing")
 
@@ -84,6 +93,9 @@ def _runs(job: tuple[str, float, str, tuple[float, ...], int]) -> list[dict[str,
                         "interval": list(e.interval),
                         "status": e.status,
                         "position_offset": e.calibration.position_offset,
+                        # the approach road's test kept the configured vehicle (chain._tested)
+                        "vehicle_kept": "agrees with the configured vehicle" in e.calibration.reason
+                        or "cannot test the configured vehicle" in e.calibration.reason,
                         "truth": case.damping,
                         "seconds": time.perf_counter() - t0,
                     }
@@ -133,6 +145,40 @@ def _table(res: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _z(r: dict[str, Any]) -> float:
+    """|ln(truth/ξ̂)| over the interval's half-width in ln ξ / 1.645: the standardised error of
+    a 90 % interval (|z| has median 0.674 for a calibrated Gaussian one)."""
+    lo, hi = r["interval"]
+    if not (math.isfinite(r["xi"]) and 0 < lo < hi):
+        return math.nan
+    return abs(math.log(r["truth"] / r["xi"])) / (math.log(hi / lo) / 2 / 1.645)
+
+
+def _group_table(res: list[dict[str, Any]]) -> list[str]:
+    """Coverage per SNR and :data:`GROUPS` (all spans): where the configured vehicle is kept."""
+    lines = [
+        "| SNR | vehicle | runs | coverage [95 % CI] | configured vehicle kept | median abs. z "
+        "| `ok` | `ok` and > 10 % off |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for snr in sorted({r["snr"] for r in res}, key=lambda v: v if v > 0 else math.inf, reverse=True):
+        for group, perts in GROUPS.items():
+            sel = [r for r in res if r["snr"] == snr and r["perturbation"] in perts]
+            if not sel:
+                continue
+            k = sum(r["interval"][0] <= r["truth"] <= r["interval"][1] for r in sel)
+            lo, hi = _wilson(k, len(sel))
+            kept = np.mean([bool(r.get("vehicle_kept", False)) for r in sel])
+            ok = [r for r in sel if r["status"] == "ok"]
+            bad = sum(abs(r["xi"] / r["truth"] - 1) > 0.1 for r in ok)
+            lines.append(
+                f"| {'∞' if snr == 0 else f'{snr:g}'} | {group} | {len(sel)} | {100 * k / len(sel):.1f} % "
+                f"[{100 * lo:.0f}, {100 * hi:.0f}] | {100 * kept:.0f} % | {np.nanmedian([_z(r) for r in sel]):.2f} "
+                f"| {len(ok)} | {bad} |"
+            )
+    return lines
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"])
@@ -170,6 +216,9 @@ def _report(res: list[dict[str, Any]]) -> None:
         print("\n".join(_table([r for r in res if not r["perturbation"].startswith(POSITION)])))
         print("\n## The position errors alone (entrance, timing)\n")
         print("\n".join(_table(position)))
+    if "vehicle_kept" in res[0]:
+        print("\n## By the vehicle's error (all spans)\n")
+        print("\n".join(_group_table(res)))
 
 
 if __name__ == "__main__":
