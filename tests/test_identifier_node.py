@@ -261,3 +261,28 @@ def test_the_warm_up_runs_at_the_process_priority_then_the_thread_at_its_nice_va
         assert node.identification_nice == want
     finally:
         node.destroy_node()
+
+
+def test_a_long_running_identifier_keeps_only_its_last_crossings_records(ident: Any) -> None:
+    """The node's history of crossings is bounded: each holds its record (~2 MB at 8192 Hz), and
+    a list of all of them grew a 12-minute identifier from 201 to 419 MB. The fusion keeps every
+    crossing's estimate (no record)."""
+    import gc
+    import weakref
+
+    from vbi_identify_node.node import KEPT
+
+    alive = []
+    gc.disable()  # released by reference counting, not by a collection
+    try:
+        for i in range(3 * KEPT):
+            crossing = AssembledCrossing(i, None, ("cut short",), 0, 0, 0)
+            alive.append(weakref.ref(crossing))
+            ident._publish(rejected("cut short", crossing), crossing, 0.0)
+        del crossing
+        assert [ref() is not None for ref in alive] == [False] * (2 * KEPT) + [True] * KEPT
+    finally:
+        gc.enable()
+    assert [c.index for c, _ in ident.estimates] == list(range(2 * KEPT, 3 * KEPT))
+    assert len(ident.latencies) == KEPT
+    assert len(ident.fusion) == 3 * KEPT

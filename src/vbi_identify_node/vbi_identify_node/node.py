@@ -30,6 +30,7 @@ import os
 import re
 import threading
 import time
+from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
@@ -68,6 +69,8 @@ RUNTIME = ("lowpass", "ok_width", "mismatch_threshold")
 PRIORITY_S = 0.4
 #: Default nice value of the identification thread (latency = CPU time; bench_pipeline.py).
 IDENTIFICATION_NICE = -10
+#: Crossings (~2 MB each with their records) and latencies kept; all grew RSS ~200 MB / 10 min.
+KEPT = 16
 _MISSING = re.compile(r"(\d+) (?:front|rear)-axle sample\(s\) missing")
 
 
@@ -106,12 +109,12 @@ class IdentifyNode(Node):
         self.missing_samples = 0
         self._discarded_reported = 0
         self._generation = 0
-        self.estimates: list[tuple[AssembledCrossing, Estimate]] = []
+        self.estimates: deque[tuple[AssembledCrossing, Estimate]] = deque(maxlen=KEPT)
         #: The fused estimate of each bridge: fused when a crossing is added, cleared by ``~/reset``.
         self.fusions = BridgeFusions(cfg)
         self.store = StoreWriter(self)
         self._fusion_lock = threading.Lock()
-        self.latencies: list[float] = []
+        self.latencies: deque[float] = deque(maxlen=KEPT)
         self.last: tuple[int, str, str] | None = None
         self.identification_nice: int | None = None  # the thread's, once set (None: not settable)
         self.last_cpu = 0.0  # CPU time of the last identification [s]
