@@ -87,7 +87,7 @@ class RError:
         The response keeps the objective's state without its ``response``: an objective kept on
         the response it points to would be a reference cycle, freed only by the cyclic garbage
         collector, and a long-running identifier then held every crossing's responses (RSS
-        214 → 665 MB over 40 crossings, flat at ~300 MB with the cycle gone)."""
+        214 → 665 MB over 40 crossings; 214-238 MB with the cycle gone)."""
         kept = response.__dict__.get("_r_error_state")
         if kept is not None and kept[0] is cls and kept[1]["inv"] is inv:
             made = object.__new__(cls)
