@@ -112,34 +112,42 @@ def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return centre - half, centre + half
 
 
+def _covered(r: dict[str, Any]) -> bool:
+    """The run's 90 % interval holds the truth."""
+    lo, hi = r["interval"]
+    return bool(lo <= r["truth"] <= hi)
+
+
+def _err(r: dict[str, Any]) -> float:
+    """The run's relative error of ξ̂ [%] (inf when there is none)."""
+    return 100 * abs(r["xi"] / r["truth"] - 1) if math.isfinite(r["xi"]) else math.inf
+
+
+def _snrs(res: list[dict[str, Any]]) -> list[float]:
+    """The runs' SNRs, noise-free (0) first, then falling."""
+    return sorted({r["snr"] for r in res}, key=lambda v: v if v > 0 else math.inf, reverse=True)
+
+
 def _table(res: list[dict[str, Any]]) -> list[str]:
     lines = [
         "| SNR | span | runs | coverage [95 % CI] | `ok` | coverage of `ok` | `ok` and > 10 % off | mean abs. error "
         "| median rel. width |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-
-    def covered(r: dict[str, Any]) -> bool:
-        lo, hi = r["interval"]
-        return bool(lo <= r["truth"] <= hi)
-
-    def err(r: dict[str, Any]) -> float:
-        return 100 * abs(r["xi"] / r["truth"] - 1) if math.isfinite(r["xi"]) else math.inf
-
     spans = sorted({r["span"] for r in res}, key=lambda s: float(s.rstrip("m")))
-    for snr in sorted({r["snr"] for r in res}, key=lambda v: v if v > 0 else math.inf, reverse=True):
+    for snr in _snrs(res):
         for span in [*spans, "all"]:
             sel = [r for r in res if r["snr"] == snr and (span == "all" or r["span"] == span)]
             if not sel:
                 continue
             ok = [r for r in sel if r["status"] == "ok"]
-            cov_ok = f"{100 * np.mean([covered(r) for r in ok]):.0f} %" if ok else "-"
-            lo, hi = _wilson(sum(covered(r) for r in sel), len(sel))
+            cov_ok = f"{100 * np.mean([_covered(r) for r in ok]):.0f} %" if ok else "-"
+            lo, hi = _wilson(sum(_covered(r) for r in sel), len(sel))
             width = np.median([(r["interval"][1] - r["interval"][0]) / r["xi"] for r in sel])
             lines.append(
                 f"| {'∞' if snr == 0 else f'{snr:g}'} | {span} | {len(sel)} | "
-                f"{100 * np.mean([covered(r) for r in sel]):.1f} % [{100 * lo:.0f}, {100 * hi:.0f}] | {len(ok)} | {cov_ok} | "
-                f"{sum(err(r) > 10 for r in ok)} | {np.mean([min(err(r), 100.0) for r in sel]):.3f} % | "
+                f"{100 * np.mean([_covered(r) for r in sel]):.1f} % [{100 * lo:.0f}, {100 * hi:.0f}] | {len(ok)} | {cov_ok} | "
+                f"{sum(_err(r) > 10 for r in ok)} | {np.mean([min(_err(r), 100.0) for r in sel]):.3f} % | "
                 f"{100 * width:.3f} % |"
             )
     return lines
@@ -161,16 +169,16 @@ def _group_table(res: list[dict[str, Any]]) -> list[str]:
         "| `ok` | `ok` and > 10 % off |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for snr in sorted({r["snr"] for r in res}, key=lambda v: v if v > 0 else math.inf, reverse=True):
+    for snr in _snrs(res):
         for group, perts in GROUPS.items():
             sel = [r for r in res if r["snr"] == snr and r["perturbation"] in perts]
             if not sel:
                 continue
-            k = sum(r["interval"][0] <= r["truth"] <= r["interval"][1] for r in sel)
+            k = sum(_covered(r) for r in sel)
             lo, hi = _wilson(k, len(sel))
             kept = np.mean([bool(r.get("vehicle_kept", False)) for r in sel])
             ok = [r for r in sel if r["status"] == "ok"]
-            bad = sum(abs(r["xi"] / r["truth"] - 1) > 0.1 for r in ok)
+            bad = sum(_err(r) > 10 for r in ok)
             lines.append(
                 f"| {'∞' if snr == 0 else f'{snr:g}'} | {group} | {len(sel)} | {100 * k / len(sel):.1f} % "
                 f"[{100 * lo:.0f}, {100 * hi:.0f}] | {100 * kept:.0f} % | {np.nanmedian([_z(r) for r in sel]):.2f} "
