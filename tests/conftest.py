@@ -13,6 +13,16 @@ from vbi_core.io.drive import DriveMessages, drive_messages
 from vbi_core.pipeline.config import PipelineConfig
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every test that runs ROS 2 nodes asks for :func:`ros_env`: mark it ``live``.
+
+    ``run-tests.sh`` runs the other tests on every core first (pytest-xdist), then the live
+    ones one at a time, so that no node shares the machine with the rest of the suite."""
+    for item in items:
+        if "ros_env" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.live)
+
+
 @pytest.fixture
 def short_scenario() -> Scenario:
     """15 m bridge, 20 m/s, class A, 10 m approach (fast to simulate)."""
