@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from functools import cache
+from typing import Any
 
 import numpy as np
 import pytest
@@ -134,3 +136,38 @@ def test_noise_free_crossings_keep_a_narrow_ok_interval() -> None:
     assert est.status == "ok"
     assert est.damping_refined == pytest.approx(0.03, rel=1e-3)
     assert est.interval[1] - est.interval[0] < 0.01 * 0.03
+
+
+def test_a_configured_vehicle_the_approach_road_keeps_adds_the_square_of_the_shift_its_fit_would_make(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Kept by the Wald test, the configured vehicle's share of ξ's variance is ``(gᵀ p̂)²``, a
+    quadratic form in the fitted log-factors ``p̂`` (zero when the fit found the configured
+    factors), not ``gᵀ C g`` whatever the fit found (docs/intervals.md: 97.9-98.6 % coverage of a
+    90 % interval for a right vehicle before, 95.1-96.5 % after)."""
+    from vbi_core.identification.calibration import chain, uncertainty
+
+    calls: list[tuple[tuple[Any, ...], dict[str, Any], float]] = []
+    original = uncertainty.calibration_variance
+
+    def spy(*args: Any, **kwargs: Any) -> float:
+        value = original(*args, **kwargs)
+        calls.append((args, kwargs, value))
+        return value
+
+    monkeypatch.setattr(chain, "calibration_variance", spy)
+    rec, sigma = _crossing(25.0)
+    acc = rec.acceleration + np.random.default_rng(900).standard_normal(rec.acceleration.shape) * sigma
+    est = identify_calibrated(
+        dataclasses.replace(rec, acceleration=acc), HalfCar(), Bridge.preset("35m", damping_ratio=0.03)
+    )
+    assert "agrees with the configured vehicle" in est.calibration.reason
+    args, kwargs, value = calls[-1]
+    p = np.asarray(kwargs["kept"])
+    assert p.shape == (len(args[3]),)
+    assert np.all(p != 0.0)
+    assert value > 0.0
+    again = functools.partial(original, *args, position=kwargs["position"])
+    assert again(kept=2.0 * p) == pytest.approx(4.0 * value, rel=1e-9)
+    assert again(kept=0.0 * p) == 0.0
+    assert again(kept=None) != pytest.approx(value, rel=1e-3)  # the fit's covariance: another share

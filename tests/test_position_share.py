@@ -139,10 +139,18 @@ def test_the_calibration_share_follows_the_wheels_placed_again(monkeypatch: pyte
     variance = uncertainty.calibration_variance
 
     def spy(
-        objective: Any, inv: Any, model: Any, fit: Any, cov: Any, xi: float, *, position: Any = None
+        objective: Any,
+        inv: Any,
+        model: Any,
+        fit: Any,
+        cov: Any,
+        xi: float,
+        *,
+        position: Any = None,
+        kept: Any = None,
     ) -> float:
         seen.update(objective=objective, inv=inv, model=model, xi=xi, position=position)
-        return variance(objective, inv, model, fit, cov, xi, position=position)
+        return variance(objective, inv, model, fit, cov, xi, position=position, kept=kept)
 
     monkeypatch.setattr(chain, "calibration_variance", spy)
     chain.identify_calibrated(rec, sc.vehicle, bridge, calibration=CalibrationOptions(significance=0.0))

@@ -322,7 +322,11 @@ def _identify_calibrated(
             share = 0.0
             if fitted and fit is not None and supports_calibration(model):
                 xi = est.damping_refined
-                var = calibration_variance(objective, inv, model, fit.fit, fit.covariance, xi, position=pos)
+                # the configured vehicle kept: the shift the fitted one would make (its square)
+                kept = None if use_vehicle else np.log([fit.factors[n] for n in fit.fit])
+                var = calibration_variance(
+                    objective, inv, model, fit.fit, fit.covariance, xi, position=pos, kept=kept
+                )
                 if var > 0.0 and std > 0.0:
                     share += var / std**2
             if pos is not None:

@@ -21,6 +21,9 @@ the interval must carry the calibration's uncertainty too.
    With the bridge position searched, each ``g`` follows the wheels placed again (the search
    takes up part of a vehicle error as a shift of δ: :func:`~.position_share.profiled_shift`).
 
+When the approach road's Wald test keeps the configured vehicle, the share is instead the square
+of the shift the fitted factors would make, ``(gᵀ p̂)²`` (``kept``: docs/intervals.md).
+
 The likelihood's interval is then widened as if its curve were flatter by
 ``F = 1 + σ_cal²/σ_lik²`` (:attr:`~.likelihood.WhittleLikelihood.inflation`), which the fusion of
 crossings inherits (a crossing's curve counts ``1/F`` as much).
@@ -162,6 +165,7 @@ def calibration_variance(
     damping: float,
     *,
     position: PositionFit | None = None,
+    kept: NDArray[Float] | None = None,
 ) -> float:
     """First-order variance of ξ̂ from the calibrated K and C (module docstring) [-²].
 
@@ -184,6 +188,15 @@ def calibration_variance(
         of a vehicle error as a shift of the wheels: noise-free, a 1 % error of K1 on a 35 m
         bridge at 29 m/s moved δ̂ by 0.43 m and ξ̂ by 9.9 % (2.2 % with δ held), so the
         calibration's share of the variance, with δ held, was several times too small (issue 22).
+    kept : ndarray, optional
+        The fitted ``ln(factor)`` (order of ``fit``) when the approach road's Wald test kept the
+        configured vehicle (``vehicle`` is then the configured one): the share is the square of
+        the shift the fitted factors would make, ``(gᵀ p̂)²``, not ``gᵀ C g``. ξ̂ with the
+        configured vehicle errs by ``gᵀ ε`` (``ε`` its unknown error), and ``p̂ = ε + n`` with
+        ``cov(n) = C``, so ``E[(gᵀ p̂)²] = (gᵀ ε)² + gᵀ C g``: the vehicle's bias, which the test
+        cannot see, and the fit's scatter, whose sample this is. With ``gᵀ C g`` a right
+        vehicle's 90 % intervals covered 97.9-98.6 % at SNR 50-10; with this share 95.1-96.5 %,
+        small vehicle errors 89.6-93.1 % (docs/intervals.md).
     """
     shifted = getattr(objective, "shifted_minimum", None)
     idx = [i for i, nm in enumerate(fit) if nm in SUSPENSION]
@@ -208,6 +221,8 @@ def calibration_variance(
         other = ProfileInversion(record, scaled, inv.span, None, inv.options)
         delta = other.profile_difference(other.w_v_corrected) - base
         g[j] = (shifted(delta) - damping + damping * profiled_shift(objective, position, delta)) / h
+    if kept is not None:
+        return float(g @ np.asarray(kept, dtype=Float)[idx]) ** 2
     return float(g @ c @ g)
 
 
