@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from rosutil import wait_for_line
 
 PROFILES = Path(__file__).parents[1] / "src" / "vbi_bringup" / "config" / "fastdds_profiles.xml"
 NS = {"dds": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
@@ -152,6 +153,9 @@ if sys.argv[1] == "sub":
     while len(got) < int(sys.argv[2]) and time.monotonic() < end:
         ex.spin_once(timeout_sec=0.1)
     print("got", len(got), flush=True)
+    ex.shutdown()
+    node.destroy_node()
+    rclpy.shutdown()
 else:
     from rclpy.serialization import serialize_message
     pub = node.create_publisher(Imu, "pair/imu", SENSOR_QOS)
@@ -184,11 +188,15 @@ def test_a_sample_to_another_process_is_one_udp_datagram_never_shared_memory(
         pub = subprocess.run(
             [sys.executable, "-c", PAIR, "pub", str(n)], env=env, capture_output=True, text=True, timeout=60
         )
-        assert sub.wait(timeout=60) == 0
+        # the reader's count is the event waited for; its exit is not what is tested (once, with
+        # one core busy, the reader was still alive 60 s after the writer had ended)
+        got = wait_for_line(tmp_path / "sub.log", r"got (\d+)", 90)
     finally:
         if sub.poll() is None:
             sub.kill()
-    assert f"got {n}" in (tmp_path / "sub.log").read_text()
+        sub.wait()
+    assert got is not None, (tmp_path / "sub.log").read_text()
+    assert int(got.group(1)) == n, (tmp_path / "sub.log").read_text()
     ratio = float(pub.stdout.split("datagrams per sample")[1])
     # 0 (shared memory), 1 or 2 (a second UDPv4 transport); heartbeats and other traffic add a little
     assert 0.9 < ratio < 1.9, pub.stdout + pub.stderr
