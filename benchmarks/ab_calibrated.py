@@ -15,6 +15,7 @@ them bit for bit the same (the committed study results are checked so).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import pickle
 import tempfile
 from pathlib import Path
@@ -46,23 +47,41 @@ print(json.dumps(out))
 """
 
 
-def _cases(spans: list[str], speeds: list[float], snrs: list[float]) -> dict[str, object]:
+def _cases(vehicle: str, spans: list[str], speeds: list[float], snrs: list[float]) -> dict[str, object]:
     from vbi_core import AxleRecord, Bridge, Scenario, simulate_crossing
+    from vbi_core.studies.vehicle_form import ISSUE_TRUCK
 
     cases: dict[str, object] = {}
     for span in spans:
         for speed in speeds:
             for snr in snrs:
+                if vehicle == "half_car":
+                    sc = Scenario(
+                        bridge=Bridge.preset(span, damping_ratio=0.03),
+                        speed=speed,
+                        approach=50.0,
+                        run_out=4.0,
+                        snr=snr,
+                        noise_seed=7,
+                    )
+                    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+                    cases[f"{span} {speed:g} m/s SNR {snr:g}"] = (rec, sc.vehicle, sc.bridge)
+                    continue
+                # bench_identify.py --axles-only: the 4-DOF truck on honest data (Newmark, 2× elements)
+                bridge = Bridge.preset(span)
+                car = dataclasses.replace(ISSUE_TRUCK, sensors=vehicle)
                 sc = Scenario(
-                    bridge=Bridge.preset(span, damping_ratio=0.03),
+                    bridge=dataclasses.replace(bridge, n_elements=2 * bridge.n_elements),
+                    vehicle=car,
                     speed=speed,
-                    approach=50.0,
-                    run_out=4.0,
+                    approach=70.0,
+                    run_out=5.0,
+                    integrator="newmark",
                     snr=snr,
                     noise_seed=7,
                 )
-                rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
-                cases[f"{span} {speed:g} m/s SNR {snr:g}"] = (rec, sc.vehicle, sc.bridge)
+                rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=50.0, run_out=4.0)
+                cases[f"{span} {speed:g} m/s SNR {snr:g} 4-DOF {vehicle}"] = (rec, car, bridge)
     return cases
 
 
@@ -74,12 +93,18 @@ def main() -> None:
     ap.add_argument("--snr", type=float, nargs="+", default=[0.0])
     ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"])
     ap.add_argument("--speeds", type=float, nargs="+", default=[10.0, 15.0, 20.0, 25.0, 30.0])
+    ap.add_argument(
+        "--vehicle",
+        choices=["half_car", "axle", "body"],
+        default="half_car",
+        help="the paper's half-car, or bench_identify's 4-DOF truck with its sensors on the axles or the body",
+    )
     args = ap.parse_args()
     best: dict[str, dict[str, float]] = {"A": {}, "B": {}}
     estimates: dict[str, dict[str, object]] = {"A": {}, "B": {}}
     with tempfile.TemporaryDirectory() as tmp, sides(args.base, Path(tmp)) as cores:
         cases = Path(tmp) / "cases.pkl"
-        cases.write_bytes(pickle.dumps(_cases(args.spans, args.speeds, args.snr)))
+        cases.write_bytes(pickle.dumps(_cases(args.vehicle, args.spans, args.speeds, args.snr)))
 
         def run(core: Path) -> dict[str, Any]:
             return run_workload(core, WORKLOAD, str(cases), str(args.repeat))
@@ -94,7 +119,11 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     for name, a in best["A"].items():
         b = best["B"][name]
-        same = "identical" if estimates["A"][name] == estimates["B"][name] else "DIFFERENT"
+        ea, eb = estimates["A"][name], estimates["B"][name]
+        same = "identical"
+        if ea != eb:  # how far ξ moved, relative
+            xa, xb = (float(e["damping_refined"]) for e in (ea, eb))  # type: ignore[index]
+            same = f"different: ξ × (1 {xb / xa - 1:+.1e})"
         print(f"| {name} | {a:.3f} | {b:.3f} | {b / a:.2f} | {'yes' if b <= 0.5 else 'no'} | {same} |")
 
 

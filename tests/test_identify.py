@@ -39,7 +39,7 @@ def test_steps_1_to_3_recover_the_true_forces_body_motion_and_wheel_displacement
     inv = ProfileInversion(rec, cr.scenario.vehicle, cr.scenario.bridge.span, state0)
     start = cr.enter_index - round(0.25 * cr.sampling_rate)
     sl = slice(start, start + rec.n_samples)
-    np.testing.assert_allclose(inv.body_state, cr.body_state[sl], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(inv.motion(rec.acceleration).body_state, cr.body_state[sl], rtol=0, atol=1e-9)
     r_true = cr.contact_force[sl]
     # Wilson-θ satisfies the equation of motion at t + θΔt, so at the samples only to O(Δt²)
     np.testing.assert_allclose(inv.contact_force, r_true, rtol=0, atol=1e-5 * np.abs(r_true).max())

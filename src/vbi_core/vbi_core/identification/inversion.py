@@ -77,7 +77,6 @@ class ProfileInversion:
         motion = self.motion(record.acceleration)  # steps 1-3
         self.tyre_force = motion.tyre_force
         self.contact_force = motion.contact_force
-        self.body_state = motion.body_state
         self.w_v = motion.wheel_displacement
         basis = getattr(vehicle, "transient_basis", None)
         n = record.n_samples

@@ -37,6 +37,7 @@ import scipy
 from numpy.typing import NDArray
 
 from ..errors import DataError
+from .band_dft import BandDFT
 from .inversion import ProfileInversion
 from .noise import estimate_noise_sigma, residual_psd
 from .objectives import RError, register_objective
@@ -170,6 +171,7 @@ class WhittleLikelihood:
             raise DataError(f"fewer than 2 frequency bins in {lo:.3g}-{lk.band[1]:g} Hz on the bridge")
         self.freqs = freqs[self.bins]
         self.n_band = int(self.bins.size)
+        self._band = BandDFT(m, first=int(self.bins[0]), count=self.n_band)
         self.grid = np.asarray(lk.grid, dtype=float)
         theory = residual_psd(inv.vehicle, rec.speed, fs, self.freqs, sig, lowpass=opts.lowpass)
         self.psd_theory = theory
@@ -188,8 +190,7 @@ class WhittleLikelihood:
     def _tapered_fft(self, d: NDArray[Float]) -> NDArray[Complex]:
         if self._dft is not None:
             return np.asarray(np.diff(d, 2, axis=-1) @ self._dft.T, dtype=Complex)
-        out = np.fft.rfft(self.window * np.diff(d, 2, axis=-1), axis=-1)[..., self.bins]
-        return np.asarray(out, dtype=Complex)
+        return self._band(self.window * np.diff(d, 2, axis=-1))
 
     def spectrum(self, xis: NDArray[Float]) -> NDArray[Complex]:
         """Tapered spectrum ``X_k(ξ)`` on the band, (len(xis), n_band) [m]."""

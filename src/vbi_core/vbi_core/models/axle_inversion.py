@@ -120,7 +120,7 @@ class AxleInversion:
         return WheelMotion(
             np.stack(tyre, axis=-1),
             np.stack([loads[0] - tyre[0], loads[1] - tyre[1]], axis=-1),
-            np.stack(body, axis=-1),
+            tuple(body),
             np.stack(w_v, axis=-1),
         )
 

@@ -48,13 +48,44 @@ def modal_response(
 ) -> list[NDArray[Float]]:
     """The states (one (..., n) array each) of ``ẋ = A x + B u`` from ``x0``, for inputs ``u``
     (one (..., n) array each) linear between samples, solved exactly in the modal coordinates of
-    a diagonalisable ``A`` (``A = V Λ V⁻¹``; each mode by :func:`first_order_complex`)."""
+    a diagonalisable ``A`` (``A = V Λ V⁻¹``; each mode by :func:`first_order_complex`).
+
+    ``A``, ``B``, ``u`` and ``x0`` are real, so a complex pair of modes has conjugate
+    coordinates, ``z̄_j``, and adds ``2 Re(v_j z_j)`` to the states: one mode of each pair is
+    filtered (half the work of the underdamped body's four modes)."""
     lam, vec = np.linalg.eig(a_mat)
     vinv = np.linalg.inv(vec)
     gain = vinv @ b_mat  # (modes, inputs)
     z0 = vinv @ x0
-    modes = []
-    for j in range(lam.size):
+    out: list[NDArray[Float]] = [np.zeros(np.shape(inputs[0])) for _ in range(lam.size)]
+    for j, weight in _mode_representatives(lam):
         force = sum(gain[j, m] * inputs[m] for m in range(len(inputs)))
-        modes.append(first_order_complex(complex(lam[j]), np.asarray(force), dt, complex(z0[j])))
-    return [np.real(sum(vec[r, j] * modes[j] for j in range(lam.size))) for r in range(lam.size)]
+        mode = first_order_complex(complex(lam[j]), np.asarray(force), dt, complex(z0[j]))
+        for r in range(lam.size):
+            out[r] += weight * np.real(vec[r, j] * mode)
+    return out
+
+
+def _mode_representatives(lam: NDArray[Complex]) -> list[tuple[int, float]]:
+    """``(j, weight)``: each real eigenvalue with weight 1, one of each complex-conjugate pair
+    (its upper half-plane member, matched to the nearest conjugate) with weight 2."""
+    scale = float(np.max(np.abs(lam))) if lam.size else 1.0
+    tol = 1e-9 * scale
+    taken = np.zeros(lam.size, dtype=bool)
+    out: list[tuple[int, float]] = []
+    for j in np.argsort(-lam.imag, kind="stable"):
+        if taken[j]:
+            continue
+        taken[j] = True
+        if abs(lam[j].imag) <= tol:
+            out.append((int(j), 1.0))
+            continue
+        free = np.flatnonzero(~taken)
+        if free.size == 0:
+            raise ValueError(f"the eigenvalue {lam[j]} of a real system has no conjugate")
+        k = int(free[np.argmin(np.abs(lam[free] - np.conj(lam[j])))])
+        if abs(lam[k] - np.conj(lam[j])) > 1e-6 * scale:
+            raise ValueError(f"the eigenvalue {lam[j]} of a real system has no conjugate")
+        taken[k] = True
+        out.append((int(j), 2.0))
+    return out

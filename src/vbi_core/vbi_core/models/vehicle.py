@@ -252,7 +252,7 @@ class HalfCar(PitchingBody):
         return WheelMotion(
             np.stack(tyre, axis=-1),
             np.stack([loads[0] - tyre[0], loads[1] - tyre[1]], axis=-1),
-            np.stack(body, axis=-1),
+            tuple(body),
             np.stack(w_v, axis=-1),
         )
 

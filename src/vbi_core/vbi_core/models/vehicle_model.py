@@ -19,6 +19,7 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -51,17 +52,34 @@ class WheelMotion:
         Dynamic wheel forces ``F_t,i`` [N] (positive compressing the suspension).
     contact_force : ndarray, shape (n, 2)
         Contact forces ``R_i = P_i − F_t,i`` [N], pressing down on the road.
-    body_state : ndarray, shape (n, 2 n_dof)
-        Generalised displacements and velocities ``(q, q̇)`` of the model.
+    body_channels : tuple of ndarray, each shape (n,)
+        The ``2 n_dof`` generalised displacements and velocities ``(q, q̇)`` of the model, one
+        array per coordinate (stacked only when :attr:`body_state` is asked for: the
+        identification does not need them, and for the bootstrap's stacked noise records the
+        stack cost a tenth of the 4-DOF chain).
     wheel_displacement : ndarray, shape (n, 2)
         Total displacement under each wheel ``w_v,i`` [m], positive up (before the linear
         correction).
+
+    Every array may carry leading axes (..., n): independent records.
     """
 
     tyre_force: NDArray[Float]
     contact_force: NDArray[Float]
-    body_state: NDArray[Float]
+    body_channels: tuple[NDArray[Float], ...]
     wheel_displacement: NDArray[Float]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.body_channels, tuple):
+            raise TypeError(
+                "body_channels must be a tuple of the (q, q̇) channels, one array each "
+                f"(got {type(self.body_channels).__name__})"
+            )
+
+    @functools.cached_property
+    def body_state(self) -> NDArray[Float]:
+        """``(q, q̇)`` stacked, (..., n, 2 n_dof)."""
+        return np.stack(self.body_channels, axis=-1)
 
 
 class VehicleModel(Protocol):

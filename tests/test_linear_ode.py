@@ -1,0 +1,62 @@
+"""The exact one-step solutions of the vehicle models' linear ODEs against scipy's ``lsim``
+(an independent solution for inputs linear between samples: the matrix exponential)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.signal
+from numpy.typing import NDArray
+
+from vbi_core.models.linear_ode import modal_response
+
+
+def _lsim(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    inputs: list[NDArray[np.float64]],
+    dt: float,
+    x0: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    n = inputs[0].shape[-1]
+    system = scipy.signal.StateSpace(a, b, np.eye(a.shape[0]), np.zeros((a.shape[0], b.shape[1])))
+    _, y, _ = scipy.signal.lsim(system, np.stack(inputs, axis=-1), np.arange(n) * dt, X0=x0, interp=True)
+    return np.asarray(y.T)
+
+
+@pytest.mark.parametrize(
+    "a",
+    [
+        # an underdamped body on its suspension (two complex pairs: bounce and pitch)
+        np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-40.0, 5, -2, 0.3], [6, -90, 0.2, -3]]),
+        # one pair and two real modes (a heavily damped second one)
+        np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-40.0, 5, -2, 0.3], [6, -90, 0.2, -30]]),
+        # overdamped only: real eigenvalues
+        np.array([[0, 1.0], [-1, -10]]),
+    ],
+    ids=["two-pairs", "pair-and-real", "real"],
+)
+def test_the_modal_solution_equals_the_matrix_exponential_for_inputs_linear_between_samples(
+    a: NDArray[np.float64],
+) -> None:
+    rng = np.random.default_rng(7)
+    n_state = a.shape[0]
+    b = rng.standard_normal((n_state, 3))
+    dt = 1.0 / 512
+    t = np.arange(400) * dt
+    inputs = [np.sin(2 * np.pi * f * t) + 0.1 * rng.standard_normal(t.size) for f in (1.0, 2.5, 4.0)]
+    x0 = rng.standard_normal((n_state,))
+    got = np.array(modal_response(a, b, inputs, dt, x0))
+    want = _lsim(a, b, inputs, dt, x0)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.abs(want).max())
+
+
+def test_the_modal_solution_is_vectorised_over_leading_axes() -> None:
+    a = np.array([[0, 1.0], [-30, -1]])
+    b = np.array([[0.0], [1.0]])
+    rng = np.random.default_rng(3)
+    u = rng.standard_normal((3, 200))
+    both = modal_response(a, b, [u], 1e-3, np.array([0.1, 0.0]))
+    for i in range(3):
+        one = modal_response(a, b, [u[i]], 1e-3, np.array([0.1, 0.0]))
+        np.testing.assert_allclose(both[0][i], one[0], rtol=1e-13, atol=1e-15)
