@@ -7,6 +7,7 @@ must still be identified.
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 from typing import Any
@@ -322,3 +323,28 @@ def test_fifty_crossings_keep_the_assembler_buffers_bounded(
     assert n_ok == 50
     # never more than about one crossing's samples held, whatever the number of crossings
     assert peak <= 1.2 * sf.size
+
+
+@pytest.mark.parametrize(("rate", "sigma"), [(1000.0, 0.005), (200.0, 0.005)])
+def test_millimetres_of_odometry_noise_are_noise_at_any_odometry_rate(
+    rate: float, sigma: float, tmp_path: Path, cfg: PipelineConfig
+) -> None:
+    """A hostile tester's bags (issue 22): N(0, 5 mm) odometry at 1 kHz went backwards at 22 of
+    1807 steps and was rejected as noisy, the same noise at 200 Hz (whose steps are five times
+    longer) was identified. Both are now smoothed, the backward steps said in the reason."""
+    from vbi_core import simulate_crossing
+    from vbi_core.io.drive import drive_messages
+    from vbi_core.io.messages import encode_odometry
+
+    d = drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start, odom_rate=rate)
+    st, x, v = decode_odometry(d.odom)
+    x = x + np.random.default_rng(11).normal(0.0, sigma, x.size)
+    odom = [encode_odometry(int(t), float(xx), float(vv)) for t, xx, vv in zip(st, x, v, strict=True)]
+    bag = write_bag(tmp_path / "bag", [dataclasses.replace(d, odom=odom)], cfg)
+    ((crossing, est),) = identify_bag(bag, cfg)
+    assert crossing.complete, crossing.problems
+    assert est.status == "ok", est.reason
+    assert est.damping_refined == pytest.approx(0.03, abs=6e-4)
+    backwards = bool(np.any(np.diff(x) < 0))
+    assert backwards is (rate == 1000.0)  # 5 mm against 5 mm steps at 18 m/s; 25 mm steps at 200 Hz
+    assert ("odometry x is noisy (σ ≈" in est.reason) is backwards

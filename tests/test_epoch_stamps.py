@@ -156,3 +156,33 @@ def test_identify_bag_and_the_cli_give_the_same_answer_for_epoch_stamps(
     assert zero["status"] == late["status"] == "ok"
     assert late["damping_refined"] == pytest.approx(zero["damping_refined"], rel=1e-9)
     assert late["damping_refined"] == pytest.approx(estimates[0].damping_refined, rel=1e-9)
+
+
+def test_a_crossing_that_closes_next_to_an_imu_sample_has_the_same_window_at_any_epoch() -> None:
+    """The assembler's window in integer nanoseconds (a hostile tester's bag, issue 22): the
+    odometry reaches the close distance 100 ns before an Imu sample. In float64 an epoch stamp
+    (1.8e18 ns) is 256 ns coarse, so at some epochs the sample fell inside the window, at 0 not."""
+    cfg, _ = _drive(20.0, 0.0)
+    probe = cfg.assembler()
+    close_x = probe.bridge_start + probe.span + probe.wheelbase + probe.post
+    fs, v = probe.fs, 16.0
+    rel = np.round(np.arange(int((close_x + 5.0) / v * fs)) / fs * 1e9).astype(np.int64)
+    j = int(np.searchsorted(v * rel * 1e-9, close_x))
+    crafted = int(rel[j]) - 100  # the odometry message at the close distance
+    t_odom = rel[::40]
+    t_odom = np.sort(np.r_[t_odom[np.abs(t_odom - crafted) > 20_000_000], crafted])
+    x_odom = np.where(t_odom == crafted, close_x, v * t_odom * 1e-9)
+    imu = np.zeros((rel.size, 3))
+    imu[:, 2] = 9.80665
+
+    def samples(epoch: int) -> int:
+        asm = cfg.assembler()
+        for axle in (0, 1):
+            asm.add_imu(axle, epoch + rel, imu)
+        asm.add_odometry(epoch + t_odom, x_odom, np.full(t_odom.size, v))
+        (crossing,) = asm.poll() + asm.finish()
+        assert crossing.end_ns - epoch < crafted, "the sample after the close is outside the window"
+        return crossing.samples
+
+    at_zero = samples(0)
+    assert {samples(EPOCH_NS - EPOCH_NS % 256 + 8 * i) for i in range(32)} == {at_zero}

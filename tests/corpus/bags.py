@@ -64,17 +64,21 @@ def dropped_samples(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
 
 
 def duplicate_stamps(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """The same sample twice and the next one lost: the repeat is dropped, the gap rejects."""
     i = _on_bridge(d, cfg)
     front = list(d.front)
-    front[i + 1] = front[i]  # the same sample twice (and the next one lost)
+    front[i + 1] = front[i]
     return dataclasses.replace(d, front=front)
 
 
-def out_of_order_stamps(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+def conflicting_stamps(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
+    """A second front-axle message with a sample's stamp and another value."""
     i = _on_bridge(d, cfg)
-    rear = list(d.rear)
-    rear[i], rear[i + 1] = rear[i + 1], rear[i]
-    return dataclasses.replace(d, rear=rear)
+    stamps, acc = decode_imu(d.front[i : i + 1])
+    other = encode_imu(stamps, acc[:, 2] + 0.5, "axle_front")[0]
+    front: list[Any] = list(d.front)
+    front[i] = [front[i], other]
+    return dataclasses.replace(d, front=front)
 
 
 def misaligned_axles(d: DriveMessages, cfg: PipelineConfig) -> DriveMessages:
@@ -183,8 +187,8 @@ BAD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], DriveMessa
     "inf_values": (inf_values, "1 non-finite rear-axle acceleration value(s)"),
     "absurd_values": (absurd_values, "10 front-axle acceleration(s) beyond ±156.9 m/s²"),
     "dropped_samples": (dropped_samples, "7 front-axle sample(s) missing"),
-    "duplicate_stamps": (duplicate_stamps, "1 duplicate stamp(s)"),
-    "out_of_order_stamps": (out_of_order_stamps, "out-of-order stamps"),
+    "duplicate_stamps": (duplicate_stamps, "1 front-axle sample(s) missing in 1 gap(s)"),
+    "conflicting_stamps": (conflicting_stamps, "1 front-axle Imu stamp(s) repeated with different values"),
     "misaligned_axles": (misaligned_axles, "axle streams do not line up"),
     "rear_stream_missing": (rear_stream_missing_on_the_bridge, "rear axle: 6635 samples, expected 12370"),
     "zero_speed": (zero_speed_on_the_bridge, "odometry x stands still at 19 step(s) (zero speed)"),
@@ -197,8 +201,8 @@ BAD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], DriveMessa
         "front-axle Imu stamps show 8250 Hz but sampling_rate is 8192 Hz",
     ),
     "odometry_stamps_swapped": (
-        odometry_stamps_swapped,
-        "odometry stamps out of order or repeated at 1 message(s)",
+        odometry_stamps_swapped,  # in stamp order x goes back one step
+        "odometry x goes backwards by",
     ),
     "gravity_removed": (gravity_removed, "gravity already removed?"),
     "opposite_direction": (opposite_direction, "a drive in the opposite direction?"),
@@ -353,6 +357,27 @@ def centimetre_odometry_noise(d: DriveMessages, cfg: PipelineConfig) -> list[Dri
     return [_odom(d, lambda st, x: x.__iadd__(rng.normal(0.0, 0.01, x.size)))]
 
 
+def out_of_order_stamps(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """Two rear-axle samples recorded in the wrong order, their stamps intact: sorted."""
+    i = _on_bridge(d, cfg)
+    rear = list(d.rear)
+    rear[i], rear[i + 1] = rear[i + 1], rear[i]
+    return [dataclasses.replace(d, rear=rear)]
+
+
+def messages_recorded_twice(d: DriveMessages, cfg: PipelineConfig) -> list[DriveMessages]:
+    """Ten front-axle samples on the bridge and one odometry message each recorded twice (the
+    same stamp and value): the repeats are dropped."""
+    i = _on_bridge(d, cfg)
+    front: list[Any] = list(d.front)
+    for k in range(i, i + 10):
+        front[k] = [front[k], front[k]]
+    j = int(np.searchsorted(d.odom_index, i))
+    odom = [*d.odom[: j + 1], d.odom[j], *d.odom[j + 1 :]]
+    index = np.r_[d.odom_index[: j + 1], d.odom_index[j], d.odom_index[j + 1 :]]
+    return [dataclasses.replace(d, front=front, odom=odom, odom_index=index)]
+
+
 #: case → (the drives to record, text the first estimate's reason must contain); each crossing
 #: must be identified (``ok``, ξ = 3 %), and an intact drive follows
 ODD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], list[DriveMessages]], str]] = {
@@ -367,6 +392,11 @@ ODD_DRIVES: dict[str, tuple[Callable[[DriveMessages, PipelineConfig], list[Drive
     "same_clock_twice": (same_clock_twice, ""),
     "stop_before_the_entrance": (stop_before_the_entrance, ""),
     "centimetre_odometry_noise": (centimetre_odometry_noise, ""),
+    "out_of_order_stamps": (out_of_order_stamps, "2 rear-axle Imu message(s) arrived out of stamp order"),
+    "messages_recorded_twice": (
+        messages_recorded_twice,
+        "10 front-axle Imu message(s) repeated (same stamp and value): dropped",
+    ),
 }
 
 

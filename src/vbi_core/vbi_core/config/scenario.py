@@ -283,7 +283,18 @@ def _build_vehicle(values: dict[str, Any], *, gravity: float) -> VehicleModel:
             f"vehicle.model must be one of {', '.join(map(repr, VEHICLE_MODELS))} (got {model!r})"
         )
     entry = VEHICLE_MODELS[model]
-    vehicle = _build(entry.cls, "vehicle", values, presets=entry.presets, default=entry.default_preset)
+    takes_loads = getattr(entry.cls, "from_axle_loads", None) is not None
+    vehicle = _build(
+        entry.cls,
+        "vehicle",
+        values,
+        presets=entry.presets,
+        default=entry.default_preset,
+        handled=frozenset(
+            {"model"} | ({"front_axle_load", "rear_axle_load", "wheelbase"} if takes_loads else set())
+        ),
+        what=f" for vehicle.model {model!r} (models: {', '.join(map(repr, VEHICLE_MODELS))})",
+    )
     if not any(loads) and not wheelbase:
         return vehicle
     from_loads = getattr(entry.cls, "from_axle_loads", None)
@@ -321,7 +332,11 @@ def _build(
     *,
     presets: Mapping[str, Any] | None = None,
     default: str | None = None,
+    handled: frozenset[str] = frozenset(),
+    what: str = "",
 ) -> Any:
+    """``kind`` from a preset and ``values``; ``handled``: the group's keys the caller took out
+    (named among the allowed ones), ``what``: said after the unknown keys (e.g. the model)."""
     values = dict(values)
     allowed = {f.name for f in dataclasses.fields(kind)}
     base: Any
@@ -335,8 +350,8 @@ def _build(
     unknown = sorted(set(values) - allowed)
     if unknown:
         raise ConfigError(
-            f"unknown parameter(s) {', '.join(group + '.' + u for u in unknown)}; allowed: "
-            f"{', '.join(sorted(allowed | ({'preset'} if presets else set())))}"
+            f"unknown parameter(s) {', '.join(group + '.' + u for u in unknown)}{what}; allowed: "
+            f"{', '.join(sorted(allowed | handled | ({'preset'} if presets else set())))}"
         )
     try:
         return dataclasses.replace(base, **values)

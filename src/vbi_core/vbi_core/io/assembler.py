@@ -19,7 +19,7 @@ from .._validate import non_negative, positive
 from ..errors import DataError
 from ..identification.calibration.odometry import ODOMETRY_KNOT_SPACING, smooth_positions
 from ..identification.record import AxleRecord
-from .checks import acceleration_problems, odometry_problems, sample_problems, unfinished
+from .checks import acceleration_problems, odometry_problems, ordered_samples, sample_problems, unfinished
 from .crossing import AssembledCrossing
 from .serialized import SerializedInput
 from .streams import RESTART_NS, Pass, Stream
@@ -214,15 +214,15 @@ class CrossingAssembler(SerializedInput):
                 p.done = True
                 continue
             e = int(below[-1])  # the last time the front axle passed the entrance before closing
-            t_enter = t[e] + (enter_x - x[e]) / (x[e + 1] - x[e]) * float(t[e + 1] - t[e])
-            t_close = t[k - 1] + (close_x - x[k - 1]) / (x[k] - x[k - 1]) * float(t[k] - t[k - 1])
-            t0 = t_enter - self.pre_roll * 1e9
+            # stamps as integers: a float of an epoch stamp (~1.8e18 ns) is 256 ns coarse, and a
+            # sample near the window's ends would be in or out of it by the epoch's rounding
+            t_enter = _crossing_time(t, x, e, enter_x)
+            t_close = _crossing_time(t, x, k - 1, close_x)
+            t0 = t_enter - round(self.pre_roll * 1e9)
             fs, fv = self._front.take(p.epoch)
             rs, rv = self._rear.take(p.epoch)
             if self.approach > 0.0:  # the approach road, as much of it as odometry and Imu have
                 far = np.flatnonzero(x[: e + 1] <= enter_x - self.approach)
-                # stamps as integers: a float of an epoch stamp (~1.8e18 ns) is 256 ns coarse,
-                # and the first sample would be in or out of the window by the epoch's rounding
                 t_far = int(t[far[-1]]) if far.size else int(t[0])
                 first = max([int(t[0])] + [int(s[0]) for s in (fs, rs) if s.size])
                 t0 = min(t0, max(t_far, first))
@@ -232,18 +232,18 @@ class CrossingAssembler(SerializedInput):
                 p.done = True
                 continue
             j = int(before[-1])  # the analysed window's odometry: j..k
-            t_short = t_enter - self.pre_roll * 1e9
+            t_short = t_enter - round(self.pre_roll * 1e9)
             j_short = int(np.flatnonzero(t[: e + 1] <= t_short)[-1]) if t_short > t0 else j
             if not final and self._waiting(p, t, t_close, fs, rs):
                 return
             short = (t_short, (t[j_short : k + 1], x[j_short : k + 1])) if j_short > j else None
             self._emit(t0, t_close, (t[j : k + 1], x[j : k + 1]), (fs, fv), (rs, rv), short)
             p.done = True
-            self._front.drop_before(int(t_close), p.epoch)
-            self._rear.drop_before(int(t_close), p.epoch)
+            self._front.drop_before(t_close, p.epoch)
+            self._rear.drop_before(t_close, p.epoch)
 
     def _waiting(
-        self, p: Pass, t: NDArray[np.int64], t_close: float, fs: NDArray[np.int64], rs: NDArray[np.int64]
+        self, p: Pass, t: NDArray[np.int64], t_close: int, fs: NDArray[np.int64], rs: NDArray[np.int64]
     ) -> bool:
         """Wait for Imu samples lagging behind the odometry, but not for ever: samples that have
         not come ``imu_timeout`` seconds of odometry later (or after their clock restarted) are
@@ -292,12 +292,12 @@ class CrossingAssembler(SerializedInput):
 
     def _emit(
         self,
-        t0: float,
-        t1: float,
+        t0: int,
+        t1: int,
         odom: tuple[NDArray[np.int64], NDArray[np.float64]],
         front: tuple[NDArray[np.int64], NDArray[np.float64]],
         rear: tuple[NDArray[np.int64], NDArray[np.float64]],
-        short: tuple[float, tuple[NDArray[np.int64], NDArray[np.float64]]] | None = None,
+        short: tuple[int, tuple[NDArray[np.int64], NDArray[np.float64]]] | None = None,
     ) -> None:
         problems: list[str] = []
         notes: list[str] = []
@@ -305,19 +305,15 @@ class CrossingAssembler(SerializedInput):
         rs, rz = rear
         fsel = (fs >= t0) & (fs <= t1)
         rsel = (rs >= t0) & (rs <= t1)
-        fs, fz, rs, rz = fs[fsel], fz[fsel], rs[rsel], rz[rsel]
-        order_f, order_r = np.argsort(fs, kind="stable"), np.argsort(rs, kind="stable")
-        if np.any(order_f != np.arange(fs.size)) or np.any(order_r != np.arange(rs.size)):
-            problems.append("out-of-order stamps")
-            fs, fz, rs, rz = fs[order_f], fz[order_f], rs[order_r], rz[order_r]
-        dup = int(np.sum(np.diff(fs) == 0) + np.sum(np.diff(rs) == 0))
-        if dup:
-            problems.append(f"{dup} duplicate stamp(s)")
+        fs, fz, notes_f, problems_f = ordered_samples("front-axle Imu", fs[fsel], fz[fsel])
+        rs, rz, notes_r, problems_r = ordered_samples("rear-axle Imu", rs[rsel], rz[rsel])
+        notes += notes_f + notes_r
+        problems += problems_f + problems_r
         expected = round((t1 - t0) * 1e-9 * self.fs)
         for name, s in (("front", fs), ("rear", rs)):
             problems += sample_problems(name, s, self.fs, expected)
         if fs.size != rs.size or (fs.size and np.any(fs != rs)):
-            problems.append(f"axle streams do not line up ({fs.size} front, {rs.size} rear samples)")
+            problems.append(_misaligned(fs, rs))
         values = []
         for name, z in (("front", fz), ("rear", rz)):
             v, corrected, wrong = acceleration_problems(name, z, self.gravity, self.max_acceleration)
@@ -325,16 +321,25 @@ class CrossingAssembler(SerializedInput):
             notes += corrected
             problems += wrong
         record = None
-        ot, ox = odom
-        problems += odometry_problems(ot, ox)
-        if not problems:
-            tf, to = (fs - ot[0]) * 1e-9, (ot - ot[0]) * 1e-9  # noisy odometry: a smooth x(t)
+        ot, ox, notes_o, problems_o = ordered_samples("odometry", *odom)
+        notes += notes_o
+        problems += problems_o
+        smooth = residual = None
+        if fs.size >= 2 and not problems_o:  # noisy odometry: a smooth x(t)
+            tf, to = (fs - ot[0]) * 1e-9, (ot - ot[0]) * 1e-9
             smooth = smooth_positions(to, ox, tf, knot_spacing=self.knot_spacing)
-            pos = (np.interp(tf, to, ox) if smooth is None else smooth) - self.bridge_start
+            inside = (to >= tf[0]) & (to <= tf[-1])
+            if smooth is not None:  # its deviations at the odometry stamps the Imu spans
+                residual = ox[inside] - np.interp(to[inside], tf, smooth)
+        notes_o, problems_o = odometry_problems(ot, ox, residual=residual)
+        notes += notes_o
+        problems += problems_o
+        if not problems:
+            pos = np.interp((fs - ot[0]) * 1e-9, (ot - ot[0]) * 1e-9, ox) if smooth is None else smooth
             try:
                 record = AxleRecord(
                     acceleration=np.stack(values, axis=1),
-                    position=pos,
+                    position=pos - self.bridge_start,
                     sampling_rate=self.fs,
                     t0=float(fs[0]) * 1e-9,
                 )
@@ -357,3 +362,21 @@ class CrossingAssembler(SerializedInput):
             )
         )
         self._count += 1
+
+
+def _misaligned(fs: NDArray[np.int64], rs: NDArray[np.int64]) -> str:
+    """Why the two axles' stamps do not line up (the contract: the same stamps)."""
+    common = np.intersect1d(fs, rs, assume_unique=True).size
+    text = f"axle streams do not line up ({fs.size} front, {rs.size} rear samples, {common} stamps in common"
+    if fs.size and rs.size and common < min(fs.size, rs.size):
+        lag = np.asarray(rs[np.clip(np.searchsorted(rs, fs), 0, rs.size - 1)] - fs, dtype=np.int64)
+        text += f"; the rear stamps {float(np.median(lag)) * 1e-3:.4g} µs after the front's, median"
+    return text + "): the contract gives both Imu streams the same stamps"
+
+
+def _crossing_time(t: NDArray[np.int64], x: NDArray[np.float64], i: int, target: float) -> int:
+    """The stamp [ns] at which ``x`` reaches ``target`` between odometry samples ``i`` and
+    ``i + 1``, linearly interpolated, as an integer: the fraction of the step is taken of the
+    step's integer length, so the result does not depend on the stamps' epoch."""
+    frac = (target - float(x[i])) / (float(x[i + 1]) - float(x[i]))
+    return int(t[i]) + round(frac * int(t[i + 1] - t[i]))

@@ -11,13 +11,28 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "NOISE_OUTLIER",
+    "ODOMETRY_NOISE_LIMIT",
     "RATE_TOLERANCE",
     "acceleration_problems",
     "odometry_problems",
+    "ordered_samples",
     "sample_problems",
     "specific_force",
     "unfinished",
 ]
+
+#: Largest odometry noise [m] (robust standard deviation about the smoothed trajectory) whose
+#: backward steps are accepted as noise (:func:`odometry_problems`). The intervals do not carry
+#: the odometry's noise: on the 25 m bridge at 25 m/s, 200 Hz odometry, noise-free Imu, uniform
+#: noise of σ 5.8 mm moved ξ by at most 0.8 % (3 seeds), of σ 2.9 cm by up to 3.7 % and of
+#: σ 0.12 m by up to 16 %, each `ok` (session 35).
+ODOMETRY_NOISE_LIMIT = 0.01
+
+#: Largest deviation of an odometry position from its smoothed trajectory, in robust standard
+#: deviations of them all, for backward steps to count as noise (:func:`odometry_problems`; the
+#: largest of 2000 Gaussian deviations is 3.9 σ in one case of 10).
+NOISE_OUTLIER = 6.0
 
 #: Relative difference between the rate the Imu stamps show and the configured one that
 #: rejects a crossing (a clock error of 0.1 % stretches the record by as much).
@@ -77,27 +92,82 @@ def sample_problems(name: str, stamps: NDArray[np.int64], fs: float, expected: i
     return out
 
 
-def odometry_problems(t: NDArray[np.int64], x: NDArray[np.float64]) -> list[str]:
-    """Stamps and positions of the odometry in the window: both must increase strictly."""
+def ordered_samples(
+    name: str, stamps: NDArray[np.int64], values: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], NDArray[np.float64], list[str], list[str]]:
+    """One stream's samples in stamp order, exact repeats (the same stamp and value, e.g. a
+    message recorded twice) dropped: ``(stamps, values, notes, problems)``. Samples that arrived
+    out of stamp order are sorted (a note); one stamp with different values is a problem."""
+    notes: list[str] = []
+    order = np.argsort(stamps, kind="stable")
+    late = int(np.count_nonzero(order != np.arange(stamps.size)))
+    if late:
+        notes.append(f"{late} {name} message(s) arrived out of stamp order: sorted by stamp")
+        stamps, values = stamps[order], values[order]
+    same = np.diff(stamps) == 0
+    repeat = same & (values[1:] == values[:-1])
+    if repeat.any():
+        notes.append(f"{int(repeat.sum())} {name} message(s) repeated (same stamp and value): dropped")
+        keep = np.r_[True, ~repeat]
+        stamps, values = stamps[keep], values[keep]
+        same = np.diff(stamps) == 0
+    clash = int(np.count_nonzero(same))
+    problems = [f"{clash} {name} stamp(s) repeated with different values"] if clash else []
+    return stamps, values, notes, problems
+
+
+def odometry_problems(
+    t: NDArray[np.int64], x: NDArray[np.float64], *, residual: NDArray[np.float64] | None = None
+) -> tuple[list[str], list[str]]:
+    """Stamps and positions of the odometry in the window (in stamp order, repeats dropped:
+    :func:`ordered_samples`): ``(notes, problems)``.
+
+    Stamps must increase strictly. Positions too, unless they scatter as noise about the smooth
+    trajectory the record's positions are taken from: ``residual``, the positions minus that
+    trajectory at the odometry stamps (None where it does not increase strictly or smoothing is
+    off). Backward steps and repeated positions are then the odometry's noise (a note) if its
+    robust standard deviation (1.4826 · MAD) is at most :data:`ODOMETRY_NOISE_LIMIT` and no
+    residual is beyond :data:`NOISE_OUTLIER` of them: a reading that freezes, or a vehicle that
+    rolls back, leaves residuals of decimetres to metres beside millimetres of noise. So 5 mm
+    of noise is accepted at 1 kHz, where it makes x go backwards, as it is at 200 Hz, where it
+    does not."""
+    notes: list[str] = []
     out = []
     bad_t = int(np.count_nonzero(np.diff(t) <= 0))
     if bad_t:
         out.append(f"odometry stamps out of order or repeated at {bad_t} message(s)")
     dx = np.diff(x)
     back = dx < 0
+    still = int(np.count_nonzero(dx == 0))
+    scatter = ""
+    if (back.any() or still) and residual is not None and residual.size >= 8:
+        dev = np.abs(residual - np.median(residual))
+        sigma = 1.4826 * float(np.median(dev))
+        if 0.0 < sigma <= ODOMETRY_NOISE_LIMIT and float(dev.max()) <= NOISE_OUTLIER * sigma:
+            worst = float(-dx.min()) if back.any() else 0.0
+            notes.append(
+                f"odometry x is noisy (σ ≈ {sigma:.2g} m about its smoothed trajectory): it goes backwards "
+                f"at {int(back.sum())} and stands still at {still} of {dx.size} steps (by up to {worst:.3g} "
+                "m); the positions are the smoothed trajectory"
+            )
+            return notes, out
+        scatter = (
+            f"; it scatters by σ ≈ {sigma:.2g} m, at most {float(dev.max()):.2g} m, about its smoothed "
+            f"trajectory (taken as noise: σ ≤ {ODOMETRY_NOISE_LIMIT:g} m, none beyond {NOISE_OUTLIER:g} σ)"
+        )
     if back.any():
         runs = int(np.count_nonzero(np.diff(np.r_[0, back.astype(np.int8)]) == 1))
         if runs >= 3:
             out.append(
                 f"odometry x is noisy: it goes backwards at {int(back.sum())} of {dx.size} steps, by up to "
-                f"{float(-dx.min()):.3g} m (x must increase along the drive)"
+                f"{float(-dx.min()):.3g} m{scatter or ' (x must increase along the drive)'}"
             )
         else:
-            out.append(f"odometry x goes backwards by {float(-dx[back].sum()):.3g} m (negative speed)")
-    still = int(np.count_nonzero(dx == 0))
+            total = float(-dx[back].sum())
+            out.append(f"odometry x goes backwards by {total:.3g} m (negative speed){scatter}")
     if still:
-        out.append(f"odometry x stands still at {still} step(s) (zero speed)")
-    return out
+        out.append(f"odometry x stands still at {still} step(s) (zero speed){scatter}")
+    return notes, out
 
 
 def acceleration_problems(

@@ -115,6 +115,15 @@ def _drift_basis(time: NDArray[Float], cutoff: float, extra: Sequence[NDArray[Fl
     cols += [(e - e.mean()) / max(float(np.ptp(e)), 1e-12) for e in extra]
     n_cos = int(np.floor(2.0 * duration * cutoff)) if cutoff > 0 else 0
     cols += [np.cos(np.pi * j * tau) for j in range(1, n_cos + 1)]
-    q, r = np.linalg.qr(np.stack(cols, axis=1))
+    a = np.stack(cols, axis=1)
+    q, r = np.linalg.qr(a)
     d = np.abs(np.diag(r))
-    return np.ascontiguousarray(q[:, d > 1e-8 * d.max()])
+    keep = d > 1e-8 * d.max()
+    if not keep.all():
+        # a column dependent on the ones before it (the rear wheel's time at a steady speed is
+        # the front's plus a constant): its direction in q is rounding noise, and every later
+        # column was made orthogonal to that noise too. Dropping it from q alone projected out
+        # a different cosine combination for positions 1e-14 m apart, and the approach fit
+        # then moved by a standard error (a hostile tester's bag, session 35)
+        q, _ = np.linalg.qr(a[:, keep])
+    return np.ascontiguousarray(q)
