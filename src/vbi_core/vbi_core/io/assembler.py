@@ -19,12 +19,23 @@ from .._validate import non_negative, positive
 from ..errors import DataError
 from ..identification.calibration.odometry import ODOMETRY_KNOT_SPACING, smooth_positions
 from ..identification.record import AxleRecord
-from .checks import acceleration_problems, odometry_problems, ordered_samples, sample_problems, unfinished
+from .checks import (
+    acceleration_problems,
+    misaligned_axles,
+    odometry_problems,
+    ordered_samples,
+    sample_problems,
+    unfinished,
+)
 from .crossing import AssembledCrossing
+from .frames import AXLE_FRAMES
 from .serialized import SerializedInput
 from .streams import RESTART_NS, Pass, Stream
 
 __all__ = ["AssembledCrossing", "CrossingAssembler"]
+
+#: Stamps kept per axle of messages carrying the other axle's frame id (a few seconds' worth).
+_OTHER_FRAMES_KEPT = 1 << 16
 
 TOO_CLOSE = "odometry of this pass starts too close to (or on) the bridge"
 
@@ -94,6 +105,7 @@ class CrossingAssembler(SerializedInput):
         #: Imu samples discarded because no odometry placed them (bounded buffers).
         self.discarded = 0
         self._front, self._rear = Stream(), Stream()
+        self._other_frames = [np.empty(0, dtype=np.int64)] * 2  # :meth:`add_other_axle_frames`
         # passes: odometry of each pass (x restarts at every pass); the last is the open one
         self._passes: list[Pass] = [Pass()]
         self._odom_last: int | None = None
@@ -108,6 +120,14 @@ class CrossingAssembler(SerializedInput):
         acc = np.asarray(acceleration, dtype=float)
         az = acc[:, 2] if acc.ndim == 2 else acc
         (self._front if axle == 0 else self._rear).add(np.asarray(stamps_ns), az)
+
+    def add_other_axle_frames(self, axle: int, stamps_ns: NDArray[np.int64]) -> None:
+        """Stamps of axle ``axle``'s messages with the other axle's frame id (:mod:`.frames`): a
+        crossing holding one is rejected. Another frame id (a second publisher's) is not checked."""
+        if axle not in (0, 1):
+            raise DataError(f"axle must be 0 (front) or 1 (rear), got {axle!r}")
+        held = np.concatenate([self._other_frames[axle], np.asarray(stamps_ns, dtype=np.int64)])
+        self._other_frames[axle] = held[-_OTHER_FRAMES_KEPT:]
 
     def add_odometry(
         self, stamps_ns: NDArray[np.int64], x: NDArray[np.float64], speed: NDArray[np.float64]
@@ -305,6 +325,14 @@ class CrossingAssembler(SerializedInput):
         rs, rz = rear
         fsel = (fs >= t0) & (fs <= t1)
         rsel = (rs >= t0) & (rs <= t1)
+        for axle, held in enumerate(self._other_frames):
+            n_other = int(np.count_nonzero((held >= t0) & (held <= t1)))
+            if n_other:
+                mine, other = AXLE_FRAMES[axle], AXLE_FRAMES[1 - axle]
+                problems.append(
+                    f"{n_other} {('front', 'rear')[axle]}-axle Imu message(s) carry frame_id {other!r}, the "
+                    f"other axle's (the contract: {mine!r} on this topic): the two sensors' streams swapped?"
+                )
         fs, fz, notes_f, problems_f = ordered_samples("front-axle Imu", fs[fsel], fz[fsel])
         rs, rz, notes_r, problems_r = ordered_samples("rear-axle Imu", rs[rsel], rz[rsel])
         notes += notes_f + notes_r
@@ -313,7 +341,7 @@ class CrossingAssembler(SerializedInput):
         for name, s in (("front", fs), ("rear", rs)):
             problems += sample_problems(name, s, self.fs, expected)
         if fs.size != rs.size or (fs.size and np.any(fs != rs)):
-            problems.append(_misaligned(fs, rs))
+            problems.append(misaligned_axles(fs, rs))
         values = []
         for name, z in (("front", fz), ("rear", rz)):
             v, corrected, wrong = acceleration_problems(name, z, self.gravity, self.max_acceleration)
@@ -362,16 +390,6 @@ class CrossingAssembler(SerializedInput):
             )
         )
         self._count += 1
-
-
-def _misaligned(fs: NDArray[np.int64], rs: NDArray[np.int64]) -> str:
-    """Why the two axles' stamps do not line up (the contract: the same stamps)."""
-    common = np.intersect1d(fs, rs, assume_unique=True).size
-    text = f"axle streams do not line up ({fs.size} front, {rs.size} rear samples, {common} stamps in common"
-    if fs.size and rs.size and common < min(fs.size, rs.size):
-        lag = np.asarray(rs[np.clip(np.searchsorted(rs, fs), 0, rs.size - 1)] - fs, dtype=np.int64)
-        text += f"; the rear stamps {float(np.median(lag)) * 1e-3:.4g} µs after the front's, median"
-    return text + "): the contract gives both Imu streams the same stamps"
 
 
 def _crossing_time(t: NDArray[np.int64], x: NDArray[np.float64], i: int, target: float) -> int:

@@ -15,6 +15,7 @@ __all__ = [
     "ODOMETRY_NOISE_LIMIT",
     "RATE_TOLERANCE",
     "acceleration_problems",
+    "misaligned_axles",
     "odometry_problems",
     "ordered_samples",
     "sample_problems",
@@ -168,6 +169,16 @@ def odometry_problems(
     if still:
         out.append(f"odometry x stands still at {still} step(s) (zero speed){scatter}")
     return notes, out
+
+
+def misaligned_axles(fs: NDArray[np.int64], rs: NDArray[np.int64]) -> str:
+    """Why the two axles' stamps do not line up (the contract: the same stamps)."""
+    common = np.intersect1d(fs, rs, assume_unique=True).size
+    text = f"axle streams do not line up ({fs.size} front, {rs.size} rear samples, {common} stamps in common"
+    if fs.size and rs.size and common < min(fs.size, rs.size):
+        lag = np.asarray(rs[np.clip(np.searchsorted(rs, fs), 0, rs.size - 1)] - fs, dtype=np.int64)
+        text += f"; the rear stamps {float(np.median(lag)) * 1e-3:.4g} µs after the front's, median"
+    return text + "): the contract gives both Imu streams the same stamps"
 
 
 def acceleration_problems(

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..simulation.crossing import Crossing
+from .frames import AXLE_FRAMES
 from .messages import encode_imu, encode_odometry, header, typestore
 
 __all__ = ["DriveMessages", "drive_messages"]
@@ -50,8 +51,8 @@ def drive_messages(
     g = sc.gravity
     var = crossing.noise_sigma**2
     acc = crossing.measured_acceleration
-    front = encode_imu(stamps, g + acc[:, 0], "axle_front", variance=float(var[0]))
-    rear = encode_imu(stamps, g + acc[:, 1], "axle_rear", variance=float(var[1]))
+    front = encode_imu(stamps, g + acc[:, 0], AXLE_FRAMES[0], variance=float(var[0]))
+    rear = encode_imu(stamps, g + acc[:, 1], AXLE_FRAMES[1], variance=float(var[1]))
     step = max(1, round(fs / odom_rate))
     idx = np.arange(0, stamps.size, step)
     if idx[-1] != stamps.size - 1:

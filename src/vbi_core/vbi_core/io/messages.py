@@ -21,6 +21,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from ..errors import DataError
+from .frames import AXLE_FRAMES
 
 __all__ = [
     "ESTIMATE_TYPE",
@@ -288,7 +289,7 @@ def encode_odometry(stamp_ns: int, x: float, speed: float) -> bytes:
     t = ts.types
     msg = t[ODOM_TYPE](
         header=header(stamp_ns, "odom"),
-        child_frame_id="axle_front",
+        child_frame_id=AXLE_FRAMES[0],
         pose=t["geometry_msgs/msg/PoseWithCovariance"](
             pose=t["geometry_msgs/msg/Pose"](
                 position=t["geometry_msgs/msg/Point"](x=float(x), y=0.0, z=0.0),

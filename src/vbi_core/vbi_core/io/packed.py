@@ -13,7 +13,12 @@ from numpy.typing import NDArray
 from ..errors import DataError
 from .messages import _check_finite, _decode_imu_rows, decode_imu, decode_imu_lenient
 
-__all__ = ["decode_imu_packed", "decode_imu_packed_lenient", "header_stamps_ns", "split_packed"]
+__all__ = [
+    "decode_imu_packed",
+    "decode_imu_packed_lenient",
+    "header_stamps_ns",
+    "split_packed",
+]
 
 
 def split_packed(data: bytes | memoryview, offsets: NDArray[np.int64]) -> list[memoryview]:

@@ -56,6 +56,10 @@ class RouteAssembler(SerializedInput):
         for a in self.assemblers.values():
             a.add_imu(axle, stamps_ns, acceleration)
 
+    def add_other_axle_frames(self, axle: int, stamps_ns: NDArray[np.int64]) -> None:
+        for a in self.assemblers.values():
+            a.add_other_axle_frames(axle, stamps_ns)
+
     def add_odometry(
         self, stamps_ns: NDArray[np.int64], x: NDArray[np.float64], speed: NDArray[np.float64]
     ) -> None:

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from .frames import other_axle_stamps, other_axle_stamps_packed
 from .messages import decode_imu_lenient, decode_odometry_lenient
 from .packed import decode_imu_packed_lenient
 
@@ -26,6 +27,11 @@ class SerializedInput:
     ) -> None:
         raise NotImplementedError
 
+    def add_other_axle_frames(self, axle: int, stamps_ns: NDArray[np.int64]) -> None:
+        """Stamps of axle ``axle``'s messages that carry the other axle's frame id (the topic
+        contract's ``axle_front`` / ``axle_rear``): the crossing holding them is rejected."""
+        raise NotImplementedError
+
     def add_serialized(self, front: Sequence[bytes], rear: Sequence[bytes], odometry: Sequence[bytes]) -> int:
         """Serialised Imu (front, rear) and Odometry messages, decoded in batches and added.
 
@@ -38,6 +44,9 @@ class SerializedInput:
                 s, a, n_bad = decode_imu_lenient(batch)
                 bad += n_bad
                 self.add_imu(axle, s, a)
+                wrong = other_axle_stamps(batch, axle)
+                if wrong.size:
+                    self.add_other_axle_frames(axle, wrong)
         if odometry:
             st, x, v, n_bad = decode_odometry_lenient(odometry)
             bad += n_bad
@@ -52,4 +61,7 @@ class SerializedInput:
             return 0
         s, a, bad = decode_imu_packed_lenient(data, offsets)
         self.add_imu(axle, s, a)
+        wrong = other_axle_stamps_packed(data, offsets, axle)
+        if wrong.size:
+            self.add_other_axle_frames(axle, wrong)
         return bad
