@@ -144,6 +144,9 @@ def test_three_vehicles_live_give_the_offline_fusion_per_bridge_and_the_change_a
         assert [a.hardware_id for a in alarms] == ["south_27m"]  # said once, not at every restart
         assert alarms[0].level == DiagnosticStatus.ERROR
         assert "damping rose" in alarms[0].message
+        # the diagnostics come on their own timer: a message sent before the last records were
+        # stored may still say OK (1 of 7 runs with a core busy); wait for the one after the alarm
+        spin_until(ex, lambda: diags["south_27m"].level == DiagnosticStatus.ERROR, 10.0)
         assert diags["south_27m"].level == DiagnosticStatus.ERROR
         assert diags["north_18m"].level == DiagnosticStatus.OK
         first = monitor.histories["south_27m"].alarm_record
