@@ -54,3 +54,26 @@ def test_a_frame_id_of_its_own_is_identified(
     bag = write_bag(tmp_path / "bag", [_relabelled(drive, "imu_front_link", "imu_rear_link")], cfg)
     ((_, est),) = identify_bag(bag, cfg)
     assert est.status == "ok", est.reason
+
+
+def test_a_swapped_drive_does_not_reject_the_next_drive_on_the_same_clock(cfg: PipelineConfig) -> None:
+    """The marks are kept by clock epoch and dropped with the samples (a reviewer's case: a second
+    drive with the clock restarted was rejected for the first drive's swapped frame ids)."""
+    asm = cfg.assembler()
+    close_x = asm.bridge_start + asm.span + asm.wheelbase + asm.post
+    v = 16.0
+    rel = np.round(np.arange(int((close_x + 5.0) / v * asm.fs)) / asm.fs * 1e9).astype(np.int64)
+    imu = np.zeros((rel.size, 3))
+    imu[:, 2] = 9.80665
+    t_odom = rel[::40]
+    out = []
+    for swapped in (True, False, True):
+        for axle in (0, 1):
+            asm.add_imu(axle, rel, imu)
+        if swapped:
+            asm.add_other_axle_frames(1, rel)
+        asm.add_odometry(t_odom, np.asarray(v * t_odom * 1e-9, dtype=np.float64), np.full(t_odom.size, v))
+        out += asm.poll()
+    out += asm.finish()
+    flagged = ["carry frame_id 'axle_front'" in "; ".join(c.problems) for c in out]
+    assert flagged == [True, False, True], [c.problems for c in out]

@@ -30,12 +30,9 @@ from .checks import (
 from .crossing import AssembledCrossing
 from .frames import AXLE_FRAMES
 from .serialized import SerializedInput
-from .streams import RESTART_NS, Pass, Stream
+from .streams import RESTART_NS, Marks, Pass, Stream
 
 __all__ = ["AssembledCrossing", "CrossingAssembler"]
-
-#: Stamps kept per axle of messages carrying the other axle's frame id (a few seconds' worth).
-_OTHER_FRAMES_KEPT = 1 << 16
 
 TOO_CLOSE = "odometry of this pass starts too close to (or on) the bridge"
 
@@ -105,7 +102,7 @@ class CrossingAssembler(SerializedInput):
         #: Imu samples discarded because no odometry placed them (bounded buffers).
         self.discarded = 0
         self._front, self._rear = Stream(), Stream()
-        self._other_frames = [np.empty(0, dtype=np.int64)] * 2  # :meth:`add_other_axle_frames`
+        self._other_frames = (Marks(), Marks())  # :meth:`add_other_axle_frames`
         # passes: odometry of each pass (x restarts at every pass); the last is the open one
         self._passes: list[Pass] = [Pass()]
         self._odom_last: int | None = None
@@ -126,8 +123,7 @@ class CrossingAssembler(SerializedInput):
         crossing holding one is rejected. Another frame id (a second publisher's) is not checked."""
         if axle not in (0, 1):
             raise DataError(f"axle must be 0 (front) or 1 (rear), got {axle!r}")
-        held = np.concatenate([self._other_frames[axle], np.asarray(stamps_ns, dtype=np.int64)])
-        self._other_frames[axle] = held[-_OTHER_FRAMES_KEPT:]
+        self._other_frames[axle].add((self._front, self._rear)[axle].epoch, stamps_ns)
 
     def add_odometry(
         self, stamps_ns: NDArray[np.int64], x: NDArray[np.float64], speed: NDArray[np.float64]
@@ -257,10 +253,9 @@ class CrossingAssembler(SerializedInput):
             if not final and self._waiting(p, t, t_close, fs, rs):
                 return
             short = (t_short, (t[j_short : k + 1], x[j_short : k + 1])) if j_short > j else None
-            self._emit(t0, t_close, (t[j : k + 1], x[j : k + 1]), (fs, fv), (rs, rv), short)
+            self._emit(t0, t_close, (t[j : k + 1], x[j : k + 1]), (fs, fv), (rs, rv), p.epoch, short)
             p.done = True
-            self._front.drop_before(t_close, p.epoch)
-            self._rear.drop_before(t_close, p.epoch)
+            self._drop_before(t_close, p.epoch)
 
     def _waiting(
         self, p: Pass, t: NDArray[np.int64], t_close: int, fs: NDArray[np.int64], rs: NDArray[np.int64]
@@ -275,7 +270,7 @@ class CrossingAssembler(SerializedInput):
         if not lagging:
             return False
         if p is self._passes[-1]:
-            return bool(t[-1] < t_close + self.imu_timeout * 1e9)
+            return bool(int(t[-1]) < t_close + round(self.imu_timeout * 1e9))
         later = sum(float(np.ptp(q.arrays()[0])) for q in self._passes[1:] if q.arrays()[0].size)
         return later < self.imu_timeout * 1e9
 
@@ -287,19 +282,22 @@ class CrossingAssembler(SerializedInput):
             if self.approach > 0.0 and not p.done:  # the approach road at the current speed
                 v = float(x[-1] - x[0]) / max(float(t[-1] - t[0]) * 1e-9, 1e-9)
                 keep_s += min(1.5 * self.approach / max(v, 0.5), 120.0)
-            keep_from = int(t[-1] - keep_s * 1e9)
-            self._front.drop_before(keep_from, p.epoch)
-            self._rear.drop_before(keep_from, p.epoch)
-            p.drop_before(int(t[-1] - max(2.0, keep_s + 1.0) * 1e9))
+            self._drop_before(int(t[-1]) - round(keep_s * 1e9), p.epoch)  # integers: epoch-free
+            p.drop_before(int(t[-1]) - round(max(2.0, keep_s + 1.0) * 1e9))
 
     def _trim_without_odometry(self, keep_s: float = 10.0) -> None:
         """Imu arriving without any odometry: keep the last ``keep_s`` seconds only."""
         n_before = self._front.held() + self._rear.held()
-        for stream in (self._front, self._rear):
+        for stream, marks in zip((self._front, self._rear), self._other_frames, strict=True):
             s, _ = stream.take(stream.epoch)
             if s.size:
-                stream.drop_before(int(s[-1] - keep_s * 1e9), stream.epoch)
+                stream.drop_before(int(s[-1]) - round(keep_s * 1e9), stream.epoch)
+                marks.drop_before(int(s[-1]) - round(keep_s * 1e9), stream.epoch)
         self.discarded += n_before - (self._front.held() + self._rear.held())
+
+    def _drop_before(self, t_ns: int, epoch: int) -> None:
+        for buffer in (self._front, self._rear, *self._other_frames):
+            buffer.drop_before(t_ns, epoch)
 
     def problem(self, reason: str) -> AssembledCrossing:
         """A crossing that could not be read at all (e.g. the rest of a damaged bag)."""
@@ -317,6 +315,7 @@ class CrossingAssembler(SerializedInput):
         odom: tuple[NDArray[np.int64], NDArray[np.float64]],
         front: tuple[NDArray[np.int64], NDArray[np.float64]],
         rear: tuple[NDArray[np.int64], NDArray[np.float64]],
+        epoch: int,
         short: tuple[int, tuple[NDArray[np.int64], NDArray[np.float64]]] | None = None,
     ) -> None:
         problems: list[str] = []
@@ -325,8 +324,8 @@ class CrossingAssembler(SerializedInput):
         rs, rz = rear
         fsel = (fs >= t0) & (fs <= t1)
         rsel = (rs >= t0) & (rs <= t1)
-        for axle, held in enumerate(self._other_frames):
-            n_other = int(np.count_nonzero((held >= t0) & (held <= t1)))
+        for axle, marks in enumerate(self._other_frames):
+            n_other = marks.count(epoch, t0, t1)
             if n_other:
                 mine, other = AXLE_FRAMES[axle], AXLE_FRAMES[1 - axle]
                 problems.append(
@@ -374,7 +373,7 @@ class CrossingAssembler(SerializedInput):
             except DataError as err:
                 problems.append(str(err))
         if problems and short is not None:  # the approach road is unusable: pre_roll only
-            self._emit(short[0], t1, short[1], front, rear)
+            self._emit(short[0], t1, short[1], front, rear, epoch)
             note = f"approach road not usable ({'; '.join(problems)}): only pre_roll analysed"
             self.pending[-1] = dataclasses.replace(self.pending[-1], approach_note=note)
             return

@@ -106,7 +106,8 @@ def ordered_samples(
         notes.append(f"{late} {name} message(s) arrived out of stamp order: sorted by stamp")
         stamps, values = stamps[order], values[order]
     same = np.diff(stamps) == 0
-    repeat = same & (values[1:] == values[:-1])
+    equal = (values[1:] == values[:-1]) | (np.isnan(values[1:]) & np.isnan(values[:-1]))
+    repeat = same & equal
     if repeat.any():
         notes.append(f"{int(repeat.sum())} {name} message(s) repeated (same stamp and value): dropped")
         keep = np.r_[True, ~repeat]
@@ -134,9 +135,9 @@ def odometry_problems(
     does not."""
     notes: list[str] = []
     out = []
-    bad_t = int(np.count_nonzero(np.diff(t) <= 0))
+    bad_t = int(np.count_nonzero(np.diff(t) < 0))  # repeats: :func:`ordered_samples`
     if bad_t:
-        out.append(f"odometry stamps out of order or repeated at {bad_t} message(s)")
+        out.append(f"odometry stamps out of order at {bad_t} message(s)")
     dx = np.diff(x)
     back = dx < 0
     still = int(np.count_nonzero(dx == 0))
@@ -173,11 +174,13 @@ def odometry_problems(
 
 def misaligned_axles(fs: NDArray[np.int64], rs: NDArray[np.int64]) -> str:
     """Why the two axles' stamps do not line up (the contract: the same stamps)."""
-    common = np.intersect1d(fs, rs, assume_unique=True).size
+    common = np.intersect1d(fs, rs).size
     text = f"axle streams do not line up ({fs.size} front, {rs.size} rear samples, {common} stamps in common"
     if fs.size and rs.size and common < min(fs.size, rs.size):
-        lag = np.asarray(rs[np.clip(np.searchsorted(rs, fs), 0, rs.size - 1)] - fs, dtype=np.int64)
-        text += f"; the rear stamps {float(np.median(lag)) * 1e-3:.4g} µs after the front's, median"
+        i = np.clip(np.searchsorted(rs, fs), 1, max(rs.size - 1, 1))
+        near = np.where(np.abs(rs[i - 1] - fs) <= np.abs(rs[i] - fs), rs[i - 1], rs[i]) if rs.size > 1 else rs
+        lag = np.asarray(near - fs, dtype=np.int64)  # the nearest rear stamp's, signed
+        text += f"; the rear stamps {float(np.median(lag)) * 1e-3:+.4g} µs from the front's, median"
     return text + "): the contract gives both Imu streams the same stamps"
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["RESTART_NS", "Pass", "Stream"]
+__all__ = ["RESTART_NS", "Marks", "Pass", "Stream"]
 
 #: An Imu or odometry stamp this far behind its stream's last one means the clock restarted
 #: (the simulator restarted, or another drive with the same clock follows in the bag): the
@@ -64,6 +64,29 @@ class Stream:
 
 
 @dataclass
+class Marks:
+    """Stamps of one axle's samples marked by a check (messages carrying the other axle's frame
+    id), each with its :class:`Stream`'s epoch: kept, scoped and dropped as the samples are."""
+
+    epochs: NDArray[np.int64] = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+    stamps: NDArray[np.int64] = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+
+    def add(self, epoch: int, stamps: NDArray[np.int64]) -> None:
+        s = np.asarray(stamps, dtype=np.int64)
+        self.epochs = np.r_[self.epochs, np.full(s.size, epoch, dtype=np.int64)]
+        self.stamps = np.r_[self.stamps, s]
+
+    def count(self, epoch: int, t0: int, t1: int) -> int:
+        """Marked samples of ``epoch`` in ``[t0, t1]``."""
+        return int(np.count_nonzero((self.epochs == epoch) & (self.stamps >= t0) & (self.stamps <= t1)))
+
+    def drop_before(self, t_ns: int, epoch: int) -> None:
+        """As :meth:`Stream.drop_before`: older epochs, and ``epoch``'s marks before ``t_ns``."""
+        keep = (self.epochs > epoch) | ((self.epochs == epoch) & (self.stamps >= t_ns))
+        self.epochs, self.stamps = self.epochs[keep], self.stamps[keep]
+
+
+@dataclass
 class Pass:
     epoch: int = 0
     stamps: Stream = field(default_factory=Stream)
@@ -77,10 +100,17 @@ class Pass:
             self.last_x = float(x[-1])
 
     def arrays(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-        return self.stamps.take(0)
+        """The pass's odometry in stamp order (messages recorded out of it are sorted: the
+        crossing's entrance and close times are interpolated between neighbours in time)."""
+        t, x = self.stamps.take(0)
+        if t.size > 1 and bool(np.any(np.diff(t) < 0)):
+            order = np.argsort(t, kind="stable")
+            t, x = t[order], x[order]
+            self.stamps.chunks = [(0, t, x)]
+        return t, x
 
     def drop_before(self, t_ns: int) -> None:
-        """Forget the odometry before ``t_ns`` (in arrival order: stamps may be out of order)."""
+        """Forget the odometry before ``t_ns``."""
         t, x = self.arrays()
         if t.size:
             i = int(np.argmax(t >= t_ns)) if np.any(t >= t_ns) else t.size - 1
