@@ -14,26 +14,15 @@ from __future__ import annotations
 
 import argparse
 import functools
-import time
-from collections.abc import Callable
 
 import numpy as np
 import scipy.fft
+from bench_identify import cpu_min
 
 from vbi_core.identification import band_dft
 from vbi_core.identification.band_dft import BandDFT
 
 _DEFAULT = [18160, 22911, 23000, 23040, 22784, 23168, 22336, 22928, 27239, 31335, 54477, 62669, 70861]
-
-
-def _cpu_ms(fn: Callable[[], object], repeat: int) -> float:
-    fn()
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return 1e3 * best
 
 
 def main() -> None:
@@ -56,10 +45,10 @@ def main() -> None:
         finally:
             band_dft._SMOOTH_PRIME = saved
         np.testing.assert_allclose(chirp(x), chosen(x), rtol=0, atol=1e-9 * np.abs(chosen(x)).max())
-        t_np = _cpu_ms(functools.partial(np.fft.rfft, x, axis=-1), args.repeat)
-        t_sp = _cpu_ms(functools.partial(scipy.fft.rfft, x, axis=-1), args.repeat)
-        t_cz = _cpu_ms(functools.partial(chirp, x), args.repeat)
-        t_ch = _cpu_ms(functools.partial(chosen, x), args.repeat)
+        t_np = 1e3 * cpu_min(functools.partial(np.fft.rfft, x, axis=-1), args.repeat)
+        t_sp = 1e3 * cpu_min(functools.partial(scipy.fft.rfft, x, axis=-1), args.repeat)
+        t_cz = 1e3 * cpu_min(functools.partial(chirp, x), args.repeat)
+        t_ch = 1e3 * cpu_min(functools.partial(chosen, x), args.repeat)
         path = "chirp-z" if chosen.chirped else "rfft"
         lpf = band_dft._largest_prime_factor(m)
         print(f"| {m} | {lpf} | {t_np:.2f} | {t_sp:.2f} | {t_cz:.2f} | {t_ch:.2f} ({path}) |")

@@ -17,11 +17,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
-import time
-from collections.abc import Callable
 
 import numpy as np
 import scipy.signal
+from bench_identify import cpu_min
 from threadpoolctl import threadpool_limits
 
 from vbi_core import AxleRecord, Bridge, IdentificationOptions, Scenario, simulate_crossing
@@ -52,16 +51,6 @@ def _run(record: AxleRecord, sc: Scenario, factor: int) -> DampingEstimate:
     return identify_calibrated(rec, sc.vehicle, sc.bridge, options=opts)
 
 
-def _cpu_min(fn: Callable[[], object], repeat: int) -> float:
-    fn()
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return float(best)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--factors", nargs="+", type=int, default=[1, 2, 4, 8])
@@ -83,7 +72,7 @@ def main() -> None:
                 cells = []
                 for d in args.factors:
                     fn = functools.partial(_run, record, sc, d)
-                    cpu = _cpu_min(fn, args.repeat)
+                    cpu = cpu_min(fn, args.repeat)
                     est = fn()
                     cells.append(
                         f"{cpu:.3f} / {100 * (est.damping_refined / 0.03 - 1):+.3f} % ({est.status})"

@@ -106,7 +106,7 @@ def _plain(args: argparse.Namespace) -> None:
     print("\nGoals: 15 m, 20 m/s: r_error <= 0.1 s, whittle with its interval <= 0.5 s (paper: 90 s).")
 
 
-def _cpu_min(fn: Callable[[], object], repeat: int) -> float:
+def cpu_min(fn: Callable[[], object], repeat: int) -> float:
     """The minimum process CPU time [s] of ``repeat`` calls (after one to warm the caches)."""
     fn()
     ts = []
@@ -129,8 +129,8 @@ def _calibrated(repeat: int, spans: list[str], speeds: list[float]) -> None:
             cr = simulate_crossing(sc)
             short, _ = AxleRecord.from_crossing(cr)
             long, _ = AxleRecord.from_crossing(cr, approach=45.0, run_out=3.5)
-            t_plain = _cpu_min(functools.partial(identify_damping, short, sc.vehicle, sc.bridge), repeat)
-            t_cal = _cpu_min(functools.partial(identify_calibrated, long, sc.vehicle, sc.bridge), repeat)
+            t_plain = cpu_min(functools.partial(identify_damping, short, sc.vehicle, sc.bridge), repeat)
+            t_cal = cpu_min(functools.partial(identify_calibrated, long, sc.vehicle, sc.bridge), repeat)
             est: DampingEstimate = identify_calibrated(long, sc.vehicle, sc.bridge)
             print(
                 f"| {span} | {speed:g} | {long.n_samples} | {t_plain:.3f} | {t_cal:.3f} | "
@@ -161,7 +161,7 @@ def _axles(repeat: int, spans: list[str], speeds: list[float]) -> None:
                         integrator="newmark",
                     )
                     rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=50.0, run_out=4.0)
-                    t_cal = _cpu_min(functools.partial(identify_calibrated, rec, car, bridge), repeat)
+                    t_cal = cpu_min(functools.partial(identify_calibrated, rec, car, bridge), repeat)
                     est = identify_calibrated(rec, car, bridge)
                     print(
                         f"| {span} | {speed:g} | {sensors} | {rec.n_samples} | {t_cal:.3f} | "

@@ -8,8 +8,8 @@ import numpy as np
 from corpus.bags import write_bag
 
 from vbi_core.io.drive import DriveMessages
-from vbi_core.io.frames import other_axle_stamps, other_axle_stamps_packed
 from vbi_core.io.messages import decode_imu, encode_imu
+from vbi_core.io.packed import other_axle_stamps, other_axle_stamps_packed
 from vbi_core.pipeline.config import PipelineConfig
 from vbi_core.pipeline.offline import identify_bag
 

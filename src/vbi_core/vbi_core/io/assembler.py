@@ -28,7 +28,7 @@ from .checks import (
     unfinished,
 )
 from .crossing import AssembledCrossing
-from .frames import AXLE_FRAMES
+from .messages import AXLE_FRAMES
 from .serialized import SerializedInput
 from .streams import RESTART_NS, Marks, Pass, Stream
 
@@ -119,8 +119,9 @@ class CrossingAssembler(SerializedInput):
         (self._front if axle == 0 else self._rear).add(np.asarray(stamps_ns), az)
 
     def add_other_axle_frames(self, axle: int, stamps_ns: NDArray[np.int64]) -> None:
-        """Stamps of axle ``axle``'s messages with the other axle's frame id (:mod:`.frames`): a
-        crossing holding one is rejected. Another frame id (a second publisher's) is not checked."""
+        """Stamps of axle ``axle``'s messages with the other axle's frame id
+        (:func:`~.packed.other_axle_stamps`): a crossing holding one is rejected. Another frame
+        id (a second publisher's) is not checked."""
         if axle not in (0, 1):
             raise DataError(f"axle must be 0 (front) or 1 (rear), got {axle!r}")
         self._other_frames[axle].add((self._front, self._rear)[axle].epoch, stamps_ns)
@@ -291,8 +292,8 @@ class CrossingAssembler(SerializedInput):
         for stream, marks in zip((self._front, self._rear), self._other_frames, strict=True):
             s, _ = stream.take(stream.epoch)
             if s.size:
-                stream.drop_before(int(s[-1]) - round(keep_s * 1e9), stream.epoch)
-                marks.drop_before(int(s[-1]) - round(keep_s * 1e9), stream.epoch)
+                for buffer in (stream, marks):
+                    buffer.drop_before(int(s[-1]) - round(keep_s * 1e9), stream.epoch)
         self.discarded += n_before - (self._front.held() + self._rear.held())
 
     def _drop_before(self, t_ns: int, epoch: int) -> None:

@@ -8,8 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..simulation.crossing import Crossing
-from .frames import AXLE_FRAMES
-from .messages import encode_imu, encode_odometry, header, typestore
+from .messages import AXLE_FRAMES, encode_imu, encode_odometry, header, typestore
 
 __all__ = ["DriveMessages", "drive_messages"]
 

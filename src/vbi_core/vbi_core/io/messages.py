@@ -21,9 +21,9 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from ..errors import DataError
-from .frames import AXLE_FRAMES
 
 __all__ = [
+    "AXLE_FRAMES",
     "ESTIMATE_TYPE",
     "GLOBAL_TOPICS",
     "IMU_TYPE",
@@ -53,6 +53,10 @@ DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 FLOAT64_TYPE = "std_msgs/msg/Float64"
 VECTOR_STAMPED_TYPE = "geometry_msgs/msg/Vector3Stamped"
 NAVSAT_TYPE = "sensor_msgs/msg/NavSatFix"
+
+#: The Imu frame ids of the topic contract (SPEC §4), front (axle 1) then rear (axle 2): a
+#: stream carrying the other axle's is the other sensor's (:func:`~.packed.other_axle_stamps`).
+AXLE_FRAMES = ("axle_front", "axle_rear")
 
 #: Topic (relative to the namespace, default ``/vbi``) → message type.
 TOPICS: dict[str, str] = {

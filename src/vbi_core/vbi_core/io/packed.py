@@ -6,17 +6,20 @@ vectorised without splitting them when they are one stream's (all of one size)."
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DataError
-from .messages import _check_finite, _decode_imu_rows, decode_imu, decode_imu_lenient
+from .messages import AXLE_FRAMES, _check_finite, _decode_imu_rows, decode_imu, decode_imu_lenient
 
 __all__ = [
     "decode_imu_packed",
     "decode_imu_packed_lenient",
     "header_stamps_ns",
+    "other_axle_stamps",
+    "other_axle_stamps_packed",
     "split_packed",
 ]
 
@@ -68,8 +71,33 @@ def header_stamps_ns(data: bytes | memoryview, offsets: NDArray[np.int64]) -> ND
         return np.empty(0, dtype=np.int64)
     if np.any(np.diff(np.append(off, len(data))) < 12):
         raise DataError("a packed message shorter than a CDR header stamp (12 bytes)")
+    return _stamps_at(np.frombuffer(data, dtype=np.uint8), off)
+
+
+def other_axle_stamps_packed(
+    data: bytes | memoryview, offsets: NDArray[np.int64], axle: int
+) -> NDArray[np.int64]:
+    """Header stamps [ns] of the packed Imu messages (CDR little endian) of axle ``axle``'s
+    topic that carry the other axle's frame id (:data:`~vbi_core.io.messages.AXLE_FRAMES`, SPEC
+    §4): the other sensor's data on this topic. Vectorised over messages of any sizes."""
+    other = np.frombuffer(AXLE_FRAMES[1 - axle].encode(), dtype=np.uint8)
+    off = np.asarray(offsets, dtype=np.int64)
+    starts = off[:-1][np.diff(off) >= 16 + other.size]  # long enough to hold that frame id
     raw = np.frombuffer(data, dtype=np.uint8)
-    head = raw[off[:, None] + np.arange(4, 12)]
+    length = np.ascontiguousarray(raw[starts[:, None] + np.arange(12, 16)]).view("<u4")[:, 0]
+    text = raw[starts[:, None] + np.arange(16, 16 + other.size)]
+    return _stamps_at(raw, starts[(length == other.size + 1) & np.all(text == other, axis=1)])
+
+
+def other_axle_stamps(messages: Sequence[bytes | memoryview], axle: int) -> NDArray[np.int64]:
+    """:func:`other_axle_stamps_packed` of a list of serialised Imu messages."""
+    offsets = np.cumsum([0, *map(len, messages)], dtype=np.int64)
+    return other_axle_stamps_packed(b"".join(messages), offsets, axle)
+
+
+def _stamps_at(raw: NDArray[np.uint8], starts: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The header stamps [ns] of the CDR messages starting at byte ``starts`` of ``raw``."""
+    head = raw[starts[:, None] + np.arange(4, 12)]
     sec = np.ascontiguousarray(head[:, :4]).view("<i4")[:, 0].astype(np.int64)
     nsec = np.ascontiguousarray(head[:, 4:]).view("<u4")[:, 0].astype(np.int64)
-    return sec * 1_000_000_000 + nsec
+    return np.asarray(sec * 1_000_000_000 + nsec, dtype=np.int64)

@@ -8,9 +8,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .frames import other_axle_stamps, other_axle_stamps_packed
 from .messages import decode_imu_lenient, decode_odometry_lenient
-from .packed import decode_imu_packed_lenient
+from .packed import decode_imu_packed_lenient, other_axle_stamps, other_axle_stamps_packed
 
 __all__ = ["SerializedInput"]
 
