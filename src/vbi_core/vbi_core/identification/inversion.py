@@ -22,6 +22,7 @@ from ..models.measurement import lowpass as lowpass_filter
 from ..models.vehicle_model import VehicleModel, WheelMotion
 from .options import IdentificationOptions
 from .record import AxleRecord
+from .shared_steps import shared
 
 __all__ = ["ProfileInversion"]
 
@@ -105,7 +106,32 @@ class ProfileInversion:
     def motion(self, acceleration: NDArray[Float]) -> WheelMotion:
         """Steps 1-3 (the options' low-pass, then :meth:`VehicleModel.wheel_motion` from this
         inversion's initial state) for accelerations at this record's samples, (..., n, 2)
-        [m/s²]: leading axes are other records at the same positions (the bootstrap's noise draws)."""
+        [m/s²]: leading axes are other records at the same positions (the bootstrap's noise draws).
+        Inside :func:`~.shared_steps.shared_steps` the motion of an array is computed once (it
+        does not depend on the positions)."""
+        opts = self.options
+
+        def compute() -> tuple[NDArray[Float], WheelMotion]:
+            return acceleration, self.unshared_motion(acceleration)
+
+        try:  # the same array (kept alive with its value, so its id is not reused) and vehicle
+            key = (
+                "motion",
+                id(acceleration),
+                self.vehicle,
+                self.dt,
+                self.initial_state.tobytes(),
+                opts.lowpass,
+                opts.gravity,
+            )
+            hash(key)
+        except TypeError:  # a vehicle model that is not hashable
+            return compute()[1]
+        kept, motion = shared(key, compute)
+        return motion if kept is acceleration else compute()[1]
+
+    def unshared_motion(self, acceleration: NDArray[Float]) -> WheelMotion:
+        """:meth:`motion`, computed every time (for arrays used once: the bootstrap's draws)."""
         opts = self.options
         acc = acceleration
         if opts.lowpass > 0.0:

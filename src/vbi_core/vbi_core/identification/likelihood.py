@@ -43,6 +43,7 @@ from .noise import estimate_noise_sigma, residual_psd
 from .objectives import RError, register_objective
 from .record import AxleRecord
 from .response import BridgeResponse
+from .shared_steps import shared
 from .uncertainty import (
     MODEL_TOLERANCE,
     Z_95,
@@ -220,15 +221,30 @@ class WhittleLikelihood:
             self.response if offset == 0 and rec is inv.record else self.response.window(geometry, offset)
         )
         objective = RError(geometry, response)
+        sig = self._sig
+
+        def noise_motions() -> list[tuple[NDArray[Float], NDArray[Float]]]:
+            """Each batch's ``(w_v, F_t)``: steps 1-3 of the seeded draws (not of the positions)."""
+            out = []
+            for s0 in range(0, n_draws, _DRAWS_PER_BATCH):
+                n = min(_DRAWS_PER_BATCH, n_draws - s0)
+                motion = geometry.unshared_motion(rng.standard_normal((n, *rec.acceleration.shape)) * sig)
+                out.append((motion.wheel_displacement, motion.tyre_force))
+            return out
+
+        opts = inv.options
+        key = ("noise", lk.seed, n_draws, rec.acceleration.shape, sig.tobytes(), inv.vehicle, geometry.dt)
+        try:
+            hash(key)
+            batches = shared((*key, opts.lowpass, opts.gravity), noise_motions)
+        except TypeError:  # a vehicle model that is not hashable
+            batches = noise_motions()
         mc = np.empty((n_draws, self.n_band), dtype=Complex)
-        for s0 in range(0, n_draws, _DRAWS_PER_BATCH):
-            n = min(_DRAWS_PER_BATCH, n_draws - s0)
-            noise = rng.standard_normal((n, *rec.acceleration.shape)) * self._sig
-            motion = geometry.motion(noise)
-            dv = geometry.profile_difference(geometry.linear_correction(motion.wheel_displacement))
+        for s0, (w_v, tyre_force) in zip(range(0, n_draws, _DRAWS_PER_BATCH), batches, strict=True):
+            dv = geometry.profile_difference(geometry.linear_correction(w_v))
             # the static loads are not noise: the noise's contact forces are −F_t
-            draws = objective.for_records(dv, response.with_forces(-motion.tyre_force))
-            mc[s0 : s0 + n] = self._tapered_fft(draws.differences(np.array([xi_pilot])))[:, 0]
+            draws = objective.for_records(dv, response.with_forces(-tyre_force))
+            mc[s0 : s0 + w_v.shape[0]] = self._tapered_fft(draws.differences(np.array([xi_pilot])))[:, 0]
         self._mc = mc
         per = np.mean(np.abs(mc) ** 2, axis=0) / self.w2
         if smooth > 1:

@@ -40,6 +40,7 @@ from ..objectives import Objective, make_objective
 from ..options import PAPER_GRID, IdentificationOptions
 from ..record import AxleRecord
 from ..response import BridgeResponse
+from ..shared_steps import shared_steps
 from ..uncertainty import MODEL_TOLERANCE
 from .fit import ApproachFit, calibrate_vehicle, default_fit, supports_calibration
 from .location import DriftProjectedRError, locate_bridge
@@ -193,7 +194,9 @@ def identify_calibrated(
         With ``calibration`` filled in and status ``model_mismatch`` when the bridge section is
         not explained by the (calibrated) models.
     """
-    with one_blas_thread():  # small dense algebra: threads only cost (3× under load, measured)
+    # small dense algebra: threads only cost (3× under load, measured); steps 1-3 of a record
+    # once for all the wheels' offsets tried (:mod:`..shared_steps`)
+    with one_blas_thread(), shared_steps():
         return _identify_calibrated(record, vehicle, bridge, options, calibration)
 
 
