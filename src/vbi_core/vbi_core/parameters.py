@@ -344,6 +344,13 @@ _TABLE: tuple[Parameter, ...] = (
         exclusive_minimum=True,
         runtime=True,
     ),
+    _p(
+        "load_uncertainty",
+        "relative standard uncertainty of each configured axle load (e.g. 0.02 weighed to ±2 %), "
+        "carried into the 90 % intervals; 0 = the loads are exact",
+        minimum=0.0,
+        maximum=0.5,
+    ),
     _p("crossings", "crossings the simulator drives", kind="int", minimum=1, maximum=100000),
     _p(
         "real_time_factor",

@@ -114,20 +114,9 @@ class ProfileInversion:
         def compute() -> tuple[NDArray[Float], WheelMotion]:
             return acceleration, self.unshared_motion(acceleration)
 
-        try:  # the same array (kept alive with its value, so its id is not reused) and vehicle
-            key = (
-                "motion",
-                id(acceleration),
-                self.vehicle,
-                self.dt,
-                self.initial_state.tobytes(),
-                opts.lowpass,
-                opts.gravity,
-            )
-            hash(key)
-        except TypeError:  # a vehicle model that is not hashable
-            return compute()[1]
-        kept, motion = shared(key, compute)
+        # the same array (kept alive with its value, so its id is not reused) and vehicle
+        key = ("motion", id(acceleration), self.vehicle, self.dt, self.initial_state.tobytes())
+        kept, motion = shared((*key, opts.lowpass, opts.gravity), compute)
         return motion if kept is acceleration else compute()[1]
 
     def unshared_motion(self, acceleration: NDArray[Float]) -> WheelMotion:

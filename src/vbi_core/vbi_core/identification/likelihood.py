@@ -17,9 +17,9 @@ interval (bins are correlated by the taper). ``d(ξ)`` is computed on ``options.
 on ``n_fine`` points with a parabolic refinement.
 
 On noise-free data σ̂ is tiny but the minimum does not depend on the scale of ``Ŝ``; the
-interval then comes from the over-dispersion ``c = ℓ_min/n_band``, i.e. from the model misfit,
-and is widened to carry the model-form floor (:data:`~.uncertainty.MODEL_TOLERANCE` of ξ in
-quadrature; :mod:`.uncertainty`, ``docs/intervals.md``).
+interval then comes from the over-dispersion ``c = ℓ_min/n_band`` (the model misfit), widened to
+carry the model-form floor (:data:`~.uncertainty.MODEL_TOLERANCE` of ξ in quadrature, and the
+configured loads' uncertainty: :mod:`.uncertainty`, :mod:`.load_share`, ``docs/intervals.md``).
 
 Measured (``benchmarks/validate_uncertainty.py``, honest data, session 18): mean absolute error of
 a single class-A, SNR-20 crossing 16.4 / 2.78 / 0.79 % (15 / 25 / 35 m; 42 runs each) against
@@ -31,6 +31,7 @@ span 94.8 / 91.3 / 92.9 % (252 runs each, SNR 10 / 20 / 50, classes A and C).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import scipy
@@ -39,6 +40,7 @@ from numpy.typing import NDArray
 from ..errors import DataError
 from .band_dft import BandDFT
 from .inversion import ProfileInversion
+from .load_share import load_sensitivity
 from .noise import estimate_noise_sigma, residual_psd
 from .objectives import RError, register_objective
 from .record import AxleRecord
@@ -183,11 +185,12 @@ class WhittleLikelihood:
         #: is widened for uncertainty outside the noise model (the calibration's,
         #: :mod:`.calibration.uncertainty`).
         self.inflation = 1.0
-        #: Standard error [-] of the last :meth:`uncertainty` before the model-form floor (the
-        #: noise's, widened by ``inflation``).
-        self.noise_std = math.nan
+        #: Standard error [-] of the last :meth:`uncertainty` before the model-form floor (noise,
+        #: widened by ``inflation``); the relative one of the loads (:mod:`.load_share`)
+        self.noise_std = self.load_sd = math.nan
+        #: ln ξ̂'s further move for a mismatch change [m], the wheels placed again (:mod:`.load_share`)
+        self.position_shift: Callable[[NDArray[Float]], float] | None = None
 
-    # -- the spectrum of D² d ------------------------------------------------------------------
     def _tapered_fft(self, d: NDArray[Float]) -> NDArray[Complex]:
         if self._dft is not None:
             return np.asarray(np.diff(d, 2, axis=-1) @ self._dft.T, dtype=Complex)
@@ -232,13 +235,9 @@ class WhittleLikelihood:
                 out.append((motion.wheel_displacement, motion.tyre_force))
             return out
 
-        opts = inv.options
+        o = inv.options
         key = ("noise", lk.seed, n_draws, rec.acceleration.shape, sig.tobytes(), inv.vehicle, geometry.dt)
-        try:
-            hash(key)
-            batches = shared((*key, opts.lowpass, opts.gravity), noise_motions)
-        except TypeError:  # a vehicle model that is not hashable
-            batches = noise_motions()
+        batches = shared((*key, o.lowpass, o.gravity), noise_motions)
         mc = np.empty((n_draws, self.n_band), dtype=Complex)
         for s0, (w_v, tyre_force) in zip(range(0, n_draws, _DRAWS_PER_BATCH), batches, strict=True):
             dv = geometry.profile_difference(geometry.linear_correction(w_v))
@@ -333,7 +332,11 @@ class WhittleLikelihood:
         self.noise_std = standard_error(lower, upper)
         # the interval's standard error in ln ξ (a zero-width one counted as 1e-6 of the floor)
         s = math.log(upper / lower) / (2.0 * Z_95) if upper > lower > 0 else 0.0
-        floor = 1.0 + (MODEL_TOLERANCE / max(s, 1e-6 * MODEL_TOLERANCE)) ** 2
+        sd_m = MODEL_TOLERANCE  # and the configured loads' share (:mod:`.load_share`)
+        if self.options.load_uncertainty > 0.0 and math.isfinite(xi_hat):
+            self.load_sd = self.options.load_uncertainty * math.hypot(*load_sensitivity(self, xi_hat))
+            sd_m = math.hypot(sd_m, self.load_sd) if math.isfinite(self.load_sd) else math.inf
+        floor = 1.0 + (sd_m / max(s, 1e-6 * MODEL_TOLERANCE)) ** 2
         if floor > 1.0 + 1e-12:
             lower, upper, closed = level_set(base * floor)
         scale = max(1.0, disp) * self.inflation if self.inflation != 1.0 else disp
@@ -345,7 +348,7 @@ class WhittleLikelihood:
             n_band=self.n_band,
             kappa_dof=dof,
             floor=floor,
-            model_sd=MODEL_TOLERANCE,
+            model_sd=sd_m,
         )
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)

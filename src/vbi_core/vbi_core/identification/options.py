@@ -67,6 +67,10 @@ class LikelihoodOptions:
         The front and rear accelerometers' noise σ [m/s²], when measured before the record was
         low-passed (:func:`~.calibration.chain.identify_calibrated` filters once, first) or known from
         the sensors; default (None) measured on the record's ``noise_band``.
+    load_uncertainty : float
+        Relative standard uncertainty of each configured static axle load [-] (e.g. 0.02 for a
+        truck weighed axle by axle to ±2 %), carried into the interval as a systematic share
+        (:mod:`~.load_share`); 0 (default): the loads are taken as exact.
     """
 
     band: tuple[float, float] = (0.0, 30.0)
@@ -77,6 +81,7 @@ class LikelihoodOptions:
     seed: int = 12345
     n_fine: int = 2000
     noise_sigma: tuple[float, float] | None = None
+    load_uncertainty: float = 0.0
 
     def __post_init__(self) -> None:
         lo, hi = (float(v) for v in self.band)
@@ -89,6 +94,11 @@ class LikelihoodOptions:
         in_open_interval("taper", self.taper, -1e-12, 1.0)
         positive_int("n_bootstrap", self.n_bootstrap, minimum=0, maximum=1024)
         positive_int("n_fine", self.n_fine, minimum=10, maximum=100000)
+        if not 0.0 <= float(self.load_uncertainty) <= 0.5:
+            raise ConfigError(
+                "load_uncertainty must be a relative standard uncertainty in [0, 0.5] "
+                f"(got {self.load_uncertainty!r})"
+            )
         if self.noise_sigma is not None:
             sig = tuple(float(v) for v in self.noise_sigma)
             if len(sig) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in sig):

@@ -51,9 +51,14 @@ def shared_steps() -> Iterator[None]:
 
 def shared(key: Hashable, compute: Callable[[], T]) -> T:
     """``compute()``, or inside :func:`shared_steps` the value first computed for ``key``
-    (whose parts must identify every input of ``compute``)."""
+    (whose parts must identify every input of ``compute``; a key that cannot be hashed, e.g. of a
+    vehicle model that is not, is never shared)."""
     store = _STORE.get()
     if store is None:
+        return compute()
+    try:
+        hash(key)
+    except TypeError:
         return compute()
     if key not in store:
         store[key] = compute()

@@ -19,7 +19,7 @@ from ..identification.calibration.chain import (
     CalibrationOptions,
 )
 from ..identification.calibration.odometry import ODOMETRY_KNOT_SPACING
-from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions
+from ..identification.options import DEFAULT_OBJECTIVE, IdentificationOptions, LikelihoodOptions
 from ..io.assembler import CrossingAssembler
 from ..io.gnss import GnssLocator
 from ..io.messages import TOPICS, topic_name
@@ -37,6 +37,7 @@ PIPELINE_KEYS = (
     "objective",
     "ok_width",
     "mismatch_threshold",
+    "load_uncertainty",
     "crossings",
     "real_time_factor",
     "storage",
@@ -82,6 +83,9 @@ class PipelineConfig:
         Largest relative width of the 90 % interval of an ``ok`` estimate [-].
     mismatch_threshold : float
         ``misfit_ratio`` above which the calibrated estimate is ``model_mismatch`` [-].
+    load_uncertainty : float
+        Relative standard uncertainty of each configured axle load [-], carried into the
+        intervals (:mod:`~vbi_core.identification.load_share`); 0: the loads are exact.
     crossings : int
         Crossings the simulator drives.
     real_time_factor : float
@@ -125,6 +129,7 @@ class PipelineConfig:
     objective: str = DEFAULT_OBJECTIVE
     ok_width: float = 0.25
     mismatch_threshold: float = MISMATCH_THRESHOLD
+    load_uncertainty: float = 0.0
     crossings: int = 1
     real_time_factor: float = 1.0
     storage: str = "mcap"
@@ -200,6 +205,7 @@ class PipelineConfig:
             gravity=self.scenario.gravity,
             objective=self.objective,
             ok_width=self.ok_width,
+            likelihood=LikelihoodOptions(load_uncertainty=self.load_uncertainty),
         )
 
     def calibration_options(self) -> CalibrationOptions:

@@ -25,6 +25,7 @@ this code: ``docs/calibration.md``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -51,7 +52,7 @@ from .options import (
     MISMATCH_THRESHOLD,
     CalibrationOptions,
 )
-from .position_share import position_fit
+from .position_share import position_fit, profiled_shift
 from .result import VehicleCalibration, calibrated_inputs
 from .stiffness import Stage, refit_bridge_stiffness
 from .uncertainty import calibration_variance, wald_critical
@@ -67,8 +68,7 @@ __all__ = [
 ]
 
 Float = np.float64
-#: The likelihood's Newton step in δ [m] below which the wheels are not moved (and the stage not
-#: computed again): ξ moves by at most ~0.4 % of itself per mm (docs/intervals.md).
+#: The likelihood's Newton step in δ [m] below which the wheels stay (ξ: ≤ ~0.4 %/mm, docs/intervals.md)
 _POSITION_MOVE = 1e-3
 _NAMES = {"k1": "k1", "k2": "k2", "c1": "c1", "c2": "c2", "inertia": "inertia", "distance_factor": "distance"}
 
@@ -194,8 +194,7 @@ def identify_calibrated(
         With ``calibration`` filled in and status ``model_mismatch`` when the bridge section is
         not explained by the (calibrated) models.
     """
-    # small dense algebra: threads only cost (3× under load, measured); steps 1-3 of a record
-    # once for all the wheels' offsets tried (:mod:`..shared_steps`)
+    # one BLAS thread: threads only cost (3× under load); steps 1-3 once (:mod:`..shared_steps`)
     with one_blas_thread(), shared_steps():
         return _identify_calibrated(record, vehicle, bridge, options, calibration)
 
@@ -334,7 +333,10 @@ def _identify_calibrated(
                     share += var / std**2
             if pos is not None:
                 share += pos.correlation / (1.0 - pos.correlation)
-            if share > 0.0:
+            loads = opts.likelihood.load_uncertainty > 0.0 and hasattr(objective, "position_shift")
+            if loads and pos is not None:  # the loads' share (:mod:`..load_share`), wheels placed again
+                objective.position_shift = functools.partial(profiled_shift, objective, pos)  # type: ignore[attr-defined]
+            if share > 0.0 or loads:
                 objective.inflation = 1.0 + share  # type: ignore[attr-defined]
                 est = _estimate(objective, inv, response, final_opts)
         xi = est.damping_refined

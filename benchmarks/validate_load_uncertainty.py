@@ -1,0 +1,134 @@
+"""Coverage of the 90 % interval when the configured axle loads are off (``load_uncertainty``).
+
+    nice -n 10 .venv/bin/python benchmarks/validate_load_uncertainty.py [--spans 15m 25m 35m]
+        [--speeds 12 20 28] [--sigmas 0.02 0.05] [--snrs 0 50] [--seeds 4] [--workers 1]
+
+Honest data (2× the elements, Newmark), ξ = 3 %, class A road (seed s), the paper's half-car.
+The identifier is configured with each axle's static load off by ``ε_i ~ N(0, σ_P)`` (drawn per
+run; the vehicle's dynamics as configured: the payload's weight entered wrong) and runs the
+calibrated chain (``identify_calibrated``, 100 Hz low-pass when noisy) twice: loads taken as
+exact (``load_uncertainty`` 0) and told ``σ_P``. Noise σ = std(true on-bridge acceleration)/SNR per
+axle (SNR 0: noise-free). Prints per σ_P, SNR and span: runs, the coverage of the 90 % interval
+(with its 95 % Wilson interval) both ways, ``ok`` runs more than 10 % off both ways, and the median
+relative width told.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import math
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+
+from vbi_core import AxleRecord, Bridge, IdentificationOptions, RoadSpec, Scenario, simulate_crossing
+from vbi_core.identification import identify_calibrated
+from vbi_core.identification.options import LikelihoodOptions
+from vbi_core.models.vehicle import HalfCar
+
+TRUE_XI = 0.03
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadedHalfCar(HalfCar):
+    """The half-car whose configured static axle loads are ``f1``, ``f2`` times its own."""
+
+    f1: float = 1.0
+    f2: float = 1.0
+
+    def static_axle_loads(self, g: float = 9.80665) -> tuple[float, float]:
+        p1, p2 = super().static_axle_loads(g)
+        return self.f1 * p1, self.f2 * p2
+
+
+def _runs(job: tuple[str, float, int, tuple[float, ...], tuple[float, ...]]) -> list[dict[str, Any]]:
+    from threadpoolctl import threadpool_limits
+
+    span, speed, seed, sigmas, snrs = job
+    bridge = Bridge.preset(span, damping_ratio=TRUE_XI)
+    truth = dataclasses.replace(bridge, n_elements=2 * bridge.n_elements)
+    sc = Scenario(
+        bridge=truth, speed=speed, integrator="newmark", approach=50.0, run_out=4.0, road=RoadSpec(seed=seed)
+    )
+    cr = simulate_crossing(sc)
+    clean, _ = AxleRecord.from_crossing(cr, approach=45.0, run_out=3.5, measured=False)
+    on = (cr.position >= 0.0) & (cr.position - sc.vehicle.wheelbase <= bridge.span)
+    scale = np.std(cr.acceleration[on], axis=0)
+    out = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for sigma, snr in itertools.product(sigmas, snrs):
+            rng = np.random.default_rng([seed, int(1000 * sigma), int(snr), int(10 * speed), int(span[:-1])])
+            eps = rng.normal(0.0, sigma, 2)
+            rec = clean
+            if snr > 0:
+                noise = rng.standard_normal(clean.acceleration.shape) * scale / snr
+                rec = AxleRecord(clean.acceleration + noise, clean.position, clean.sampling_rate, clean.t0)
+            car = LoadedHalfCar(f1=1.0 + eps[0], f2=1.0 + eps[1])
+            row: dict[str, Any] = {"span": span, "speed": speed, "seed": seed, "sigma": sigma, "snr": snr}
+            for told in (0.0, sigma):
+                opts = IdentificationOptions(
+                    lowpass=100.0 if snr > 0 else 0.0, likelihood=LikelihoodOptions(load_uncertainty=told)
+                )
+                est = identify_calibrated(rec, car, bridge, options=opts)
+                key = "told" if told else "exact"
+                lo, hi = est.interval
+                row[key] = {
+                    "xi": est.damping_refined,
+                    "covered": bool(lo <= TRUE_XI <= hi),
+                    "status": est.status,
+                    "width": (hi - lo) / est.damping_refined if est.damping_refined > 0 else math.nan,
+                }
+            out.append(row)
+    return out
+
+
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    if n == 0:
+        return math.nan, math.nan
+    z, p = 1.96, k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return c - h, c + h
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"])
+    ap.add_argument("--speeds", nargs="+", type=float, default=[12.0, 20.0, 28.0])
+    ap.add_argument("--sigmas", nargs="+", type=float, default=[0.02, 0.05])
+    ap.add_argument("--snrs", nargs="+", type=float, default=[0.0, 50.0])
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--workers", type=int, default=1)
+    args = ap.parse_args()
+    jobs = [
+        (span, speed, seed, tuple(args.sigmas), tuple(args.snrs))
+        for span, speed, seed in itertools.product(args.spans, args.speeds, range(1, args.seeds + 1))
+    ]
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        rows = [r for batch in pool.map(_runs, jobs) for r in batch]
+    print(
+        "| σ_P | SNR | span | runs | coverage, loads exact | coverage, told σ_P [95 % CI] | ok > 10 % off, exact / told | median width, told |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for sigma, snr, span in itertools.product(args.sigmas, args.snrs, args.spans):
+        sel = [r for r in rows if r["sigma"] == sigma and r["snr"] == snr and r["span"] == span]
+        n = len(sel)
+        cov = {k: sum(r[k]["covered"] for r in sel) for k in ("exact", "told")}
+        bad = {
+            k: sum(r[k]["status"] == "ok" and abs(r[k]["xi"] / TRUE_XI - 1.0) > 0.10 for r in sel)
+            for k in ("exact", "told")
+        }
+        lo, hi = _wilson(cov["told"], n)
+        width = float(np.median([r["told"]["width"] for r in sel])) if sel else math.nan
+        print(
+            f"| {sigma:g} | {snr:g} | {span} | {n} | {100 * cov['exact'] / n:.0f} % | "
+            f"{100 * cov['told'] / n:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] | {bad['exact']} / {bad['told']} | "
+            f"{100 * width:.1f} % |"
+        )
+
+
+if __name__ == "__main__":
+    main()

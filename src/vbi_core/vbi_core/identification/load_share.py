@@ -1,0 +1,110 @@
+"""What the configured axle loads' uncertainty does to ξ.
+
+The static axle loads ``P_i`` (from the weighed vehicle, or ``m g D_j/(D1+D2)``) drive the bridge
+model; the approach road cannot check them (a static load does not move a rigid road). A load
+configured ``ε`` too high scales the modelled response under it, and the estimate takes up part of
+that as damping: measured with the chain on honest 2-DOF data, ``∂ln ξ̂/∂ln P`` (both loads
+together) is 1.4 on the 15 m bridge at 20 m/s, 0.21 on the 25 m at 15 m/s and 0.10 on the 35 m at
+25 m/s (session 36); a hostile tester's 18 m bridge: 2.2.
+
+With a relative load uncertainty ``σ_P`` (``LikelihoodOptions.load_uncertainty``, each axle's
+independent) the interval carries ``σ_L = σ_P √(g₁² + g₂²)`` of ``ln ξ`` with
+``g_i = ∂ln ξ̂/∂ln P_i``, added to the model-form floor in quadrature (:mod:`.uncertainty`). It is
+systematic, common to the crossings of one vehicle, so :mod:`.fusion` gives it back in full to a
+joint interval, as it does the floor.
+
+``g_i`` by implicit differentiation of the likelihood's minimum. Scaling ``P_i`` by ``1 + ε``
+adds ``ε`` times the bridge mismatch of ``P_i`` alone to ``d(ξ)`` (the pipeline is affine in the
+contact forces): ``X(ξ) + ε Y_i(ξ)`` on the likelihood's bins, so with ``u = ln ξ``,
+``W_k = Σw² Ŝ_k``,
+
+    ``g_i = −ℓ_uε/ℓ_uu``, ``ℓ_uε = 2 Re Σ_k (Ȳ_i X_u + X̄ Y_i,u)/W_k``,
+    ``ℓ_uu = 2 Re Σ_k (|X_u|² + X̄ X_uu)/W_k``
+
+(``X_u`` and ``X_uu`` from the likelihood's spline in ``ln ξ``, ``Y_i,u`` by a central difference).
+When the chain searched the bridge position, the search takes up part of a load error as a shift
+of the wheels and ξ follows it: ``g_i`` then adds that move
+(``WhittleLikelihood.position_shift``: :func:`~.calibration.position_share.profiled_shift` of
+``Y_i``'s mismatch at ξ̂). Checked against re-identifying with the loads scaled
+(``tests/test_load_share.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .inversion import ProfileInversion
+from .objectives import RError
+from .response import BridgeResponse
+
+__all__ = ["load_sensitivity"]
+
+Float = np.float64
+
+
+class _Likelihood(Protocol):
+    """What :func:`load_sensitivity` reads of a :class:`~.likelihood.WhittleLikelihood`."""
+
+    inv: ProfileInversion
+    response: BridgeResponse
+    r_error: RError
+    w2: float
+    psd: NDArray[Float]
+    position_shift: Callable[[NDArray[Float]], float] | None
+    _spline: Any
+
+    def _tapered_fft(self, d: NDArray[Float]) -> NDArray[np.complex128]: ...
+
+    def spectrum(self, xis: NDArray[Float]) -> NDArray[np.complex128]: ...
+
+
+#: Step in ``ln ξ`` of the central difference of ``Y_i``.
+_STEP = 0.02
+
+
+def load_sensitivity(lik: _Likelihood, xi: float) -> NDArray[Float]:
+    """``∂ln ξ̂/∂ln P_i`` of each axle's static load at the minimum ``xi`` of ``lik``, (2,) [-]
+    (module docstring).
+
+    Examples
+    --------
+    >>> from vbi_core import AxleRecord, Bridge, Scenario, simulate_crossing
+    >>> from vbi_core.identification import IdentificationOptions, ProfileInversion
+    >>> from vbi_core.identification.likelihood import WhittleLikelihood
+    >>> from vbi_core.identification.response import BridgeResponse
+    >>> sc = Scenario(bridge=Bridge.preset("15m"), speed=20.0)
+    >>> rec, x0 = AxleRecord.from_crossing(simulate_crossing(sc))
+    >>> inv = ProfileInversion(rec, sc.vehicle, sc.bridge.span, x0, IdentificationOptions())
+    >>> lik = WhittleLikelihood(inv, BridgeResponse(inv, sc.bridge, inv.options))
+    >>> g = load_sensitivity(lik, lik.uncertainty().damping)
+    >>> bool(g.sum() > 0.1)  # heavier loads in the model: a higher ξ
+    True
+    """
+    inv, response = lik.inv, lik.response
+    loads = inv.vehicle.static_axle_loads(inv.options.gravity)
+    n = inv.record.n_samples
+    forces = np.zeros((2, n, 2))
+    forces[0, :, 0], forces[1, :, 1] = loads  # each load alone, pressing on the road
+    alone = lik.r_error.for_records(np.zeros((2, lik.r_error.dv.size)), response.with_forces(forces))
+    u = math.log(xi)
+    xis = np.exp(u + _STEP * np.array([-1.0, 0.0, 1.0]))
+    y = lik._tapered_fft(alone.differences(xis))  # (2 loads, 3 ξ, bins)
+    y0, y_u = y[:, 1], (y[:, 2] - y[:, 0]) / (2.0 * _STEP)
+    x = lik.spectrum(np.array([xi]))[0]
+    x_u = np.asarray(lik._spline(u, 1), dtype=np.complex128)
+    x_uu = np.asarray(lik._spline(u, 2), dtype=np.complex128)
+    w = lik.w2 * lik.psd
+    l_uu = 2.0 * float(np.sum((np.abs(x_u) ** 2 + np.real(np.conj(x) * x_uu)) / w))
+    l_ue = 2.0 * np.sum(np.real(np.conj(y0) * x_u + np.conj(x) * y_u) / w, axis=-1)
+    if not l_uu > 0.0:
+        return np.full(2, math.nan)
+    g = np.asarray(-l_ue / l_uu, dtype=Float)
+    if lik.position_shift is not None:  # the wheels placed again: the search follows the loads
+        mismatch = alone.differences(np.array([xi]))[:, 0]  # (2 loads, n_front) per unit ε
+        g = g + np.array([lik.position_shift(mismatch[i]) for i in range(2)])
+    return g
