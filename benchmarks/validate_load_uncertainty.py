@@ -26,22 +26,11 @@ import numpy as np
 
 from vbi_core import AxleRecord, Bridge, IdentificationOptions, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import identify_calibrated
+from vbi_core.identification.load_share import with_scaled_loads
 from vbi_core.identification.options import LikelihoodOptions
 from vbi_core.models.vehicle import HalfCar
 
 TRUE_XI = 0.03
-
-
-@dataclasses.dataclass(frozen=True)
-class LoadedHalfCar(HalfCar):
-    """The half-car whose configured static axle loads are ``f1``, ``f2`` times its own."""
-
-    f1: float = 1.0
-    f2: float = 1.0
-
-    def static_axle_loads(self, g: float = 9.80665) -> tuple[float, float]:
-        p1, p2 = super().static_axle_loads(g)
-        return self.f1 * p1, self.f2 * p2
 
 
 def _runs(job: tuple[str, float, int, tuple[float, ...], tuple[float, ...]]) -> list[dict[str, Any]]:
@@ -66,7 +55,7 @@ def _runs(job: tuple[str, float, int, tuple[float, ...], tuple[float, ...]]) -> 
             if snr > 0:
                 noise = rng.standard_normal(clean.acceleration.shape) * scale / snr
                 rec = AxleRecord(clean.acceleration + noise, clean.position, clean.sampling_rate, clean.t0)
-            car = LoadedHalfCar(f1=1.0 + eps[0], f2=1.0 + eps[1])
+            car = with_scaled_loads(HalfCar(), 1.0 + eps[0], 1.0 + eps[1])
             row: dict[str, Any] = {"span": span, "speed": speed, "seed": seed, "sigma": sigma, "snr": snr}
             for told in (0.0, sigma):
                 opts = IdentificationOptions(

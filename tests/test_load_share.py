@@ -20,7 +20,7 @@ from vbi_core.identification import (
     identify_damping,
 )
 from vbi_core.identification.likelihood import WhittleLikelihood
-from vbi_core.identification.load_share import load_sensitivity
+from vbi_core.identification.load_share import load_sensitivity, with_scaled_loads
 from vbi_core.identification.options import LikelihoodOptions
 from vbi_core.identification.response import BridgeResponse
 from vbi_core.models.vehicle import HalfCar
@@ -29,16 +29,9 @@ from vbi_core.pipeline.config import PipelineConfig
 BRIDGE = Bridge.preset("15m", damping_ratio=0.03)
 
 
-@dataclasses.dataclass(frozen=True)
-class _Loaded(HalfCar):
-    """The half-car with its static axle loads scaled (the dynamics unchanged)."""
-
-    f1: float = 1.0
-    f2: float = 1.0
-
-    def static_axle_loads(self, g: float = 9.80665) -> tuple[float, float]:
-        p1, p2 = super().static_axle_loads(g)
-        return self.f1 * p1, self.f2 * p2
+def _loaded(f1: float = 1.0, f2: float = 1.0) -> HalfCar:
+    """The half-car configured with its static axle loads scaled (the dynamics unchanged)."""
+    return with_scaled_loads(HalfCar(), f1, f2)
 
 
 def _honest(seed: int = 1, snr: float = 0.0, *, approach: float = 0.0) -> AxleRecord:
@@ -58,15 +51,13 @@ def _honest(seed: int = 1, snr: float = 0.0, *, approach: float = 0.0) -> AxleRe
 def test_the_sensitivity_is_the_shift_of_the_estimate_with_the_loads_scaled(snr: float) -> None:
     rec = _honest(snr=snr)
     opts = IdentificationOptions()
-    inv = ProfileInversion(rec, _Loaded(), BRIDGE.span, None, opts)
+    inv = ProfileInversion(rec, _loaded(), BRIDGE.span, None, opts)
     lik = WhittleLikelihood(inv, BridgeResponse(inv, BRIDGE, opts))
     g = load_sensitivity(lik, lik.uncertainty().damping)
     h = 0.01
     for i in range(2):
-        up, down = (
-            identify_damping(rec, _Loaded(**{f"f{i + 1}": s}), BRIDGE, options=opts).damping_refined
-            for s in (1.0 + h, 1.0 - h)
-        )
+        cars = [_loaded(*((s, 1.0) if i == 0 else (1.0, s))) for s in (1.0 + h, 1.0 - h)]
+        up, down = (identify_damping(rec, car, BRIDGE, options=opts).damping_refined for car in cars)
         # a central difference of the whole identification (measured: the same to 4 digits)
         assert g[i] == pytest.approx(math.log(up / down) / math.log((1 + h) / (1 - h)), rel=0.02, abs=0.005)
     assert g.sum() > 0.3  # this bridge and truck: ξ̂ takes up a load error (measured 0.68)
@@ -74,7 +65,7 @@ def test_the_sensitivity_is_the_shift_of_the_estimate_with_the_loads_scaled(snr:
 
 def test_an_interval_told_of_the_load_uncertainty_covers_a_load_error_of_that_size() -> None:
     rec = _honest(3, approach=45.0)
-    heavy = _Loaded(f1=1.02, f2=1.02)  # the configured loads 2 % high
+    heavy = _loaded(1.02, 1.02)  # the configured loads 2 % high
     exact = identify_calibrated(rec, heavy, BRIDGE)
     lo, hi = exact.interval
     assert exact.status == "ok"
@@ -88,7 +79,7 @@ def test_an_interval_told_of_the_load_uncertainty_covers_a_load_error_of_that_si
 
 
 def test_a_fusion_of_one_vehicle_s_crossings_keeps_the_load_share() -> None:
-    heavy = _Loaded(f1=1.02, f2=1.02)
+    heavy = _loaded(1.02, 1.02)
     records = [_honest(seed, approach=45.0) for seed in (3, 4, 5)]
     without = fuse_estimates([identify_calibrated(r, heavy, BRIDGE) for r in records])
     lo, hi = without.interval

@@ -31,6 +31,8 @@ of the wheels and ξ follows it: ``g_i`` then adds that move
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from typing import Any, Protocol
@@ -42,7 +44,7 @@ from .inversion import ProfileInversion
 from .objectives import RError
 from .response import BridgeResponse
 
-__all__ = ["load_sensitivity"]
+__all__ = ["load_sensitivity", "with_scaled_loads"]
 
 Float = np.float64
 
@@ -108,3 +110,36 @@ def load_sensitivity(lik: _Likelihood, xi: float) -> NDArray[Float]:
         mismatch = alone.differences(np.array([xi]))[:, 0]  # (2 loads, n_front) per unit ε
         g = g + np.array([lik.position_shift(mismatch[i]) for i in range(2)])
     return g
+
+
+def with_scaled_loads(vehicle: Any, front: float, rear: float) -> Any:
+    """``vehicle`` (a frozen-dataclass model) whose static axle loads are ``front`` and ``rear``
+    times its own, its dynamics unchanged: a vehicle configured with the loads off (a payload
+    entered wrong), for studies of :func:`load_sensitivity` and ``load_uncertainty``.
+
+    Examples
+    --------
+    >>> from vbi_core.models.vehicle import HalfCar
+    >>> car = HalfCar()
+    >>> heavy = with_scaled_loads(car, 1.05, 1.0)
+    >>> bool(heavy.static_axle_loads()[0] == 1.05 * car.static_axle_loads()[0]), heavy.k1 == car.k1
+    (True, True)
+    """
+    cls = _scaled_class(type(vehicle))  # type: ignore[arg-type]
+    values = {f.name: getattr(vehicle, f.name) for f in dataclasses.fields(vehicle) if f.init}
+    return cls(**values, load_factor_front=float(front), load_factor_rear=float(rear))
+
+
+@functools.cache
+def _scaled_class(cls: type[Any]) -> type[Any]:
+    @dataclasses.dataclass(frozen=True)
+    class WithScaledLoads(cls):  # type: ignore[misc]
+        load_factor_front: float = 1.0
+        load_factor_rear: float = 1.0
+
+        def static_axle_loads(self, *args: Any, **kwargs: Any) -> tuple[float, float]:
+            p1, p2 = super().static_axle_loads(*args, **kwargs)
+            return self.load_factor_front * p1, self.load_factor_rear * p2
+
+    WithScaledLoads.__name__ = WithScaledLoads.__qualname__ = f"{cls.__name__}WithScaledLoads"
+    return WithScaledLoads
