@@ -60,3 +60,33 @@ def test_the_modal_solution_is_vectorised_over_leading_axes() -> None:
     for i in range(3):
         one = modal_response(a, b, [u[i]], 1e-3, np.array([0.1, 0.0]))
         np.testing.assert_allclose(both[0][i], one[0], rtol=1e-13, atol=1e-15)
+
+
+def _critically_damped(rng: np.random.Generator) -> NDArray[np.float64]:
+    """A 4-state system with two critically damped modes (repeated eigenvalues, defective: no
+    basis of eigenvectors), mixed by a random similarity transform."""
+    blocks = np.zeros((4, 4))
+    for i, w in enumerate((6.0, 11.0)):
+        blocks[2 * i : 2 * i + 2, 2 * i : 2 * i + 2] = [[0.0, 1.0], [-(w**2), -2.0 * w]]
+    s = rng.standard_normal((4, 4)) + 3.0 * np.eye(4)
+    return np.asarray(s @ blocks @ np.linalg.inv(s))
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e-10, 1e-6], ids=["defective", "nearly-1e-10", "nearly-1e-6"])
+def test_a_critically_damped_body_is_solved_as_the_matrix_exponential_solves_it(offset: float) -> None:
+    rng = np.random.default_rng(5)
+    a = _critically_damped(rng)
+    a = a + offset * np.diag([1.0, -1.0, 0.5, -0.5])  # split the repeated eigenvalues a little
+    b = rng.standard_normal((4, 2))
+    dt = 1.0 / 512
+    t = np.arange(600) * dt
+    inputs = [np.sin(2 * np.pi * 1.5 * t), 0.2 * rng.standard_normal(t.size)]
+    x0 = rng.standard_normal(4)
+    got = np.array(modal_response(a, b, inputs, dt, x0))
+    want = _lsim(a, b, inputs, dt, x0)
+    # exactly defective, the modal coordinates alone were 0.06 of the peak off (measured): the
+    # states are then stepped in the original coordinates
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-10 * np.abs(want).max())
+    # vectorised over leading axes the same way
+    both = modal_response(a, b, [np.stack([u, 2.0 * u]) for u in inputs], dt, x0)
+    np.testing.assert_allclose(both[0][0], got[0], rtol=1e-13, atol=1e-15)

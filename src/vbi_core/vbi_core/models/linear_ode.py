@@ -52,8 +52,15 @@ def modal_response(
 
     ``A``, ``B``, ``u`` and ``x0`` are real, so a complex pair of modes has conjugate
     coordinates, ``z̄_j``, and adds ``2 Re(v_j z_j)`` to the states: one mode of each pair is
-    filtered (half the work of the underdamped body's four modes)."""
+    filtered (half the work of the underdamped body's four modes).
+
+    A defective or nearly defective ``A`` (a repeated eigenvalue: a critically damped mode) has
+    no well-conditioned eigenvectors (``cond V`` > :data:`_COND_LIMIT`); its states are then
+    stepped by the same first-order hold in the original coordinates (:func:`_stepped_response`,
+    exact, one matrix product per sample: slower)."""
     lam, vec = np.linalg.eig(a_mat)
+    if not np.isfinite(vec).all() or np.linalg.cond(vec) > _COND_LIMIT:
+        return _stepped_response(a_mat, b_mat, inputs, dt, x0)
     vinv = np.linalg.inv(vec)
     gain = vinv @ b_mat  # (modes, inputs)
     z0 = vinv @ x0
@@ -64,6 +71,34 @@ def modal_response(
         for r in range(lam.size):
             out[r] += weight * np.real(vec[r, j] * mode)
     return out
+
+
+#: Condition number of the eigenvectors above which :func:`modal_response` steps the states
+#: instead (modal coordinates lose ``eps · cond`` of accuracy: 1e-8 at this limit).
+_COND_LIMIT = 1e8
+
+
+def _stepped_response(
+    a_mat: NDArray[Float], b_mat: NDArray[Float], inputs: list[NDArray[Float]], dt: float, x0: NDArray[Float]
+) -> list[NDArray[Float]]:
+    """:func:`modal_response` for any ``A``: ``x[k+1] = Φ x[k] + (Γ₁ − Γ₂) u[k] + Γ₂ u[k+1]``,
+    ``Φ = e^{AΔt}``, ``Γ₁ = ∫₀^Δt e^{As} ds B``, ``Γ₂ = ∫₀^Δt e^{As} (Δt − s)/Δt ds B``, from one
+    matrix exponential of ``[[A Δt, B Δt, 0], [0, 0, I], [0, 0, 0]]`` (the first-order hold;
+    Franklin, Powell and Workman, *Digital Control of Dynamic Systems*, 1998, §6.3)."""
+    n, m = a_mat.shape[0], b_mat.shape[1]
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n], big[:n, n : n + m] = a_mat * dt, b_mat * dt
+    big[n : n + m, n + m :] = np.eye(m)
+    e = scipy.linalg.expm(big)
+    phi, g1, g2 = e[:n, :n], e[:n, n : n + m], e[:n, n + m :]
+    u = np.stack([np.asarray(x, dtype=Float) for x in inputs], axis=-1)  # (..., samples, m)
+    drive = u[..., :-1, :] @ (g1 - g2).T + u[..., 1:, :] @ g2.T  # (..., samples − 1, n)
+    x = np.empty((*u.shape[:-1], n))
+    x[..., 0, :] = x0
+    phi_t = phi.T
+    for k in range(u.shape[-2] - 1):
+        x[..., k + 1, :] = x[..., k, :] @ phi_t + drive[..., k, :]
+    return [np.ascontiguousarray(x[..., r]) for r in range(n)]
 
 
 def _mode_representatives(lam: NDArray[Complex]) -> list[tuple[int, float]]:
