@@ -64,6 +64,27 @@ def test_set_reads_exponents_as_numbers(tmp_path: Path, capsys: pytest.CaptureFi
     assert doc["scenario"]["vehicle"]["k1"] == 1.5e6
 
 
+def test_identify_of_a_crossing_file_takes_the_pipeline_keys_of_the_bags_config(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """One parameter file for bags and .npz crossings: its pipeline keys (``pre_roll``,
+    ``load_uncertainty``, …) are applied to a crossing file too, not refused as unknown."""
+    out = tmp_path / "c.npz"
+    assert vbi(["simulate", "--out", str(out)]) == 0
+    capsys.readouterr()
+    cfg = tmp_path / "vbi.yaml"
+    keys = "    pre_roll: 0.25\n    storage: mcap\n    load_uncertainty: 0.05\n"
+    cfg.write_text("/**:\n  ros__parameters:\n" + keys)
+    widths = []
+    for extra in ([], ["--config", str(cfg)]):
+        assert vbi(["identify", str(out), "--json", *extra]) == 0
+        est = json.loads(capsys.readouterr().out)["estimate"]
+        lo, hi = est["interval"]
+        assert lo <= 0.03 <= hi
+        widths.append((hi - lo) / est["damping_refined"])
+    assert widths[1] > 10 * widths[0]  # the loads' share (measured: 0.3 % → 11 %)
+
+
 def test_identify_of_a_file_that_is_not_a_crossing(capsys: pytest.CaptureFixture[str]) -> None:
     assert "/dev/null: not a vbi crossing file" in _err(["identify", "/dev/null"], capsys)
 

@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 
 from ..config.files import flatten_parameters, load_parameters
-from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
 from ..identification.calibration.chain import calibrated_inputs, identify_calibrated
@@ -206,20 +205,25 @@ def _cmd_identify(args: argparse.Namespace) -> int:
             raise ConfigError(f"{flag} works on bags (a .npz crossing has one bridge and no vehicle clock)")
     crossing = load_crossing(args.file)
     sc = crossing.scenario
-    if args.config is not None:
+    cfg = PipelineConfig(scenario=sc)
+    given: dict[str, Any] = {}
+    if args.config is not None:  # the crossing's scenario, then the file (the bag path's keys too)
+        given = load_parameters(args.config)
         params = flatten_parameters(sc.to_dict())
         params.pop("bridge.damping_ratio", None)
-        params.update(load_parameters(args.config))
-        sc = Scenario.from_dict(params)
+        cfg = PipelineConfig.from_params({**params, **given})
+        sc = cfg.scenario
     bridge = sc.bridge if args.elements is None else dataclasses.replace(sc.bridge, n_elements=args.elements)
     noisy = bool(np.any(crossing.noise_sigma > 0))
-    cutoff = args.lowpass if args.lowpass is not None else (100.0 if noisy else 0.0)
+    cutoff = cfg.lowpass if "lowpass" in given else (100.0 if noisy else 0.0)
+    if args.lowpass is not None:
+        cutoff = args.lowpass
     kw: dict[str, Any] = {"lowpass": cutoff, "refine": not args.no_refine, "gravity": sc.gravity}
     if args.grid is not None:
         kw["grid"] = _grid(args.grid, "--grid")
-    opts = IdentificationOptions(**kw)
-    pre_roll = 0.25 if args.pre_roll is None else args.pre_roll
-    cfg = _with_calibration_args(PipelineConfig(), args)
+    opts = dataclasses.replace(cfg.identification_options(), **kw)
+    pre_roll = args.pre_roll if args.pre_roll is not None else cfg.pre_roll
+    cfg = _with_calibration_args(cfg, args)
     calibrate = cfg.calibrate and not args.known_ic
     record, state0 = AxleRecord.from_crossing(
         crossing,
