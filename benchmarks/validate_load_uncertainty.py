@@ -2,6 +2,7 @@
 
     nice -n 10 .venv/bin/python benchmarks/validate_load_uncertainty.py [--spans 15m 25m 35m]
         [--speeds 12 20 28] [--sigmas 0.02 0.05] [--snrs 0 50] [--seeds 4] [--workers 1]
+    .venv/bin/python benchmarks/validate_load_uncertainty.py --sensitivity
 
 Honest data (2× the elements, Newmark), ξ = 3 %, class A road (seed s), the paper's half-car.
 The identifier is configured with each axle's static load off by ``ε_i ~ N(0, σ_P)`` (drawn per
@@ -11,6 +12,11 @@ exact (``load_uncertainty`` 0) and told ``σ_P``. Noise σ = std(true on-bridge 
 axle (SNR 0: noise-free). Prints per σ_P, SNR and span: runs, the coverage of the 90 % interval
 (with its 95 % Wilson interval) both ways, ``ok`` runs more than 10 % off both ways, and the median
 relative width told.
+
+``--sensitivity``: ``∂ln ξ̂/∂ln P_i`` of the calibrated chain on honest noise-free crossings (15 m at
+20 m/s, 25 m at 15 m/s, 35 m at 25 m/s, smooth road) by re-identifying with each load scaled by
+±1 %, beside the chain's own first-order value (``load_share.load_sensitivity``, the wheels placed
+again).
 """
 
 from __future__ import annotations
@@ -74,6 +80,40 @@ def _runs(job: tuple[str, float, int, tuple[float, ...], tuple[float, ...]]) -> 
     return out
 
 
+def _sensitivity() -> None:
+    import vbi_core.identification.likelihood as lik_module
+
+    seen: list[np.ndarray] = []
+    first_order = lik_module.load_sensitivity  # type: ignore[attr-defined]
+
+    def spy(lik: Any, xi: float) -> np.ndarray:
+        g = first_order(lik, xi)
+        seen.append(g)
+        return g
+
+    lik_module.load_sensitivity = spy  # type: ignore[attr-defined]
+    print("| bridge, speed | re-identified, front / rear / together | first order, front / rear |")
+    print("|---|---|---|")
+    for span, speed in (("15m", 20.0), ("25m", 15.0), ("35m", 25.0)):
+        bridge = Bridge.preset(span, damping_ratio=TRUE_XI)
+        truth = dataclasses.replace(bridge, n_elements=2 * bridge.n_elements)
+        sc = Scenario(bridge=truth, speed=speed, integrator="newmark", approach=50.0, run_out=4.0)
+        rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+        told = IdentificationOptions(likelihood=LikelihoodOptions(load_uncertainty=0.02))
+        seen.clear()
+        identify_calibrated(rec, HalfCar(), bridge, options=told)
+        g = seen[-1]
+        h, fd = 0.01, []
+        for f in ((1.0 + h, 1.0), (1.0, 1.0 + h), (1.0 + h, 1.0 + h)):
+            up = identify_calibrated(rec, with_scaled_loads(HalfCar(), *f), bridge).damping_refined
+            down_f = tuple(2.0 - x for x in f)
+            down = identify_calibrated(rec, with_scaled_loads(HalfCar(), *down_f), bridge).damping_refined
+            fd.append(math.log(up / down) / math.log((1.0 + h) / (1.0 - h)))
+        print(
+            f"| {span}, {speed:g} m/s | {fd[0]:.2f} / {fd[1]:.2f} / {fd[2]:.2f} | {g[0]:.2f} / {g[1]:.2f} |"
+        )
+
+
 def _wilson(k: int, n: int) -> tuple[float, float]:
     if n == 0:
         return math.nan, math.nan
@@ -91,7 +131,11 @@ def main() -> None:
     ap.add_argument("--snrs", nargs="+", type=float, default=[0.0, 50.0])
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--sensitivity", action="store_true", help="only the table of ∂ln ξ̂/∂ln P_i")
     args = ap.parse_args()
+    if args.sensitivity:
+        _sensitivity()
+        return
     jobs = [
         (span, speed, seed, tuple(args.sigmas), tuple(args.snrs))
         for span, speed, seed in itertools.product(args.spans, args.speeds, range(1, args.seeds + 1))

@@ -4,8 +4,9 @@ The static axle loads ``P_i`` (from the weighed vehicle, or ``m g D_j/(D1+D2)``)
 model; the approach road cannot check them (a static load does not move a rigid road). A load
 configured ``ε`` too high scales the modelled response under it, and the estimate takes up part of
 that as damping: measured with the chain on honest 2-DOF data, ``∂ln ξ̂/∂ln P`` (both loads
-together) is 1.4 on the 15 m bridge at 20 m/s, 0.21 on the 25 m at 15 m/s and 0.10 on the 35 m at
-25 m/s (session 36); a hostile tester's 18 m bridge: 2.2.
+together) is 1.45 on the 15 m bridge at 20 m/s, 0.22 on the 25 m at 15 m/s and 0.10 on the 35 m
+at 25 m/s (``benchmarks/validate_load_uncertainty.py --sensitivity``, docs/intervals.md); a
+hostile tester's 18 m bridge: 2.2.
 
 With a relative load uncertainty ``σ_P`` (``LikelihoodOptions.load_uncertainty``, each axle's
 independent) the interval carries ``σ_L = σ_P √(g₁² + g₂²)`` of ``ln ξ`` with
