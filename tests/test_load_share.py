@@ -8,6 +8,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
@@ -19,10 +20,12 @@ from vbi_core.identification import (
     identify_calibrated,
     identify_damping,
 )
+from vbi_core.identification.fusion import fuse_curves
 from vbi_core.identification.likelihood import WhittleLikelihood
 from vbi_core.identification.load_share import load_sensitivity, with_scaled_loads
 from vbi_core.identification.options import LikelihoodOptions
 from vbi_core.identification.response import BridgeResponse
+from vbi_core.identification.uncertainty import LikelihoodCurve
 from vbi_core.models.vehicle import HalfCar
 from vbi_core.pipeline.config import PipelineConfig
 
@@ -61,6 +64,9 @@ def test_the_sensitivity_is_the_shift_of_the_estimate_with_the_loads_scaled(snr:
         # a central difference of the whole identification (measured: the same to 4 digits)
         assert g[i] == pytest.approx(math.log(up / down) / math.log((1 + h) / (1 - h)), rel=0.02, abs=0.005)
     assert g.sum() > 0.3  # this bridge and truck: ξ̂ takes up a load error (measured 0.68)
+    # a minimum pinned at the grid's edge is no stationary point: no sensitivity (a reviewer's
+    # finding: |g| up to 11 there)
+    assert np.isnan(load_sensitivity(lik, float(lik.xi_fine[0]))).all()
 
 
 def test_an_interval_told_of_the_load_uncertainty_covers_a_load_error_of_that_size() -> None:
@@ -75,7 +81,7 @@ def test_an_interval_told_of_the_load_uncertainty_covers_a_load_error_of_that_si
     assert lo <= 0.03 <= hi  # measured: [2.96, 3.22]
     assert told.damping_refined == pytest.approx(exact.damping_refined, rel=1e-9)  # only the interval
     assert told.likelihood is not None
-    assert told.likelihood.model_sd > 0.01  # the share of the loads, carried to the fusion
+    assert told.likelihood.load_sd > 0.01  # the share of the loads, carried to the fusion
 
 
 def test_a_fusion_of_one_vehicle_s_crossings_keeps_the_load_share() -> None:
@@ -103,3 +109,37 @@ def test_the_load_uncertainty_parameter_reaches_the_likelihood_and_is_range_chec
     f = tmp_path / "vbi.yaml"
     f.write_text("/**:\n  ros__parameters:\n    load_uncertainty: 0.03\n")
     assert PipelineConfig.from_file(f).identification_options().likelihood.load_uncertainty == 0.03
+
+
+def _quadratic(sd: float, load_sd: float, xs: np.ndarray) -> LikelihoodCurve:
+    """A crossing's curve: standard error ``sd`` in ln ξ about 3 %, its floor carrying ``load_sd``
+    (what :meth:`WhittleLikelihood.uncertainty` stores)."""
+    total = math.hypot(1e-3, load_sd)
+    return LikelihoodCurve(
+        xi=xs,
+        nll=0.5 * ((np.log(xs) - math.log(0.03)) / sd) ** 2,
+        dispersion=1.0,
+        kappa=1.0,
+        n_band=9,
+        floor=1.0 + (total / sd) ** 2,
+        model_sd=1e-3,
+        load_sd=load_sd,
+    )
+
+
+def test_the_fusion_gives_back_the_information_weighted_load_share_once() -> None:
+    """The common load error moves the joint minimum by Σ w_j g_j ε / Σ w_j: ten sharp crossings
+    with a 2 % share and one vague crossing whose share is 30 % fuse to about ± 1.645 · 2 %, not to
+    the vague one's 30 % (the largest, a reviewer's finding) nor to 2 %/√10."""
+    xs = np.geomspace(0.002, 0.1, 4000)
+    sharp = [_quadratic(0.01, 0.02, xs) for _ in range(10)]
+    fused = fuse_curves([*sharp, _quadratic(0.5, 0.3, xs)])
+    half = 0.5 * math.log(fused.interval[1] / fused.interval[0])
+    noise = 0.01 / math.sqrt(10)  # the ten crossings' noise alone (the vague one adds ~nothing)
+    # measured: the half-width in ln ξ 1.645 · √(0.02² + noise² + σ_m²) within 2 %
+    assert half == pytest.approx(1.645 * math.sqrt(0.02**2 + noise**2 + 1e-6), rel=0.03)
+    # a crossing whose share could not be computed (NaN) does not spread
+    nan = dataclasses.replace(sharp[0], load_sd=math.nan)
+    again = fuse_curves([*sharp, nan])
+    assert math.isfinite(math.log(again.interval[1] / again.interval[0]))
+    assert 0.5 * math.log(again.interval[1] / again.interval[0]) < 0.05

@@ -20,7 +20,6 @@ from vbi_core.models.vehicle import HalfCar
         ({"speed": -5.0}, r"speed must be in \[0.1, 100\] m/s"),
         ({"speed": 150.0}, r"speed must be in \[0.1, 100\] m/s"),
         ({"approach": 2.0}, r"approach must be in \[3, 10000\] m"),
-        ({"sampling_rate": 500.0}, r"sampling_rate must be >= 800 Hz"),
         ({"snr": -1.0}, r"snr must be in \[0, 1e\+06\]"),
         ({"tolerance": 0.0}, r"tolerance must be in \[1e-09, 0.1\]"),
         ({"theta": 1.2}, r"theta must be in \[1.37, 3\]"),
@@ -31,6 +30,21 @@ def test_nonsensical_scenario_is_rejected_naming_parameter_and_range(
 ) -> None:
     with pytest.raises(ConfigError, match=message):
         Scenario().replace(**changes)
+
+
+def test_a_drive_that_cannot_be_simulated_is_refused_by_the_simulation_not_by_the_config() -> None:
+    """Below the simulation's sampling rate, or accelerating from under half the bridge speed:
+    refused when simulated, but a valid configuration to identify a recorded drive with (its
+    speed comes from the odometry)."""
+    for changes, message in (
+        ({"sampling_rate": 500.0}, r"sampling_rate must be >= 800 Hz"),
+        ({"speed": 12.0, "acceleration": 1.0, "approach": 60.0}, r"12 m/s at the bridge, 4.9 m/s at one end"),
+    ):
+        sc = Scenario().replace(**changes)  # a configuration of a recorded drive: accepted
+        with pytest.raises(ConfigError, match=message):
+            sc.check_simulation_size()
+        with pytest.raises(ConfigError, match=message):
+            simulate_crossing(sc)
 
 
 def test_road_file_kind_requires_a_file() -> None:

@@ -85,15 +85,15 @@ def test_the_paper_s_position_correction_fails_when_the_speed_varies(
     assert abs(bad.damping_refined - 0.03) > 0.1 * 0.03
 
 
-def test_an_acceleration_that_would_stop_the_vehicle_is_rejected() -> None:
+def test_an_acceleration_that_would_stop_the_vehicle_is_rejected_by_the_simulation() -> None:
     with pytest.raises(ConfigError, match=r"acceleration -6 m/s\^2 changes the speed too much"):
-        _drive(-6.0, approach=10.0)
+        simulate_crossing(_drive(-6.0, approach=10.0))
 
 
-def test_a_braking_drive_that_stops_after_the_bridge_is_rejected() -> None:
+def test_a_braking_drive_that_stops_after_the_bridge_is_rejected_by_the_simulation() -> None:
     # 12 m/s braking at 2 m/s² stops 36 m on: the 35 m bridge plus wheelbase and run-out is longer
     with pytest.raises(ConfigError, match=r"12 m/s at the bridge, 0 m/s at one end"):
-        Scenario(bridge=Bridge.preset("35m"), speed=12.0, acceleration=-2.0)
+        Scenario(bridge=Bridge.preset("35m"), speed=12.0, acceleration=-2.0).check_simulation_size()
 
 
 def test_linear_correction_of_stacked_records_is_each_record_s_when_braking() -> None:

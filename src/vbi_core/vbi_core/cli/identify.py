@@ -10,14 +10,14 @@ from typing import Any
 
 import numpy as np
 
-from ..config.files import flatten_parameters, load_parameters
+from ..config.files import flatten_parameters
 from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
 from ..identification.calibration.chain import calibrated_inputs, identify_calibrated
 from ..identification.calibration.result import VehicleCalibration
 from ..identification.fusion import fuse_estimates
 from ..identification.record import AxleRecord
-from ..pipeline.config import PipelineConfig
+from ..pipeline.config import PipelineConfig, file_parameters
 from ..simulation.crossing import load_crossing
 from .common import _grid, _json
 
@@ -208,7 +208,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     cfg = PipelineConfig(scenario=sc)
     given: dict[str, Any] = {}
     if args.config is not None:  # the crossing's scenario, then the file (the bag path's keys too)
-        given = load_parameters(args.config)
+        given = file_parameters(args.config)  # a relative bridge_catalog: beside the file
         params = flatten_parameters(sc.to_dict())
         params.pop("bridge.damping_ratio", None)
         cfg = PipelineConfig.from_params({**params, **given})

@@ -129,6 +129,14 @@ class Scenario:
         check("max_iterations", self.max_iterations)
         check("theta", self.theta)
         check("tyre_footprint", self.tyre_footprint)
+
+    def check_drive(self) -> None:
+        """Raise :class:`ConfigError` when the drive cannot be simulated: the acceleration would
+        change the speed by more than half over the drive, or ``sampling_rate`` is below
+        :attr:`minimum_sampling_rate`. Only a simulation asks (:meth:`check_simulation_size`):
+        identifying a recorded drive reads the speed from its odometry, and a drive accelerating
+        from 5 to 12 m/s over its approach road, or a 1 kHz accelerometer, is valid data
+        (a hostile tester's bags, session 36)."""
         if self.acceleration != 0.0:
             ends = (self.speed_at(-self.approach), self.speed_at(self.end_distance))
             lowest = 0.0 if any(np.isnan(ends)) else min(ends)  # NaN: the vehicle stops (min skips it)
@@ -175,7 +183,8 @@ class Scenario:
         return self.duration * self.sampling_rate * (512.0 + 64.0 * n_dof)
 
     def check_simulation_size(self, limit: float | None = None) -> None:
-        """Refuse, before allocating, a drive whose simulation would not fit in memory.
+        """Refuse, before allocating, a drive that cannot be simulated (:meth:`check_drive`) or
+        whose simulation would not fit in memory.
 
         ``limit`` [bytes] defaults to half the physical memory (4 GB if unknown), or 80 % of the
         process's address-space limit (``ulimit -v``) when that is lower.
@@ -185,6 +194,7 @@ class Scenario:
         ConfigError
             With the estimate and what to change.
         """
+        self.check_drive()
         if limit is None:
             try:
                 limit = 0.5 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")

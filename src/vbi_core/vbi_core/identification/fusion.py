@@ -22,7 +22,10 @@ the crossing's own true minimum (its curve is zero there), not at the nearest gr
 The model error of one vehicle and bridge is common to their crossings, so the joint interval
 gets ``σ_m²`` back in full: its variance is widened by ``(1 − Σw_j²/(Σw_j)²) σ_m²`` (``w_j`` the
 flattened curves' information; the sum alone would have shrunk ``σ_m²`` to ``σ_m²/N``), so
-that it never narrows below ``± z₀.₉₅ σ_m`` of ξ. Which crossings enter: :func:`fuse_estimates`
+that it never narrows below ``± z₀.₉₅ σ_m`` of ξ. The configured loads' share ``σ_L``
+(:mod:`.load_share`) is common to one vehicle's crossings too: it is added so, as the
+information-weighted mean of the crossings' (a common load error moves the joint minimum by
+``Σ w_j g_j ε / Σ w_j``). Which crossings enter: :func:`fuse_estimates`
 (``ok`` and ``low_confidence``; ``model_mismatch`` and ``rejected`` are left out and counted).
 Measured: ``benchmarks/validate_uncertainty.py`` (docs/uncertainty.md).
 
@@ -187,6 +190,9 @@ def fuse_curves(curves: Sequence[LikelihoodCurve], *, options: FusionOptions | N
     # variance σ_m² as if it shrank with their number; added back (1 − Σw²/(Σw)²) σ_m², w the
     # curves' information (exact for quadratic curves in ln ξ)
     sd_m = max(curves[j].model_sd for j in keep)
+    loads = np.array([curves[j].load_sd if math.isfinite(curves[j].load_sd) else 0.0 for j in keep])
+    if np.any(loads > 0.0) and np.sum(curv) > 0:  # the loads' error moves ξ̂ by Σ w g ε / Σ w
+        sd_m = math.hypot(sd_m, float(np.sum(curv * loads) / np.sum(curv)))
     s = math.log(upper / lower) / (2.0 * Z_95) if upper > lower > 0 else 0.0
     if sd_m > 0.0 and s > 0.0 and n > 1 and np.sum(curv) > 0:
         common = (1.0 - float(np.sum(curv**2) / np.sum(curv) ** 2)) * sd_m**2

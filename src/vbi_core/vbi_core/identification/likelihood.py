@@ -332,10 +332,10 @@ class WhittleLikelihood:
         self.noise_std = standard_error(lower, upper)
         # the interval's standard error in ln ξ (a zero-width one counted as 1e-6 of the floor)
         s = math.log(upper / lower) / (2.0 * Z_95) if upper > lower > 0 else 0.0
-        sd_m = MODEL_TOLERANCE  # and the configured loads' share (:mod:`.load_share`)
-        if self.options.load_uncertainty > 0.0 and math.isfinite(xi_hat):
-            self.load_sd = self.options.load_uncertainty * math.hypot(*load_sensitivity(self, xi_hat))
-            sd_m = math.hypot(sd_m, self.load_sd) if math.isfinite(self.load_sd) else math.inf
+        sd_p = self.options.load_uncertainty  # the configured loads' share (:mod:`.load_share`)
+        g = load_sensitivity(self, xi_hat) if sd_p > 0.0 and math.isfinite(xi_hat) else np.zeros(2)
+        self.load_sd = sd_p * math.hypot(*np.nan_to_num(g, nan=0.0))  # NaN (no stationary ξ̂): none
+        sd_m = math.hypot(MODEL_TOLERANCE, self.load_sd)
         floor = 1.0 + (sd_m / max(s, 1e-6 * MODEL_TOLERANCE)) ** 2
         if floor > 1.0 + 1e-12:
             lower, upper, closed = level_set(base * floor)
@@ -348,7 +348,8 @@ class WhittleLikelihood:
             n_band=self.n_band,
             kappa_dof=dof,
             floor=floor,
-            model_sd=sd_m,
+            model_sd=MODEL_TOLERANCE,
+            load_sd=self.load_sd,
         )
         noise = (float(self.sigma[0]), float(self.sigma[1]))
         return CrossingUncertainty(xi_hat, (lower, upper), closed, noise, curve)
@@ -359,7 +360,6 @@ class WhittleLikelihood:
 _WEIGHTING_DRAWS, _WEIGHTING_SMOOTH = 4, 1
 #: Largest DFT matrix (bins × samples) :meth:`WhittleLikelihood.weighting` keeps (8 MB).
 _DFT_SIZE = 500_000
-
 #: Bootstrap draws propagated together (memory: ~1 MB per draw and 10⁴ samples).
 _DRAWS_PER_BATCH = 8
 

@@ -58,6 +58,7 @@ class _Likelihood(Protocol):
     r_error: RError
     w2: float
     psd: NDArray[Float]
+    xi_fine: NDArray[Float]
     position_shift: Callable[[NDArray[Float]], float] | None
     _spline: Any
 
@@ -88,6 +89,9 @@ def load_sensitivity(lik: _Likelihood, xi: float) -> NDArray[Float]:
     >>> bool(g.sum() > 0.1)  # heavier loads in the model: a higher ξ
     True
     """
+    fine = lik.xi_fine
+    if not fine[1] < xi < fine[-2]:  # a minimum at the grid's edge is no stationary point
+        return np.full(2, math.nan)
     inv, response = lik.inv, lik.response
     loads = inv.vehicle.static_axle_loads(inv.options.gravity)
     n = inv.record.n_samples
@@ -116,7 +120,8 @@ def load_sensitivity(lik: _Likelihood, xi: float) -> NDArray[Float]:
 def with_scaled_loads(vehicle: Any, front: float, rear: float) -> Any:
     """``vehicle`` (a frozen-dataclass model) whose static axle loads are ``front`` and ``rear``
     times its own, its dynamics unchanged: a vehicle configured with the loads off (a payload
-    entered wrong), for studies of :func:`load_sensitivity` and ``load_uncertainty``.
+    entered wrong), for studies of :func:`load_sensitivity` and ``load_uncertainty``. Scaling a
+    scaled one multiplies the factors; it pickles (for process pools).
 
     Examples
     --------
@@ -126,9 +131,12 @@ def with_scaled_loads(vehicle: Any, front: float, rear: float) -> Any:
     >>> bool(heavy.static_axle_loads()[0] == 1.05 * car.static_axle_loads()[0]), heavy.k1 == car.k1
     (True, True)
     """
-    cls = _scaled_class(type(vehicle))  # type: ignore[arg-type]
-    values = {f.name: getattr(vehicle, f.name) for f in dataclasses.fields(vehicle) if f.init}
-    return cls(**values, load_factor_front=float(front), load_factor_rear=float(rear))
+    base_cls = getattr(type(vehicle), "_unscaled", type(vehicle))
+    factors = (getattr(vehicle, "load_factor_front", 1.0), getattr(vehicle, "load_factor_rear", 1.0))
+    values = {f.name: getattr(vehicle, f.name) for f in dataclasses.fields(base_cls) if f.init}
+    cls = _scaled_class(base_cls)  # type: ignore[arg-type]
+    front, rear = factors[0] * float(front), factors[1] * float(rear)
+    return cls(**values, load_factor_front=front, load_factor_rear=rear)
 
 
 @functools.cache
@@ -137,10 +145,15 @@ def _scaled_class(cls: type[Any]) -> type[Any]:
     class WithScaledLoads(cls):  # type: ignore[misc]
         load_factor_front: float = 1.0
         load_factor_rear: float = 1.0
+        _unscaled = cls
 
         def static_axle_loads(self, *args: Any, **kwargs: Any) -> tuple[float, float]:
             p1, p2 = super().static_axle_loads(*args, **kwargs)
             return self.load_factor_front * p1, self.load_factor_rear * p2
+
+        def __reduce__(self) -> tuple[Any, ...]:
+            base = cls(**{f.name: getattr(self, f.name) for f in dataclasses.fields(cls) if f.init})
+            return with_scaled_loads, (base, self.load_factor_front, self.load_factor_rear)
 
     WithScaledLoads.__name__ = WithScaledLoads.__qualname__ = f"{cls.__name__}WithScaledLoads"
     return WithScaledLoads

@@ -88,6 +88,9 @@ class LikelihoodCurve:
     model_sd : float
         The relative model-form standard error ``σ_m`` [-] behind ``floor`` (0: none); the
         fusion adds it once to the joint interval.
+    load_sd : float
+        The relative standard error ``σ_L`` [-] of the configured loads (:mod:`.load_share`; 0:
+        none), in ``floor`` with ``σ_m``; the fusion adds its information-weighted mean once.
     """
 
     xi: NDArray[Float] = field(repr=False)
@@ -98,6 +101,7 @@ class LikelihoodCurve:
     kappa_dof: float = math.inf
     floor: float = 1.0
     model_sd: float = 0.0
+    load_sd: float = 0.0
 
     @property
     def scale(self) -> float:

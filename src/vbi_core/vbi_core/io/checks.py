@@ -8,6 +8,7 @@ the drive (a stop before the bridge, driving on afterwards) does not matter to t
 from __future__ import annotations
 
 import numpy as np
+import scipy.ndimage
 from numpy.typing import NDArray
 
 __all__ = [
@@ -73,23 +74,62 @@ def specific_force(axle: str, z: NDArray[np.float64], gravity: float) -> tuple[N
 
 
 def sample_problems(name: str, stamps: NDArray[np.int64], fs: float, expected: int) -> list[str]:
-    """Rate, gaps and count of one axle's (sorted) stamps in the window."""
+    """Rate, gaps and count of one axle's (sorted) stamps in the window.
+
+    The stamps may carry a driver's jitter about the sample clock (a sample stamped on arrival):
+    the samples' offsets from a regular grid of the median step, median-filtered over
+    :data:`_JITTER_WINDOW` samples, keep the clock's drift and a gap's jump of whole periods and
+    lose the jitter. The gaps are those jumps, the rate the least-squares slope of the stamps
+    against the samples' clock index. (Steps over 1.5× the median left out of a mean step were
+    biased by jitter: σ 20 µs showed 8265.7 Hz for 8192, and 12 µs made false gaps.)"""
     if stamps.size < 2:
         return [f"no {name}-axle samples in the crossing"]
     steps = np.diff(stamps)
-    median = float(np.median(steps))
-    regular = steps[(steps > 0) & (steps < 1.5 * median)]  # gaps left out
-    shown = 1e9 / float(np.mean(regular)) if regular.size else float("inf")
+    period = float(np.median(steps))
+    if not period > 0.0:
+        return [f"{name}-axle Imu stamps do not advance (median step {period:g} ns)"]
+    rel = (stamps - stamps[0]).astype(np.float64)
+    raw = rel - period * np.arange(stamps.size)
+    missing = _missing(raw, period)
+    clock = np.arange(stamps.size) + np.concatenate([[0.0], np.cumsum(missing)])
+    slope = float(np.polyfit(clock, rel, 1)[0]) if stamps.size > 2 else float(steps[0])
+    shown = 1e9 / slope if slope > 0.0 else float("inf")
     if abs(shown / fs - 1.0) > RATE_TOLERANCE:
         return [f"{name}-axle Imu stamps show {shown:.5g} Hz but sampling_rate is {fs:g} Hz"]
     out = []
-    dt = 1e9 / fs
-    gaps = steps > 1.5 * dt
+    gaps = missing > 0.0
     if gaps.any():
-        missing = int(np.sum(np.round(steps[gaps] / dt) - 1))
-        out.append(f"{missing} {name}-axle sample(s) missing in {int(gaps.sum())} gap(s)")
+        out.append(f"{int(missing.sum())} {name}-axle sample(s) missing in {int(gaps.sum())} gap(s)")
     if stamps.size < expected - 1:
         out.append(f"{name} axle: {stamps.size} samples, expected {expected}")
+    return out
+
+
+#: Samples over which :func:`sample_problems` median-filters the stamps' offsets (a driver's
+#: jitter of σ drops to ~0.2 σ; a gap's jump is kept).
+_JITTER_WINDOW = 33
+
+
+def _missing(offset: NDArray[np.float64], period: float) -> NDArray[np.float64]:
+    """Samples missing after each sample, (n − 1,), from the stamps' offsets [ns] from a grid of
+    ``period``: where the median-filtered offsets move by a quarter period or more, the jump of
+    the raw offsets' medians over :data:`_JITTER_WINDOW` samples each side, in whole periods (the
+    filter spreads a jittered step over a few samples)."""
+    n = offset.size
+    out = np.zeros(max(n - 1, 0))
+    if n <= 2:
+        return out
+    w = _JITTER_WINDOW
+    smooth = scipy.ndimage.median_filter(offset, size=w, mode="nearest") if n > w else offset
+    moved = np.flatnonzero(np.abs(np.diff(smooth)) >= 0.25 * period)
+    if moved.size == 0:
+        return out
+    breaks = np.flatnonzero(np.diff(moved) > w) + 1
+    for cluster in np.split(moved, breaks):
+        a, b = int(cluster[0]), int(cluster[-1])
+        before, after = offset[max(0, a - w + 1) : a + 1], offset[b + 1 : b + 1 + w]
+        jump = round((float(np.median(after)) - float(np.median(before))) / period) if after.size else 0
+        out[b] += max(jump, 0)
     return out
 
 

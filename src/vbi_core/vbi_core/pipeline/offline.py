@@ -9,6 +9,8 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import VbiError
 from ..identification.calibration.chain import identify_calibrated
 from ..identification.estimate import DampingEstimate, identify_damping
@@ -59,6 +61,9 @@ def identify_crossing(
             est = identify_damping(crossing.record, sc.vehicle, bridge, options=opts)
     except VbiError as err:
         return rejected("; ".join([*crossing.notes, str(err)]), crossing)
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:  # a defect: not the batch's end
+        why = f"the identification failed ({type(err).__name__}: {err}): a defect, please report it"
+        return rejected("; ".join([*crossing.notes, why]), crossing)
     if crossing.notes:  # what was corrected in the data is said with the estimate
         est = dataclasses.replace(est, reason="; ".join(filter(None, [*crossing.notes, est.reason])))
     return est

@@ -336,7 +336,7 @@ def _identify_calibrated(
             loads = opts.likelihood.load_uncertainty > 0.0 and hasattr(objective, "position_shift")
             if loads and pos is not None:  # the loads' share (:mod:`..load_share`), wheels placed again
                 objective.position_shift = functools.partial(profiled_shift, objective, pos)  # type: ignore[attr-defined]
-            if share > 0.0 or loads:
+            if share > 0.0 or (loads and pos is not None):
                 objective.inflation = 1.0 + share  # type: ignore[attr-defined]
                 est = _estimate(objective, inv, response, final_opts)
         xi = est.damping_refined

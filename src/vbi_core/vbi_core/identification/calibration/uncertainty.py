@@ -156,6 +156,10 @@ def hac_dof(
     return 2.0 * float(c @ s) ** 2 / den if den > 0 else math.nan
 
 
+#: Largest step in ``ln(factor)`` of :func:`calibration_variance`'s differences (a factor 1.65).
+_MAX_STEP = 0.5
+
+
 def calibration_variance(
     objective: object,
     inv: ProfileInversion,
@@ -216,7 +220,9 @@ def calibration_variance(
     g = np.empty(len(idx))
     for j, i in enumerate(idx):
         name = fit[i]
-        h = max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4)
+        # a standard error's step, within [1e-4, _MAX_STEP] (an approach road that does not excite
+        # a parameter, e.g. a smooth one, leaves it a standard error of 1e4 in ln(factor))
+        h = min(max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4), _MAX_STEP)
         scaled = with_factors(vehicle, {name: math.exp(h)})
         other = ProfileInversion(record, scaled, inv.span, None, inv.options)
         delta = other.profile_difference(other.w_v_corrected) - base

@@ -1,0 +1,75 @@
+"""Data and configurations a hostile tester met with its own simulator and bags (session 36): a
+smooth approach road, a defect inside the identification of one crossing, an accelerating
+drive's configuration, and stamps with a driver's jitter."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from corpus.bags import write_bag
+
+from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
+from vbi_core.identification.calibration.chain import identify_calibrated
+from vbi_core.io.checks import sample_problems
+from vbi_core.io.drive import DriveMessages
+from vbi_core.models.vehicle_axles import HalfCarAxles
+from vbi_core.pipeline import offline
+from vbi_core.pipeline.config import PipelineConfig
+from vbi_core.pipeline.offline import identify_bag
+
+
+def test_a_smooth_approach_road_leaves_the_vehicle_as_configured_and_is_identified() -> None:
+    """Nothing on the road excites the tyres: their calibrated stiffness has a standard error of
+    5e4 in ln(factor). The calibration's share stepped ln(factor) by that and overflowed
+    (OverflowError, a traceback and no JSON); the step is now at most 0.5."""
+    sc = Scenario(
+        bridge=Bridge.preset("25m", damping_ratio=0.02),
+        vehicle=HalfCarAxles.two_axle_truck(),
+        road=RoadSpec(kind="smooth"),
+        speed=18.0,
+        approach=60.0,
+        run_out=5.0,
+    )
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=50.0, run_out=4.0)
+    est = identify_calibrated(rec, sc.vehicle, sc.bridge)
+    assert est.status == "ok"
+    assert est.damping_refined == pytest.approx(0.02, rel=0.01)  # measured: 2.0001 %
+
+
+def test_a_defect_inside_one_crossing_s_identification_rejects_that_crossing_only(
+    tmp_path: Path, cfg: PipelineConfig, drive: DriveMessages, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    bag = write_bag(tmp_path / "bag", [drive], cfg)
+    good = identify_bag(bag, cfg)
+    assert [e.status for _, e in good] == ["ok"]
+
+    def overflow(*args: object, **kwargs: object) -> None:
+        raise OverflowError("math range error")
+
+    monkeypatch.setattr(offline, "identify_calibrated", overflow)
+    results = identify_bag(bag, cfg)
+    assert [e.status for _, e in results] == ["rejected"]
+    assert "the identification failed (OverflowError: math range error)" in results[0][1].reason
+
+
+@pytest.mark.parametrize("sigma_us", [0.0, 10.0, 20.0, 30.0])
+def test_stamps_with_a_driver_s_jitter_show_the_configured_rate_and_no_gaps(sigma_us: float) -> None:
+    """Stamps taken by the driver (the sample's arrival) scatter about the sample clock: σ 12 µs
+    gave 4 false gaps, 20 µs "stamps show 8265.7 Hz" (the mean of the steps under 1.5× the median
+    is biased); a real gap is still counted."""
+    fs, n = 8192.0, 40_000
+    rng = np.random.default_rng(3)
+    clock = 1_800_000_000_000_000_000 + np.round(np.arange(n) * 1e9 / fs).astype(np.int64)
+    stamps = np.sort(clock + np.round(rng.normal(0.0, sigma_us * 1e3, n)).astype(np.int64))
+    assert sample_problems("front", stamps, fs, n) == []
+    gapped = np.delete(stamps, np.arange(20_000, 20_003))  # three samples lost
+    assert sample_problems("front", gapped, fs, n) == [
+        "3 front-axle sample(s) missing in 1 gap(s)",
+        f"front axle: {n - 3} samples, expected {n}",
+    ]
+    slow = clock[0] + np.round((clock - clock[0]) * 1.002 + rng.normal(0.0, sigma_us * 1e3, n)).astype(
+        np.int64
+    )
+    assert sample_problems("front", np.sort(slow), fs, n)[0].startswith("front-axle Imu stamps show 817")
