@@ -1,6 +1,6 @@
 """Data and configurations a hostile tester met with its own simulator and bags (session 36): a
 smooth approach road, a defect inside the identification of one crossing, an accelerating
-drive's configuration, and stamps with a driver's jitter."""
+drive's configuration, stamps with a driver's jitter, and a record without noise."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from corpus.bags import write_bag
 
-from vbi_core import AxleRecord, Bridge, RoadSpec, Scenario, simulate_crossing
+from vbi_core import AxleRecord, Bridge, IdentificationOptions, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification.calibration.chain import identify_calibrated
 from vbi_core.io.checks import sample_problems
 from vbi_core.io.drive import DriveMessages
@@ -73,3 +73,23 @@ def test_stamps_with_a_driver_s_jitter_show_the_configured_rate_and_no_gaps(sigm
         np.int64
     )
     assert sample_problems("front", np.sort(slow), fs, n)[0].startswith("front-axle Imu stamps show 817")
+
+
+def test_a_record_without_noise_is_not_low_passed_and_a_noisy_one_is() -> None:
+    """Filtered at 100 Hz, a noise-free 12 m crossing at 30 m/s of a hostile tester's 4-DOF truck
+    was model_mismatch (misfit 5.9; 0.11 unfiltered): a record whose σ̂ is below 3e-5 of its rms
+    (noise-free synthetic data: 1e-6-1e-5; SNR 10⁴: 1e-4) has nothing to cut."""
+    bridge = Bridge.preset("15m", damping_ratio=0.03)
+    out = {}
+    for snr in (0.0, 1000.0):
+        sc = Scenario(bridge=bridge, speed=30.0, snr=snr, approach=50.0, run_out=4.0)
+        rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=45.0, run_out=3.5)
+        out[snr] = [
+            identify_calibrated(rec, sc.vehicle, bridge, options=IdentificationOptions(lowpass=lp))
+            for lp in (0.0, 100.0)
+        ]
+    clean, noisy = out[0.0], out[1000.0]
+    assert clean[1].damping_refined == clean[0].damping_refined  # not filtered: the same bits
+    assert clean[1].interval == clean[0].interval
+    assert noisy[1].damping_refined != noisy[0].damping_refined  # filtered
+    assert noisy[1].damping_refined == pytest.approx(0.03, rel=0.02)

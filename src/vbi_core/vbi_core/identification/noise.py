@@ -33,12 +33,33 @@ from .._validate import finite_array, positive
 from ..errors import DataError
 from ..models.vehicle_model import VehicleModel
 
-__all__ = ["NOISE_BAND", "estimate_noise_sigma", "noise_band_for", "residual_psd"]
+__all__ = [
+    "NEGLIGIBLE_NOISE",
+    "NOISE_BAND",
+    "estimate_noise_sigma",
+    "negligible_noise",
+    "noise_band_for",
+    "residual_psd",
+]
 
 Float = np.float64
 
 #: Band assumed to hold accelerometer noise only at 8192 Hz [Hz].
 NOISE_BAND: tuple[float, float] = (1000.0, 3500.0)
+
+
+#: σ̂ over the record's rms acceleration below which a record has no noise to low-pass: noise-free
+#: synthetic data show 1e-6-1e-5 (the simulators' numerical content), SNR 10⁴ 1e-4, a real
+#: accelerometer 1e-3-1e-1. Filtered anyway, a noise-free 12 m crossing at 30 m/s of a hostile
+#: tester's 4-DOF truck was ``model_mismatch`` (misfit 5.9 at 100 Hz, 0.11 unfiltered; session 36).
+NEGLIGIBLE_NOISE = 3e-5
+
+
+def negligible_noise(sigma: ArrayLike, acceleration: NDArray[Float]) -> bool:
+    """Whether every channel's noise σ̂ (2,) [m/s²] is below :data:`NEGLIGIBLE_NOISE` of its rms
+    acceleration ((n, 2) [m/s²]): nothing for the low-pass to cut."""
+    rms = np.sqrt(np.mean(np.square(acceleration), axis=0))
+    return bool(np.all(np.asarray(sigma, dtype=float) <= NEGLIGIBLE_NOISE * rms))
 
 
 def noise_band_for(fs: float, band: tuple[float, float] = NOISE_BAND) -> tuple[float, float]:

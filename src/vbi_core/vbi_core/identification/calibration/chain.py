@@ -36,7 +36,7 @@ from ...models.measurement import lowpass_along
 from ...models.vehicle_model import VehicleModel
 from ..estimate import DampingEstimate, _estimate
 from ..inversion import ProfileInversion
-from ..noise import estimate_noise_sigma
+from ..noise import estimate_noise_sigma, negligible_noise
 from ..objectives import Objective, make_objective
 from ..options import PAPER_GRID, IdentificationOptions
 from ..record import AxleRecord
@@ -209,19 +209,19 @@ def _identify_calibrated(
     opts = options or IdentificationOptions()
     copts = calibration or CalibrationOptions()
     record = smooth_record(record, knot_spacing=copts.odometry_knot_spacing)  # noisy odometry
-    filtered = opts.lowpass
-    if opts.lowpass > 0.0:
-        lk = opts.likelihood
-        if lk.noise_sigma is None:  # the likelihood's σ̂ from above the signal, before the low-pass
-            sigma = estimate_noise_sigma(record.acceleration, record.sampling_rate, band=lk.noise_band)
+    filtered, lk, fs = opts.lowpass, opts.likelihood, record.sampling_rate
+    if filtered > 0.0:  # the likelihood's σ̂ from above the signal, before the low-pass
+        sigma = lk.noise_sigma or estimate_noise_sigma(record.acceleration, fs, band=lk.noise_band)
+        if negligible_noise(sigma, record.acceleration):  # no noise to cut: not filtered
+            filtered, opts = 0.0, dataclasses.replace(opts, lowpass=0.0)
+        else:
             lk = dataclasses.replace(lk, noise_sigma=(float(sigma[0]), float(sigma[1])))
-        acc = lowpass_along(record.acceleration, record.position, record.sampling_rate, opts.lowpass)
-        record = AxleRecord(acc, record.position, record.sampling_rate, record.t0)
-        opts = dataclasses.replace(opts, lowpass=0.0, likelihood=lk)
+            acc = lowpass_along(record.acceleration, record.position, fs, filtered)
+            record = AxleRecord(acc, record.position, fs, record.t0)
+            opts = dataclasses.replace(opts, lowpass=0.0, likelihood=lk)
     fit: ApproachFit | None = None
     reason = ""
-    # σ̂ for the noise's pull on the approach fit (:mod:`.noise_bias`)
-    noise_sigma = opts.likelihood.noise_sigma
+    noise_sigma = opts.likelihood.noise_sigma  # σ̂ for the noise's pull on the approach fit (.noise_bias)
     if noise_sigma is None:  # not low-passed: from the record itself
         measured = estimate_noise_sigma(
             record.acceleration, record.sampling_rate, band=opts.likelihood.noise_band
