@@ -103,7 +103,7 @@ def _runs(job: tuple[str, float, str, tuple[float, ...], int]) -> list[dict[str,
     return out
 
 
-def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion ``k/n`` (95 % for ``z`` = 1.96; Wilson 1927,
     *J. Am. Stat. Assoc.* 22, 209)."""
     p = k / n
@@ -142,7 +142,7 @@ def _table(res: list[dict[str, Any]]) -> list[str]:
                 continue
             ok = [r for r in sel if r["status"] == "ok"]
             cov_ok = f"{100 * np.mean([_covered(r) for r in ok]):.0f} %" if ok else "-"
-            lo, hi = _wilson(sum(_covered(r) for r in sel), len(sel))
+            lo, hi = wilson(sum(_covered(r) for r in sel), len(sel))
             width = np.median([(r["interval"][1] - r["interval"][0]) / r["xi"] for r in sel])
             lines.append(
                 f"| {'∞' if snr == 0 else f'{snr:g}'} | {span} | {len(sel)} | "
@@ -175,7 +175,7 @@ def _group_table(res: list[dict[str, Any]]) -> list[str]:
             if not sel:
                 continue
             k = sum(_covered(r) for r in sel)
-            lo, hi = _wilson(k, len(sel))
+            lo, hi = wilson(k, len(sel))
             kept = np.mean([bool(r.get("vehicle_kept", False)) for r in sel])
             ok = [r for r in sel if r["status"] == "ok"]
             bad = sum(_err(r) > 10 for r in ok)

@@ -29,6 +29,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
+from validate_intervals import wilson
 
 from vbi_core import AxleRecord, Bridge, IdentificationOptions, RoadSpec, Scenario, simulate_crossing
 from vbi_core.identification import identify_calibrated
@@ -114,15 +115,6 @@ def _sensitivity() -> None:
         )
 
 
-def _wilson(k: int, n: int) -> tuple[float, float]:
-    if n == 0:
-        return math.nan, math.nan
-    z, p = 1.96, k / n
-    c = (p + z * z / (2 * n)) / (1 + z * z / n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return c - h, c + h
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--spans", nargs="+", default=["15m", "25m", "35m"])
@@ -154,7 +146,7 @@ def main() -> None:
             k: sum(r[k]["status"] == "ok" and abs(r[k]["xi"] / TRUE_XI - 1.0) > 0.10 for r in sel)
             for k in ("exact", "told")
         }
-        lo, hi = _wilson(cov["told"], n)
+        lo, hi = wilson(cov["told"], n)
         width = float(np.median([r["told"]["width"] for r in sel])) if sel else math.nan
         print(
             f"| {sigma:g} | {snr:g} | {span} | {n} | {100 * cov['exact'] / n:.0f} % | "

@@ -114,10 +114,9 @@ class ProfileInversion:
         def compute() -> tuple[NDArray[Float], WheelMotion]:
             return acceleration, self.unshared_motion(acceleration)
 
-        # the same array (kept alive with its value, so its id is not reused) and vehicle
+        # the same array (kept alive with its value, so its id is not another's) and vehicle
         key = ("motion", id(acceleration), self.vehicle, self.dt, self.initial_state.tobytes())
-        kept, motion = shared((*key, opts.lowpass, opts.gravity), compute)
-        return motion if kept is acceleration else compute()[1]
+        return shared((*key, opts.lowpass, opts.gravity), compute)[1]
 
     def unshared_motion(self, acceleration: NDArray[Float]) -> WheelMotion:
         """:meth:`motion`, computed every time (for arrays used once: the bootstrap's draws)."""

@@ -100,7 +100,8 @@ def load_sensitivity(lik: _Likelihood, xi: float) -> NDArray[Float]:
     alone = lik.r_error.for_records(np.zeros((2, lik.r_error.dv.size)), response.with_forces(forces))
     u = math.log(xi)
     xis = np.exp(u + _STEP * np.array([-1.0, 0.0, 1.0]))
-    y = lik._tapered_fft(alone.differences(xis))  # (2 loads, 3 ξ, bins)
+    d = alone.differences(xis)  # (2 loads, 3 ξ, n_front) per unit ε
+    y = lik._tapered_fft(d)  # (2 loads, 3 ξ, bins)
     y0, y_u = y[:, 1], (y[:, 2] - y[:, 0]) / (2.0 * _STEP)
     x = lik.spectrum(np.array([xi]))[0]
     x_u = np.asarray(lik._spline(u, 1), dtype=np.complex128)
@@ -112,8 +113,7 @@ def load_sensitivity(lik: _Likelihood, xi: float) -> NDArray[Float]:
         return np.full(2, math.nan)
     g = np.asarray(-l_ue / l_uu, dtype=Float)
     if lik.position_shift is not None:  # the wheels placed again: the search follows the loads
-        mismatch = alone.differences(np.array([xi]))[:, 0]  # (2 loads, n_front) per unit ε
-        g = g + np.array([lik.position_shift(mismatch[i]) for i in range(2)])
+        g = g + np.array([lik.position_shift(d[i, 1]) for i in range(2)])
     return g
 
 

@@ -92,7 +92,7 @@ def sample_problems(name: str, stamps: NDArray[np.int64], fs: float, expected: i
     raw = rel - period * np.arange(stamps.size)
     missing = _missing(raw, period)
     clock = np.arange(stamps.size) + np.concatenate([[0.0], np.cumsum(missing)])
-    slope = float(np.polyfit(clock, rel, 1)[0]) if stamps.size > 2 else float(steps[0])
+    slope = float(np.polyfit(clock, rel, 1)[0])
     shown = 1e9 / slope if slope > 0.0 else float("inf")
     if abs(shown / fs - 1.0) > RATE_TOLERANCE:
         return [f"{name}-axle Imu stamps show {shown:.5g} Hz but sampling_rate is {fs:g} Hz"]

@@ -210,6 +210,7 @@ def _identify_calibrated(
     copts = calibration or CalibrationOptions()
     record = smooth_record(record, knot_spacing=copts.odometry_knot_spacing)  # noisy odometry
     filtered, lk, fs = opts.lowpass, opts.likelihood, record.sampling_rate
+    sigma = None
     if filtered > 0.0:  # the likelihood's σ̂ from above the signal, before the low-pass
         sigma = lk.noise_sigma or estimate_noise_sigma(record.acceleration, fs, band=lk.noise_band)
         if negligible_noise(sigma, record.acceleration):  # no noise to cut: not filtered
@@ -222,11 +223,10 @@ def _identify_calibrated(
     fit: ApproachFit | None = None
     reason = ""
     noise_sigma = opts.likelihood.noise_sigma  # σ̂ for the noise's pull on the approach fit (.noise_bias)
-    if noise_sigma is None:  # not low-passed: from the record itself
-        measured = estimate_noise_sigma(
-            record.acceleration, record.sampling_rate, band=opts.likelihood.noise_band
-        )
-        noise_sigma = (float(measured[0]), float(measured[1]))
+    if noise_sigma is None:  # not low-passed: from the record itself (measured above when it was to be)
+        if sigma is None:
+            sigma = estimate_noise_sigma(record.acceleration, fs, band=lk.noise_band)
+        noise_sigma = (float(sigma[0]), float(sigma[1]))
     if supports_calibration(vehicle):
         names = () if not copts.calibrate else tuple(n for n in default_fit(vehicle) if n not in copts.fixed)
         fit = calibrate_vehicle(
