@@ -188,6 +188,25 @@ def test_a_stiffness_scaled_response_equals_the_response_of_the_scaled_bridge() 
             )
 
 
+def test_the_projected_r_error_of_a_scaled_bridge_is_that_of_the_objective_built_for_it() -> None:
+    """``with_response`` (the EJ fit's objective per trial stiffness) reuses the record's profile
+    difference: the same mismatch, bit for bit, as the objective built anew for that response."""
+    from vbi_core.identification.calibration.location import DriftProjectedRError
+
+    rec = _honest(approach=36.0)
+    opts = IdentificationOptions()
+    inv = ProfileInversion(rec, HalfCar(), BRIDGE.span, None, opts)
+    base = BridgeResponse(inv, BRIDGE, opts)
+    objective = DriftProjectedRError(inv, base)
+    xis = np.array([0.01, 0.03, 0.05])
+    for f in (0.9, 1.07):
+        scaled = base.with_stiffness(f)
+        fresh = DriftProjectedRError(inv, scaled)
+        np.testing.assert_array_equal(objective.with_response(scaled).errors(xis), fresh.errors(xis))
+    stiffer = objective.with_response(base.with_stiffness(1.07)).errors(xis)
+    assert not np.array_equal(stiffer, objective.errors(xis))
+
+
 def test_the_calibrated_chain_reports_the_accelerometer_noise_of_the_raw_record() -> None:
     """It low-passes the record once, first; the noise σ̂ comes from above the signal before that
     (the simulated σ, to the estimator's ~1 %), and an interval at SNR 20 is not degenerate."""

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.signal
 from numpy.typing import NDArray
 
-from vbi_core.models.linear_ode import modal_response
+from vbi_core.models.linear_ode import free_response, modal_response
 
 
 def _lsim(
@@ -90,3 +91,20 @@ def test_a_critically_damped_body_is_solved_as_the_matrix_exponential_solves_it(
     # vectorised over leading axes the same way
     both = modal_response(a, b, [np.stack([u, 2.0 * u]) for u in inputs], dt, x0)
     np.testing.assert_allclose(both[0][0], got[0], rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("case", ["two-pairs", "pair-and-real", "defective"])
+def test_the_free_response_is_the_matrix_exponential_from_each_unit_state(case: str) -> None:
+    rng = np.random.default_rng(11)
+    a = {
+        "two-pairs": np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-40.0, 5, -2, 0.3], [6, -90, 0.2, -3]]),
+        "pair-and-real": np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-40.0, 5, -2, 0.3], [6, -90, 0.2, -30]]),
+        "defective": _critically_damped(rng),
+    }[case]
+    c = rng.standard_normal((2, 4))
+    dt, n = 1.0 / 512, 700
+    got = free_response(a, c, n, dt)
+    assert got.shape == (4, n, 2)
+    want = np.stack([c @ scipy.linalg.expm(a * m * dt) for m in range(n)])  # (n, outputs, states)
+    want = want.transpose(2, 0, 1)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-11 * np.abs(want).max())

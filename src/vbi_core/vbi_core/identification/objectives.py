@@ -110,6 +110,16 @@ class RError:
         other._static = self._static_term(response)
         return other
 
+    def for_response(self, response: BridgeResponse) -> RError:
+        """The same objective for another response of the **same record** (e.g.
+        :meth:`BridgeResponse.with_stiffness`): the profile difference is reused, the static term
+        recomputed."""
+        other = object.__new__(RError)
+        other.__dict__.update(self.__dict__)
+        other.response = response
+        other._static = self._static_term(response)
+        return other
+
     def for_records(self, dv: NDArray[Float], response: BridgeResponse) -> RError:
         """The same objective for several records at the **same positions**, given by their
         profile differences ``dv`` (records, n_front) [m] (:meth:`ProfileInversion.profile_difference`)

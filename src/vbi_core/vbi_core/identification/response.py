@@ -57,13 +57,20 @@ class BridgeResponse:
         forces = np.asarray(contact_force, dtype=float)[..., self.start :, :] * self._on
         self.modal_force, self.w_static_high = wheel_loads(forces, self.phi_dynamic, self.flex_high)
 
+    def _copy(self) -> BridgeResponse:
+        """A shallow copy without the objectives' state kept on this response (``RError.of``):
+        it belongs to this response's forces and stiffness, which the copy's caller changes."""
+        other = object.__new__(BridgeResponse)
+        other.__dict__.update(self.__dict__)
+        other.__dict__.pop("_r_error_state", None)
+        return other
+
     def with_forces(self, contact_force: NDArray[Float]) -> BridgeResponse:
         """The same beam and wheel positions under other contact forces (..., n, 2) [N], e.g. a
         noise record's (the bootstrap of :mod:`~vbi_core.identification.likelihood`); the mode
         shapes under the wheels are reused, not recomputed. With leading axes (several records)
         only :meth:`modal_histories` and the static response ``w_static_high`` are defined."""
-        other = object.__new__(BridgeResponse)
-        other.__dict__.update(self.__dict__)
+        other = self._copy()
         other._set_forces(contact_force)
         return other
 
@@ -74,8 +81,7 @@ class BridgeResponse:
         ``BridgeResponse`` of the scaled bridge, without its eigen-solution and mode shapes."""
         if not factor > 0.0:
             raise ValueError(f"factor must be > 0 (got {factor!r})")
-        other = object.__new__(BridgeResponse)
-        other.__dict__.update(self.__dict__)
+        other = self._copy()
         other.omega = self.omega * np.sqrt(factor)
         other.flex_high = self.flex_high / factor
         other.w_static_high = self.w_static_high / factor
@@ -88,8 +94,7 @@ class BridgeResponse:
         mode shapes under the wheels are reused. Use :meth:`with_forces` for its forces."""
         if not 0 <= offset <= self.start or offset + inv.x.shape[0] <= self.start:
             raise ValueError(f"window at {offset} does not contain the entrance (sample {self.start})")
-        other = object.__new__(BridgeResponse)
-        other.__dict__.update(self.__dict__)
+        other = self._copy()
         other.inv = inv
         other.start = self.start - offset
         m = inv.x.shape[0] - other.start

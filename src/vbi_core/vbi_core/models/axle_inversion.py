@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .linear_ode import modal_response, tyre_contact
+from .linear_ode import free_response, modal_response, tyre_contact
 from .vehicle import _integrate, _mix, _wheel_displacement
 from .vehicle_model import WheelMotion
 
@@ -137,14 +137,12 @@ class AxleInversion:
         return _cached_transient(self, n, dt)
 
     def _transient_basis(self, n: int, dt: float) -> tuple[NDArray[Float], NDArray[Float]]:
-        # the body's free vibration in closed form, x(t) = Re(V e^{Λt} V⁻¹ x0), axles at rest
+        # the body's free vibration, axles at rest: the suspension forces S = K T q_b + C T q̇_b
+        # (= the tyre forces F_t, the axles having no acceleration) per unit initial state
         a_mat, _ = self._body_state_space()
-        lam, vec = np.linalg.eig(a_mat)
-        modes = np.exp(np.outer(np.arange(n) * dt, lam))  # (n, 4)
-        x = np.real(np.einsum("rj,nj,jk->knr", vec, modes, np.linalg.inv(vec)))  # (4 states, n, 4)
         t = self.contact_matrix
-        z, z_rate = x[..., :2] @ t.T, x[..., 2:] @ t.T
-        force = z * np.array([self.k1, self.k2]) + z_rate * np.array([self.c1, self.c2])  # S = F_t
+        forces_of_state = np.hstack([np.diag([self.k1, self.k2]) @ t, np.diag([self.c1, self.c2]) @ t])
+        force = free_response(a_mat, forces_of_state, n, dt)  # (4 states, n, 2)
         w = np.stack(
             [
                 tyre_contact(kt, ct, np.zeros((4, n)), np.zeros((4, n)), force[..., i], dt)

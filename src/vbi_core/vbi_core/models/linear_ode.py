@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from .vehicle import _wheel_displacement
 
-__all__ = ["first_order_complex", "modal_response", "tyre_contact"]
+__all__ = ["first_order_complex", "free_response", "modal_response", "tyre_contact"]
 
 Float = np.float64
 Complex = np.complex128
@@ -71,6 +71,32 @@ def modal_response(
         for r in range(lam.size):
             out[r] += weight * np.real(vec[r, j] * mode)
     return out
+
+
+def free_response(a_mat: NDArray[Float], c_mat: NDArray[Float], n: int, dt: float) -> NDArray[Float]:
+    """The outputs ``y = C x`` of the free vibration ``ẋ = A x`` from each unit initial state,
+    (states, n, outputs): ``y[k, m] = C e^{A m Δt} e_k``, in the modal coordinates of a
+    diagonalisable ``A`` (``e^{At} = V e^{Λt} V⁻¹``; a complex pair of modes adds
+    ``2 Re(e^{λ_j t} (C v_j)(V⁻¹)_j)``, so one mode of each pair is evaluated), else (a defective
+    ``A``, ``cond V`` > :data:`_COND_LIMIT`) stepped by ``Φ = e^{AΔt}`` (:func:`_stepped_response`).
+    """
+    lam, vec = np.linalg.eig(a_mat)
+    size = a_mat.shape[0]
+    if not np.isfinite(vec).all() or np.linalg.cond(vec) > _COND_LIMIT:
+        zero = [np.zeros(n)]
+        states = [
+            np.stack(_stepped_response(a_mat, np.zeros((size, 1)), zero, dt, np.eye(size)[k]), axis=-1)
+            for k in range(size)
+        ]
+        return np.ascontiguousarray(np.stack(states) @ np.asarray(c_mat).T)
+    vinv = np.linalg.inv(vec)
+    cv = np.asarray(c_mat) @ vec  # (outputs, modes)
+    reps = _mode_representatives(lam)
+    modes = np.exp(np.outer(np.arange(n) * dt, [lam[j] for j, _ in reps]))  # (n, representatives)
+    coef = np.stack([w * vinv[j, :, None] * cv[None, :, j] for j, w in reps])  # (reps, states, outputs)
+    flat = coef.reshape(len(reps), -1)
+    out = modes.real @ flat.real - modes.imag @ flat.imag  # (n, states · outputs)
+    return np.ascontiguousarray(out.reshape(n, size, -1).transpose(1, 0, 2))
 
 
 #: Condition number of the eigenvectors above which :func:`modal_response` steps the states

@@ -70,7 +70,7 @@ class DriftProjectedRError:
         other = object.__new__(DriftProjectedRError)
         other.__dict__.update(self.__dict__)
         other.response = response
-        other.base = self.base.for_record(self.inv, response)
+        other.base = self.base.for_response(response)
         return other
 
     def residuals(self, xis: NDArray[Float]) -> NDArray[Float]:
