@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from functools import cache
 from typing import Any
 
@@ -171,3 +172,43 @@ def test_a_configured_vehicle_the_approach_road_keeps_adds_the_square_of_the_shi
     assert again(kept=2.0 * p) == pytest.approx(4.0 * value, rel=1e-9)
     assert again(kept=0.0 * p) == 0.0
     assert again(kept=None) != pytest.approx(value, rel=1e-3)  # the fit's covariance: another share
+
+
+def test_a_trial_vehicle_that_settles_slower_than_the_bridge_window_gets_the_whole_record(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The calibration's share steps each factor by its standard error (up to e^0.5): a damper
+    C × 1.65 settles later than the bridge window (the configured vehicle's settling time + 0.1 s
+    before the entrance) allows. That rejected a whole crossing, "the record must start at least
+    20.4 m before the bridge" of a bag with 100 m (a hostile tester's body-sensor truck, C/K =
+    0.025 s, at SNR 50); the share is now taken on the whole record."""
+    from vbi_core.identification.calibration import chain, uncertainty
+    from vbi_core.models.vehicle_axles import HalfCarAxles
+
+    calls: list[tuple[tuple[Any, ...], dict[str, Any]]] = []
+    original = uncertainty.calibration_variance
+
+    def spy(*args: Any, **kwargs: Any) -> float:
+        calls.append((args, kwargs))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(chain, "calibration_variance", spy)
+    car = HalfCarAxles(
+        body_mass=16500.0, pitch_inertia=85000.0, d1=2.6, d2=1.4, k1=4e5, k2=1e6, c1=1e4, c2=2e4,
+        axle_mass1=800.0, axle_mass2=1200.0, kt1=1.75e6, kt2=3.5e6, sensors="body",
+    )  # fmt: skip
+    bridge = Bridge.preset("35m", damping_ratio=0.01)
+    sc = Scenario(bridge=bridge, vehicle=car, speed=20.0, approach=60.0, run_out=5.0, snr=50.0, noise_seed=1)
+    rec, _ = AxleRecord.from_crossing(simulate_crossing(sc), approach=40.0, run_out=3.5)
+    identify_calibrated(rec, car, bridge, options=IdentificationOptions(lowpass=100.0))
+    assert calls, "the chain took no calibration share"
+    args, kwargs = calls[-1]
+    objective, inv, vehicle, fit, cov = args[:5]
+    i = fit.index("c1")
+    wide = np.array(cov, dtype=float)
+    wide[i, :] = wide[:, i] = 0.0
+    wide[i, i] = 0.25  # a standard error of 0.5 in ln(C1): the step e^0.5
+    assert 10.0 * 1.65 * vehicle.c1 / vehicle.k1 > vehicle.settling_time + 0.1  # beyond the window
+    value = original(objective, inv, vehicle, fit, wide, *args[5:], **kwargs)
+    assert math.isfinite(value)
+    assert value > 0.0

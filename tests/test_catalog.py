@@ -101,6 +101,10 @@ def test_a_drive_over_two_catalogued_bridges_gives_both_estimates_as_each_bridge
     doc = docs[0]
     assert [c["bridge_id"] for c in doc["crossings"]] == ["north_18m", "south_27m"]  # in the order crossed
     assert set(doc["bridges"]) == {"north_18m", "south_27m"}
+    # two bridges' ξ are not one quantity: no fusion of both (it was the 27 m one's, the 18 m one
+    # "an outlier"), each bridge's under "bridges"
+    assert doc["combined"] is None
+    assert all(b["n_outliers"] == 0 and b["n_used"] == 1 for b in doc["bridges"].values())
     for c in doc["crossings"]:
         est, bid = c["estimate"], c["bridge_id"]
         truth = BRIDGES[bid]["damping_ratio"]

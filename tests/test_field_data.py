@@ -93,3 +93,31 @@ def test_a_record_without_noise_is_not_low_passed_and_a_noisy_one_is() -> None:
     assert clean[1].interval == clean[0].interval
     assert noisy[1].damping_refined != noisy[0].damping_refined  # filtered
     assert noisy[1].damping_refined == pytest.approx(0.03, rel=0.02)
+
+
+def test_an_uncalibrated_crossing_keeps_the_road_its_vehicle_needs_to_settle(tmp_path: Path) -> None:
+    """``pre_roll`` (0.25 s) is what the suspension of a body-sensor truck of C/K = 0.025 s needs
+    to settle (10 time constants): its uncalibrated crossings were rejected, "the record must start
+    at least 5 m before the bridge … it starts at -5 m" (a hostile tester's bag with 100 m before
+    the bridge). The record analysed now starts the settling time and 0.1 s before the entrance."""
+    from vbi_core.io.bag_writer import write_drive_bag
+    from vbi_core.io.drive import drive_messages
+
+    truck = {
+        "vehicle.model": "half_car_axles", "vehicle.body_mass": 16500.0, "vehicle.pitch_inertia": 85000.0,
+        "vehicle.d1": 2.6, "vehicle.d2": 1.4, "vehicle.k1": 4e5, "vehicle.k2": 1e6, "vehicle.c1": 1e4,
+        "vehicle.c2": 2e4, "vehicle.axle_mass1": 800.0, "vehicle.axle_mass2": 1200.0,
+        "vehicle.kt1": 1.75e6, "vehicle.kt2": 3.5e6, "vehicle.sensors": "body",
+    }  # fmt: skip
+    cfg = PipelineConfig.from_file(
+        None, {**truck, "bridge.preset": "25m", "speed": 20.0, "approach": 60.0, "calibrate": False}
+    )
+    assert cfg.scenario.vehicle.settling_time == pytest.approx(cfg.pre_roll)
+    assert cfg.analysed_pre_roll == pytest.approx(cfg.pre_roll + 0.1)
+    d = drive_messages(simulate_crossing(cfg.scenario), bridge_start=cfg.bridge_start)
+    write_drive_bag(tmp_path / "bag", [d], namespace=cfg.namespace, storage=cfg.storage)
+    ((c, est),) = identify_bag(tmp_path / "bag", cfg)
+    assert est.status != "rejected", est.reason
+    assert est.damping_refined == pytest.approx(0.03, rel=0.01)
+    assert c.record is not None
+    assert c.record.position[0] < -cfg.analysed_pre_roll * 20.0 + 0.01

@@ -15,6 +15,7 @@ from ..errors import ConfigError
 from ..identification import IdentificationOptions, error_surface, identify_damping
 from ..identification.calibration.chain import calibrated_inputs, identify_calibrated
 from ..identification.calibration.result import VehicleCalibration
+from ..identification.combine import CombinedEstimate
 from ..identification.fusion import fuse_estimates
 from ..identification.record import AxleRecord
 from ..pipeline.config import PipelineConfig, file_parameters
@@ -163,7 +164,8 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
                         }
                         for b, srf in zip(bags, surfaces, strict=True)
                     ],
-                    "combined": combined.to_dict(),
+                    # one bridge's fusion: crossings of several bridges are fused per bridge only
+                    "combined": _one_bridge(combined, by_bridge, cfg),
                     "bridges": {bid: c.to_dict() for bid, c in by_bridge.items()},
                     "elapsed_s": elapsed,
                 }
@@ -197,6 +199,17 @@ def _cmd_identify_bag(args: argparse.Namespace) -> int:
     return 0
 
 
+def _one_bridge(
+    combined: CombinedEstimate, by_bridge: dict[str, CombinedEstimate], cfg: PipelineConfig
+) -> dict[str, Any] | None:
+    """The JSON's ``combined``: the fusion of every crossing without a catalog; with one, the
+    crossed bridge's, or None when several were crossed (their ξ are not one quantity: a route's
+    20 m and 40 m bridges were fused into the 40 m one's, the 20 m one "an outlier")."""
+    if cfg.catalog() is None:
+        return combined.to_dict()
+    return next(iter(by_bridge.values())).to_dict() if len(by_bridge) == 1 else None
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
     if args.file.is_dir() or args.file.suffix in (".mcap", ".db3"):
         return _cmd_identify_bag(args)
@@ -222,7 +235,8 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     if args.grid is not None:
         kw["grid"] = _grid(args.grid, "--grid")
     opts = dataclasses.replace(cfg.identification_options(), **kw)
-    pre_roll = args.pre_roll if args.pre_roll is not None else cfg.pre_roll
+    given_roll = cfg if args.pre_roll is None else dataclasses.replace(cfg, pre_roll=args.pre_roll)
+    pre_roll = given_roll.analysed_pre_roll
     cfg = _with_calibration_args(cfg, args)
     calibrate = cfg.calibrate and not args.known_ic
     record, state0 = AxleRecord.from_crossing(

@@ -132,9 +132,10 @@ class ProfileInversion:
         settle = veh.settling_time * self.record.speed
         if xf[0] > -settle:
             raise DataError(
-                f"the record must start at least {settle:.3g} m before the bridge (10 time constants "
-                f"C/K of the suspension at {self.record.speed:.3g} m/s) so the wheel-displacement ODE "
-                f"settles; it starts at {xf[0]:.3g} m"
+                f"the record must start at least {settle:.4g} m before the bridge (10 time constants "
+                f"C/K of the suspension at {self.record.speed:.4g} m/s) so the wheel-displacement ODE "
+                f"settles; it starts at {xf[0]:.4g} m, the entrance at 0 (keep more road before the "
+                "bridge: pre_roll, record_approach)"
             )
         if xf[-1] - veh.wheelbase < span:
             raise DataError(

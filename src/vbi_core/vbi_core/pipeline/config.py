@@ -29,6 +29,9 @@ from ..parameters import check
 
 __all__ = ["PIPELINE_KEYS", "PipelineConfig", "file_parameters"]
 
+#: What the analysed record keeps before the entrance beyond the vehicle's settling time [s]
+#: (:attr:`PipelineConfig.analysed_pre_roll`).
+SETTLING_LEAD = 0.1
 #: Keys of the shared parameter file that configure the nodes, not the :class:`Scenario`.
 PIPELINE_KEYS = (
     "namespace",
@@ -246,11 +249,20 @@ class PipelineConfig:
             wheelbase=sc.vehicle.wheelbase,
             sampling_rate=sc.sampling_rate,
             gravity=sc.gravity,
-            pre_roll=self.pre_roll,
+            pre_roll=self.analysed_pre_roll,
             approach=self.record_approach if self.calibrate else 0.0,
             post=self._post(),
             odometry_knot_spacing=self.odometry_knot_spacing,
         )
+
+    @property
+    def analysed_pre_roll(self) -> float:
+        """Seconds analysed before the front axle enters [s]: ``pre_roll``, or the vehicle's
+        settling time (10 time constants C/K of its suspension, which the wheel ODE needs before
+        the bridge) and :data:`SETTLING_LEAD` when that is longer (a body-sensor truck of C/K =
+        0.025 s: 0.35 s; before, its uncalibrated crossings were rejected, "the record must start
+        at least 5 m before the bridge … it starts at -5 m")."""
+        return max(self.pre_roll, self.scenario.vehicle.settling_time + SETTLING_LEAD)
 
     def _post(self) -> float:
         """Road kept after the rear axle leaves the bridge [m]: the bridge-position search's room

@@ -44,6 +44,7 @@ import numpy as np
 import scipy
 from numpy.typing import ArrayLike, NDArray
 
+from ...errors import DataError
 from ...models.vehicle_model import VehicleModel, with_factors
 from ..inversion import ProfileInversion
 from ..likelihood import bridge_window
@@ -209,27 +210,51 @@ def calibration_variance(
     c = covariance[np.ix_(idx, idx)]
     if not np.all(np.isfinite(c)):
         return math.nan
+    # a standard error's step, within [1e-4, _MAX_STEP] (an approach road that does not excite a
+    # parameter, e.g. a smooth one, leaves it a standard error of 1e4 in ln(factor))
+    steps = [min(max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4), _MAX_STEP) for i in idx]
+    scaled = [with_factors(vehicle, {fit[i]: math.exp(h)}) for i, h in zip(idx, steps, strict=True)]
     # K and C act on the tyre deflections only (the body motion is the measured one), whose ODE
-    # settles in 10 time constants: the bridge window of the record serves (as the bootstrap's)
+    # settles in 10 time constants: the bridge window of the record serves (as the bootstrap's),
+    # unless a scaled vehicle settles more slowly than it allows (C × e^h: a body-sensor truck of
+    # C/K = 0.025 s at SNR 50 was rejected, "the record must start … before the bridge"); then the
+    # whole record
     record, _ = bridge_window(inv)
-    window = ProfileInversion(record, vehicle, inv.span, None, inv.options)
-    base = window.profile_difference(window.w_v_corrected)
-    if base.size != inv.comparison()[0].size:
-        record, window = inv.record, inv
-        base = inv.profile_difference(inv.w_v_corrected)
+    try:
+        window = ProfileInversion(record, vehicle, inv.span, None, inv.options)
+        deltas = _scaled_differences(window, scaled, inv)
+    except DataError:
+        deltas = None
+    if deltas is None:
+        try:
+            deltas = _scaled_differences(inv, scaled, inv)
+        except DataError:
+            return math.nan
+    if deltas is None:
+        return math.nan
     g = np.empty(len(idx))
-    for j, i in enumerate(idx):
-        name = fit[i]
-        # a standard error's step, within [1e-4, _MAX_STEP] (an approach road that does not excite
-        # a parameter, e.g. a smooth one, leaves it a standard error of 1e4 in ln(factor))
-        h = min(max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4), _MAX_STEP)
-        scaled = with_factors(vehicle, {name: math.exp(h)})
-        other = ProfileInversion(record, scaled, inv.span, None, inv.options)
-        delta = other.profile_difference(other.w_v_corrected) - base
+    for j, (h, delta) in enumerate(zip(steps, deltas, strict=True)):
         g[j] = (shifted(delta) - damping + damping * profiled_shift(objective, position, delta)) / h
     if kept is not None:
         return float(g @ np.asarray(kept, dtype=Float)[idx]) ** 2
     return float(g @ c @ g)
+
+
+def _scaled_differences(
+    window: ProfileInversion, scaled: list[VehicleModel], inv: ProfileInversion
+) -> list[NDArray[Float]] | None:
+    """Each scaled vehicle's profile difference minus ``window``'s, on ``window``'s record (the
+    crossing's or its bridge window), or None when the window's comparison is not the crossing's
+    (``inv``'s). Raises :class:`DataError` when a vehicle's wheel ODE cannot settle within it."""
+    record = window.record
+    base = window.profile_difference(window.w_v_corrected)
+    if base.size != inv.comparison()[0].size:
+        return None
+    out = []
+    for veh in scaled:
+        other = ProfileInversion(record, veh, inv.span, None, inv.options)
+        out.append(other.profile_difference(other.w_v_corrected) - base)
+    return out
 
 
 def wald_statistic(log_factors: NDArray[Float], covariance: NDArray[Float]) -> float:
