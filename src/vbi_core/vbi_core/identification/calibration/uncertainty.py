@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import DataError
 from ...models.vehicle_model import VehicleModel, with_factors
 from ..inversion import ProfileInversion
-from ..likelihood import bridge_window
+from ..noise import bridge_window
 from .position_share import PositionFit, profiled_shift
 
 __all__ = [
