@@ -51,7 +51,7 @@ def run(case: tuple[str, float, str, float, int]) -> dict[str, Any]:
         "span": span, "speed": speed, "sensors": sensors, "snr": snr, "seed": seed, "xi": 0.03,
         "est": e.damping_refined, "lo": lo, "hi": hi, "status": e.status,
         "ratio": e.calibration.misfit_ratio, "ej": e.calibration.bridge_stiffness_factor,
-        "noise_explained": "cannot tell a model error from its noise" in e.reason, "cpu": cpu,
+        "cpu": cpu,
     }  # fmt: skip
 
 
@@ -60,9 +60,10 @@ def table(rows: list[dict[str, Any]]) -> None:
     for r in rows:
         groups[(r["sensors"], r["snr"])].append(r)
     print(
-        "| sensors | SNR | runs | 90 % interval covers | mean abs. error | statuses | noise explains the mismatch | EJ refitted | `ok` > 10 % off | CPU median [s] |"
+        "| sensors | SNR | runs | 90 % interval covers | mean abs. error | statuses | EJ kept | "
+        "`ok` > 10 % off | CPU median [s] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for (sensors, snr), v in sorted(groups.items()):
         cover = sum(r["lo"] <= r["xi"] <= r["hi"] for r in v)
         err = statistics.mean(abs(r["est"] / r["xi"] - 1.0) * 100 for r in v)
@@ -70,7 +71,7 @@ def table(rows: list[dict[str, Any]]) -> None:
         wrong = sum(r["status"] == "ok" and abs(r["est"] / r["xi"] - 1.0) > 0.1 for r in v)
         print(
             f"| {sensors} | {snr:g} | {len(v)} | {cover}/{len(v)} | {err:.1f} % | {statuses} | "
-            f"{sum(r['noise_explained'] for r in v)} | {sum(r['ej'] != 1.0 for r in v)} | {wrong} | "
+            f"{sum(r['ej'] != 1.0 for r in v)} | {wrong} | "
             f"{statistics.median(r['cpu'] for r in v):.2f} |"
         )
 

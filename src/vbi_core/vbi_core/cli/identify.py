@@ -235,8 +235,8 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     if args.grid is not None:
         kw["grid"] = _grid(args.grid, "--grid")
     opts = dataclasses.replace(cfg.identification_options(), **kw)
-    given_roll = cfg if args.pre_roll is None else dataclasses.replace(cfg, pre_roll=args.pre_roll)
-    pre_roll = given_roll.analysed_pre_roll
+    with_roll = cfg if args.pre_roll is None else dataclasses.replace(cfg, pre_roll=args.pre_roll)
+    pre_roll = with_roll.analysed_pre_roll
     cfg = _with_calibration_args(cfg, args)
     calibrate = cfg.calibrate and not args.known_ic
     record, state0 = AxleRecord.from_crossing(

@@ -41,7 +41,7 @@ from ..errors import DataError
 from .band_dft import BandDFT
 from .inversion import ProfileInversion
 from .load_share import load_sensitivity
-from .noise import bridge_window, estimate_noise_sigma, residual_psd
+from .noise import estimate_noise_sigma, residual_psd
 from .objectives import RError, register_objective
 from .record import AxleRecord
 from .response import BridgeResponse
@@ -190,9 +190,6 @@ class WhittleLikelihood:
         self.noise_std = self.load_sd = math.nan
         #: ln ξ̂'s further move for a mismatch change [m], the wheels placed again (:mod:`.load_share`)
         self.position_shift: Callable[[NDArray[Float]], float] | None = None
-        #: The bootstrap's pure-noise mismatches ``d`` over the bridge (draws, n_front) [m], at the
-        #: measured σ̂ (None before :meth:`_bootstrap`)
-        self.noise_differences: NDArray[Float] | None = None
 
     def _tapered_fft(self, d: NDArray[Float]) -> NDArray[Complex]:
         if self._dft is not None:
@@ -242,17 +239,12 @@ class WhittleLikelihood:
         key = ("noise", lk.seed, n_draws, rec.acceleration.shape, sig.tobytes(), inv.vehicle, geometry.dt)
         batches = shared((*key, o.lowpass, o.gravity), noise_motions)
         mc = np.empty((n_draws, self.n_band), dtype=Complex)
-        kept = []
         for s0, (w_v, tyre_force) in zip(range(0, n_draws, _DRAWS_PER_BATCH), batches, strict=True):
             dv = geometry.profile_difference(geometry.linear_correction(w_v))
             # the static loads are not noise: the noise's contact forces are −F_t
             draws = objective.for_records(dv, response.with_forces(-tyre_force))
-            d = draws.differences(np.array([xi_pilot]))
-            mc[s0 : s0 + w_v.shape[0]] = self._tapered_fft(d)[:, 0]
-            kept.append(d[:, 0])
+            mc[s0 : s0 + w_v.shape[0]] = self._tapered_fft(draws.differences(np.array([xi_pilot])))[:, 0]
         self._mc = mc
-        if count is None and np.array_equal(sig, self.sigma):  # drawn at σ̂: for calibration.misfit
-            self.noise_differences = np.concatenate(kept)
         per = np.mean(np.abs(mc) ** 2, axis=0) / self.w2
         if smooth > 1:
             per = np.convolve(np.pad(per, smooth // 2, mode="edge"), np.ones(smooth) / smooth, mode="valid")
@@ -370,5 +362,39 @@ _WEIGHTING_DRAWS, _WEIGHTING_SMOOTH = 4, 1
 _DFT_SIZE = 500_000
 #: Bootstrap draws propagated together (memory: ~1 MB per draw and 10⁴ samples).
 _DRAWS_PER_BATCH = 8
+
+#: How long before the front wheel enters, and after the rear wheel leaves, the bootstrap's noise
+#: records run, beyond the vehicle's settling time [s] (the low-pass' transients are ~10 ms).
+_NOISE_LEAD = 0.1
+
+
+def bridge_window(inv: ProfileInversion) -> tuple[AxleRecord, int]:
+    """The part of ``inv``'s record a pure-noise record needs (for the bootstrap), and the index
+    of its first sample in the record.
+
+    At constant speed, ``D² d`` on the bridge does not depend on when the noise's integration
+    started: a double integration started earlier only adds a random state at the entrance,
+    whose drift is affine in time and removed by ``D²`` (and by the linear correction), and the
+    bridge starts at rest when the first wheel enters. So the noise record can start the
+    vehicle's settling time (plus :data:`_NOISE_LEAD`) before the entrance and end as long after
+    the rear wheel leaves, instead of spanning the whole approach road: 2-3 times fewer samples in
+    the calibrated chain. When the speed varies, the linear correction is fitted on the approach
+    road, and the whole record is used.
+    """
+    rec = inv.record
+    if inv.uses_approach:
+        return rec, 0
+    (t_in, _), (_, t_out) = inv._support_times()
+    lead = inv.vehicle.settling_time + _NOISE_LEAD
+    t = rec.elapsed
+    start = int(np.searchsorted(t, t_in - lead))
+    stop = int(np.searchsorted(t, t_out + _NOISE_LEAD)) + 1
+    if start <= 0 and stop >= t.size:
+        return rec, 0
+    window = AxleRecord(
+        rec.acceleration[start:stop], rec.position[start:stop], rec.sampling_rate, rec.time_at(t[start])
+    )
+    return window, start
+
 
 register_objective(WhittleLikelihood.name, WhittleLikelihood)

@@ -25,8 +25,6 @@ Electroacoust. 15(2). Brillinger, D. R. (1981), *Time Series: Data Analysis and 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import scipy
 from numpy.typing import ArrayLike, NDArray
@@ -34,15 +32,10 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import finite_array, positive
 from ..errors import DataError
 from ..models.vehicle_model import VehicleModel
-from .record import AxleRecord
-
-if TYPE_CHECKING:
-    from .inversion import ProfileInversion
 
 __all__ = [
     "NEGLIGIBLE_NOISE",
     "NOISE_BAND",
-    "bridge_window",
     "estimate_noise_sigma",
     "negligible_noise",
     "noise_band_for",
@@ -175,37 +168,3 @@ def residual_psd(
     for i in range(2):  # input channel
         out += sig[i] ** 2 * np.abs(d2 * (g[:, 0, i] - shift * g[:, 1, i]) * lp) ** 2
     return np.asarray(out, dtype=Float)
-
-
-#: How long before the front wheel enters, and after the rear wheel leaves, the bootstrap's noise
-#: records run, beyond the vehicle's settling time [s] (the low-pass' transients are ~10 ms).
-_NOISE_LEAD = 0.1
-
-
-def bridge_window(inv: ProfileInversion) -> tuple[AxleRecord, int]:
-    """The part of ``inv``'s record a pure-noise record needs (for the bootstrap), and the index
-    of its first sample in the record.
-
-    At constant speed, ``D² d`` on the bridge does not depend on when the noise's integration
-    started: a double integration started earlier only adds a random state at the entrance,
-    whose drift is affine in time and removed by ``D²`` (and by the linear correction), and the
-    bridge starts at rest when the first wheel enters. So the noise record can start the
-    vehicle's settling time (plus :data:`_NOISE_LEAD`) before the entrance and end as long after
-    the rear wheel leaves, instead of spanning the whole approach road: 2-3 times fewer samples in
-    the calibrated chain. When the speed varies, the linear correction is fitted on the approach
-    road, and the whole record is used.
-    """
-    rec = inv.record
-    if inv.uses_approach:
-        return rec, 0
-    (t_in, _), (_, t_out) = inv._support_times()
-    lead = inv.vehicle.settling_time + _NOISE_LEAD
-    t = rec.elapsed
-    start = int(np.searchsorted(t, t_in - lead))
-    stop = int(np.searchsorted(t, t_out + _NOISE_LEAD)) + 1
-    if start <= 0 and stop >= t.size:
-        return rec, 0
-    window = AxleRecord(
-        rec.acceleration[start:stop], rec.position[start:stop], rec.sampling_rate, rec.time_at(t[start])
-    )
-    return window, start

@@ -90,7 +90,7 @@ class BridgeResponse:
     def window(self, inv: ProfileInversion, offset: int) -> BridgeResponse:
         """The same beam for ``inv``, the inversion of a part of this response's record that starts
         ``offset`` samples later, no later than the sample before the first wheel enters (e.g. a
-        bootstrap noise record, :func:`~vbi_core.identification.noise.bridge_window`); the
+        bootstrap noise record, :func:`~vbi_core.identification.likelihood.bridge_window`); the
         mode shapes under the wheels are reused. Use :meth:`with_forces` for its forces."""
         if not 0 <= offset <= self.start or offset + inv.x.shape[0] <= self.start:
             raise ValueError(f"window at {offset} does not contain the entrance (sample {self.start})")

@@ -83,12 +83,9 @@ def free_response(a_mat: NDArray[Float], c_mat: NDArray[Float], n: int, dt: floa
     lam, vec = np.linalg.eig(a_mat)
     size = a_mat.shape[0]
     if not np.isfinite(vec).all() or np.linalg.cond(vec) > _COND_LIMIT:
-        zero = [np.zeros(n)]
-        states = [
-            np.stack(_stepped_response(a_mat, np.zeros((size, 1)), zero, dt, np.eye(size)[k]), axis=-1)
-            for k in range(size)
-        ]
-        return np.ascontiguousarray(np.stack(states) @ np.asarray(c_mat).T)
+        # every unit state at once, a leading axis of the (zero) input: one pass of n steps
+        states = _stepped_response(a_mat, np.zeros((size, 1)), [np.zeros((size, n))], dt, np.eye(size))
+        return np.ascontiguousarray(np.stack(states, axis=-1) @ np.asarray(c_mat).T)
     vinv = np.linalg.inv(vec)
     cv = np.asarray(c_mat) @ vec  # (outputs, modes)
     reps = _mode_representatives(lam)
@@ -100,7 +97,8 @@ def free_response(a_mat: NDArray[Float], c_mat: NDArray[Float], n: int, dt: floa
 
 
 #: Condition number of the eigenvectors above which :func:`modal_response` steps the states
-#: instead (modal coordinates lose ``eps · cond`` of accuracy: 1e-8 at this limit).
+#: instead (modal coordinates lose accuracy as ``cond V`` grows: 1.3e-7 of the peak was measured
+#: at ``cond V`` = 4.7e6 by a reviewer's run; realistic vehicles have 20-50).
 _COND_LIMIT = 1e8
 
 

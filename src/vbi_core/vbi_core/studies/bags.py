@@ -126,7 +126,9 @@ def identify_bags(
     crossings : list of BagCrossing
         In bag order, then crossing order.
     combined : CombinedEstimate
-        :func:`~vbi_core.identification.fusion.fuse_estimates` of all crossings.
+        :func:`~vbi_core.identification.fusion.fuse_estimates` of all crossings: one bridge's
+        estimate without a catalog; with one, :func:`fuse_by_bridge` gives each bridge's (the CLI's
+        JSON ``combined`` is then that one bridge's, or null).
     """
     jobs: list[CrossingJob] = []
     for path in paths:

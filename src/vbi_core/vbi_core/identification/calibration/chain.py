@@ -45,7 +45,6 @@ from ..shared_steps import shared_steps
 from ..uncertainty import MODEL_TOLERANCE
 from .fit import ApproachFit, calibrate_vehicle, default_fit, supports_calibration
 from .location import DriftProjectedRError, locate_bridge
-from .misfit import fits_free_vibration, misfit, misfit_status, noise_floor
 from .odometry import smooth_record
 from .options import (
     CALIBRATABLE,
@@ -263,13 +262,14 @@ def _identify_calibrated(
     margin = copts.max_offset + model.settling_time * speed + max(copts.approach_length, 1.0)
     end = bridge.span + model.wheelbase + max(copts.search_room, copts.max_offset) + 0.5
     located = _trimmed(scaled, -margin, end)
-    free_vibration = fits_free_vibration(model, located.sampling_rate)
     search: AxleRecord | None = None
     if "position" not in copts.fixed and copts.max_offset > 0.0:  # on a shorter approach: faster
         v = np.gradient(located.position)
         # the linear correction needs no approach at a steady speed, unless the model's free
         # vibration is fitted on it (ProfileInversion.uses_approach)
-        steady = float(np.ptp(v)) <= 1e-3 * float(np.mean(v)) and not free_vibration
+        basis = getattr(model, "transient_basis", None)
+        free = basis is not None and basis(2, 1.0 / located.sampling_rate)[0].shape[0] > 0
+        steady = float(np.ptp(v)) <= 1e-3 * float(np.mean(v)) and not free
         search = (
             _trimmed(located, -(margin - max(copts.approach_length, 1.0) + 10.0), end) if steady else located
         )
@@ -297,7 +297,7 @@ def _identify_calibrated(
     final_opts = dataclasses.replace(opts, grid=coarse) if len(coarse) >= 3 else opts
     cal = _calibration(fit, copts, reason, vehicle_used=use_vehicle, distance_used=use_distance)
 
-    def identify(st: Stage, b: Bridge) -> tuple[DampingEstimate, float, float, float, float, Stage]:
+    def identify(st: Stage, b: Bridge) -> tuple[DampingEstimate, float, float, float, Stage]:
         """ξ by the configured objective (the paper's r_error in its drift-projected form; any
         other, e.g. the whitened likelihood, as it is), and the misfit check of the projected
         bridge mismatch: (estimate, its rms [m], the floor [m], their ratio, the stage used).
@@ -339,9 +339,12 @@ def _identify_calibrated(
             if share > 0.0 or (loads and pos is not None):
                 objective.inflation = 1.0 + share  # type: ignore[attr-defined]
                 est = _estimate(objective, inv, response, final_opts)
-        rms, floor, ratio, signal = misfit(projected, response, est.damping_refined, cal.approach_residual)
-        noise = rms / noise_floor(objective, projected, signal) if free_vibration else math.nan
-        return est, rms, floor, ratio, noise, st
+        xi = est.damping_refined
+        rms = math.sqrt(projected(xi) / projected.front.size) if math.isfinite(xi) else math.nan
+        w_b = response.displacement(xi)
+        signal = float(np.sqrt(np.mean(w_b[projected.front, 0] ** 2)))
+        floor = math.hypot(cal.approach_residual, MODEL_TOLERANCE * signal)
+        return est, rms, floor, rms / floor if floor > 0 else math.nan, st
 
     def first_estimate(st: Stage) -> tuple[Objective, DampingEstimate]:
         _, inv, response, projected = st
@@ -350,18 +353,16 @@ def _identify_calibrated(
         )
         return objective, _estimate(objective, inv, response, final_opts)
 
-    est, bridge_rms, floor, ratio, noise, current = identify(stage(bridge), bridge)
+    est, bridge_rms, floor, ratio, current = identify(stage(bridge), bridge)
     notes: list[str] = []
     stiffness = 1.0
-    threshold = copts.mismatch_threshold
-    explained = noise <= threshold  # by the noise through steps 1-3 (.misfit; NaN: not known)
-    if ratio > threshold and not explained and "bridge_stiffness" not in copts.fixed:
+    if math.isfinite(ratio) and ratio > copts.mismatch_threshold and "bridge_stiffness" not in copts.fixed:
         refit = refit_bridge_stiffness(stage, bridge, current, est.damping_refined)
         if refit is not None:
             again = identify(refit.stage, refit.bridge)
-            if again[3] <= threshold:  # the stiffness explains the data
+            if again[3] <= copts.mismatch_threshold:  # the stiffness explains the data
                 stiffness = refit.factor
-                est, bridge_rms, floor, ratio, noise, current = again
+                est, bridge_rms, floor, ratio, current = again
                 notes.append(
                     f"bridge EJ × {stiffness:.4f} of the configured model's, identified with ξ "
                     "(the configured bridge did not explain the data)"
@@ -376,8 +377,16 @@ def _identify_calibrated(
         misfit_ratio=ratio,
         bridge_stiffness_factor=stiffness,
     )
-    status, said = misfit_status(est.status, bridge_rms, floor, ratio, noise, threshold)
-    reasons = [r for r in (est.reason, *notes, said) if r]
+    status = est.status
+    reasons = [est.reason] if est.reason else []
+    reasons += notes
+    if math.isfinite(ratio) and ratio > copts.mismatch_threshold:
+        status = "model_mismatch"
+        reasons.append(
+            f"bridge-section mismatch {bridge_rms:.3g} m is {ratio:.3g}× the floor {floor:.3g} m "
+            f"(approach noise floor and model tolerance; > {copts.mismatch_threshold:g}): the models "
+            "do not explain the data"
+        )
     # enter/exit times in the record's own (odometry) frame
     t = record.elapsed
     xb = f_x * record.position + delta

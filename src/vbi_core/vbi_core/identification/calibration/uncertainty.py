@@ -44,10 +44,10 @@ import numpy as np
 import scipy
 from numpy.typing import ArrayLike, NDArray
 
-from ...errors import DataError
 from ...models.vehicle_model import VehicleModel, with_factors
 from ..inversion import ProfileInversion
-from ..noise import bridge_window
+from ..likelihood import bridge_window
+from ..record import AxleRecord
 from .position_share import PositionFit, profiled_shift
 
 __all__ = [
@@ -211,25 +211,31 @@ def calibration_variance(
     if not np.all(np.isfinite(c)):
         return math.nan
     # a standard error's step, within [1e-4, _MAX_STEP] (an approach road that does not excite a
-    # parameter, e.g. a smooth one, leaves it a standard error of 1e4 in ln(factor))
-    steps = [min(max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4), _MAX_STEP) for i in idx]
-    scaled = [with_factors(vehicle, {fit[i]: math.exp(h)}) for i, h in zip(idx, steps, strict=True)]
+    # parameter, e.g. a smooth one, leaves it a standard error of 1e4 in ln(factor)); a damper
+    # stepped up settles later (10 C/K): its step halved until it settles within the record
+    rec = inv.record
+    steps, scaled = [], []
+    for i in idx:
+        h = min(max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4), _MAX_STEP)
+        veh = with_factors(vehicle, {fit[i]: math.exp(h)})
+        while not _settles(veh, rec) and h > 1e-4:
+            h /= 2.0
+            veh = with_factors(vehicle, {fit[i]: math.exp(h)})
+        steps.append(h)
+        scaled.append(veh)
     # K and C act on the tyre deflections only (the body motion is the measured one), whose ODE
     # settles in 10 time constants: the bridge window of the record serves (as the bootstrap's),
-    # unless a scaled vehicle settles more slowly than it allows (C × e^h: a body-sensor truck of
-    # C/K = 0.025 s at SNR 50 was rejected, "the record must start … before the bridge"); then the
-    # whole record
+    # unless a scaled vehicle settles more slowly than it allows; then the whole record (a
+    # body-sensor truck of C/K = 0.025 s at SNR 50 was rejected, "the record must start at least
+    # 20.4 m before the bridge" of a bag with 100 m)
     record, _ = bridge_window(inv)
-    try:
-        window = ProfileInversion(record, vehicle, inv.span, None, inv.options)
-        deltas = _scaled_differences(window, scaled, inv)
-    except DataError:
-        deltas = None
+    deltas = None
+    if all(_settles(v, record) for v in scaled):
+        deltas = _scaled_differences(
+            ProfileInversion(record, vehicle, inv.span, None, inv.options), scaled, inv
+        )
     if deltas is None:
-        try:
-            deltas = _scaled_differences(inv, scaled, inv)
-        except DataError:
-            return math.nan
+        deltas = _scaled_differences(inv, scaled, inv)
     if deltas is None:
         return math.nan
     g = np.empty(len(idx))
@@ -240,12 +246,18 @@ def calibration_variance(
     return float(g @ c @ g)
 
 
+def _settles(vehicle: VehicleModel, record: AxleRecord) -> bool:
+    """Whether ``vehicle``'s wheel ODE settles before the bridge within ``record``
+    (:meth:`ProfileInversion._check_coverage`'s condition)."""
+    return vehicle.settling_time * record.speed <= -float(record.position[0])
+
+
 def _scaled_differences(
     window: ProfileInversion, scaled: list[VehicleModel], inv: ProfileInversion
 ) -> list[NDArray[Float]] | None:
     """Each scaled vehicle's profile difference minus ``window``'s, on ``window``'s record (the
     crossing's or its bridge window), or None when the window's comparison is not the crossing's
-    (``inv``'s). Raises :class:`DataError` when a vehicle's wheel ODE cannot settle within it."""
+    (``inv``'s)."""
     record = window.record
     base = window.profile_difference(window.w_v_corrected)
     if base.size != inv.comparison()[0].size:
