@@ -90,17 +90,19 @@ def test_a_critically_damped_body_is_solved_as_the_matrix_exponential_solves_it(
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-10 * np.abs(want).max())
     # vectorised over leading axes the same way
     both = modal_response(a, b, [np.stack([u, 2.0 * u]) for u in inputs], dt, x0)
-    np.testing.assert_allclose(both[0][0], got[0], rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(both[0][0], got[0], rtol=1e-11, atol=1e-15)  # stepped: 600 rounding steps
 
 
-@pytest.mark.parametrize("case", ["two-pairs", "pair-and-real", "defective"])
+@pytest.mark.parametrize("case", ["two-pairs", "pair-and-real", "defective", "nearly-1e-10", "nearly-1e-6"])
 def test_the_free_response_is_the_matrix_exponential_from_each_unit_state(case: str) -> None:
     rng = np.random.default_rng(11)
+    split = {"nearly-1e-10": 1e-10, "nearly-1e-6": 1e-6}.get(case, 0.0) * np.diag([1.0, -1.0, 0.5, -0.5])
     a = {
         "two-pairs": np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-40.0, 5, -2, 0.3], [6, -90, 0.2, -3]]),
         "pair-and-real": np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-40.0, 5, -2, 0.3], [6, -90, 0.2, -30]]),
-        "defective": _critically_damped(rng),
-    }[case]
+    }.get(case, _critically_damped(rng) + split)
+    # (nearly defective, the modal coordinates were 2.6e-7 of the peak off at cond V = 4.7e6:
+    # such a body is stepped)
     c = rng.standard_normal((2, 4))
     dt, n = 1.0 / 512, 700
     got = free_response(a, c, n, dt)

@@ -96,10 +96,11 @@ def free_response(a_mat: NDArray[Float], c_mat: NDArray[Float], n: int, dt: floa
     return np.ascontiguousarray(out.reshape(n, size, -1).transpose(1, 0, 2))
 
 
-#: Condition number of the eigenvectors above which :func:`modal_response` steps the states
-#: instead (modal coordinates lose accuracy as ``cond V`` grows: 1.3e-7 of the peak was measured
-#: at ``cond V`` = 4.7e6 by a reviewer's run; realistic vehicles have 20-50).
-_COND_LIMIT = 1e8
+#: Condition number of the eigenvectors above which :func:`modal_response` and
+#: :func:`free_response` step the states instead: the modal coordinates lose accuracy as ``cond V``
+#: grows (a nearly defective body against ``expm``: 2.6e-7 of the peak at ``cond V`` = 4.7e6,
+#: 2.8e-10 at 4.7e4, 3e-14 at 1.5e3); realistic vehicles have 14-52 (``tests/test_linear_ode.py``).
+_COND_LIMIT = 1e4
 
 
 def _stepped_response(
