@@ -24,7 +24,7 @@ from .options import IdentificationOptions
 from .record import AxleRecord
 from .shared_steps import shared
 
-__all__ = ["ProfileInversion"]
+__all__ = ["ProfileInversion", "settles"]
 
 Float = np.float64
 
@@ -130,7 +130,7 @@ class ProfileInversion:
         veh, span = self.vehicle, self.span
         xf = self.record.position
         settle = veh.settling_time * self.record.speed
-        if xf[0] > -settle:
+        if not settles(veh, self.record):
             raise DataError(
                 f"the record must start at least {settle:.4g} m before the bridge (10 time constants "
                 f"C/K of the suspension at {self.record.speed:.4g} m/s) so the wheel-displacement ODE "
@@ -345,3 +345,9 @@ class _Interp:
 #: :meth:`ProfileInversion._drift_system`: the approach samples, the interpolations at the
 #: supports (front, rear wheel) and at the approach samples (rear wheel), ``G`` and the KKT matrix.
 _DriftSystem = tuple[NDArray[np.intp], _Interp, _Interp, _Interp, NDArray[Float], NDArray[Float]]
+
+
+def settles(vehicle: VehicleModel, record: AxleRecord) -> bool:
+    """Whether ``vehicle``'s wheel-displacement ODE settles (10 time constants C/K of its
+    suspension) before the front wheel enters, within ``record``: what steps 1-3 need."""
+    return vehicle.settling_time * record.speed <= -float(record.position[0])

@@ -103,11 +103,9 @@ class RError:
         """The same objective for another record at the **same positions** (e.g. a bootstrap
         noise record, its inversion ``inv`` and ``response`` under its forces): the mode shapes
         at the compared positions are reused; ``d`` and the static term are recomputed."""
-        other = object.__new__(RError)
-        other.__dict__.update(self.__dict__)
-        other.inv, other.response = inv, response
+        other = self.for_response(response)
+        other.inv = inv
         other.dv = inv.profile_difference(inv.w_v_corrected)
-        other._static = self._static_term(response)
         return other
 
     def for_response(self, response: BridgeResponse) -> RError:

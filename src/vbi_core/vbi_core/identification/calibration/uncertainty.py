@@ -45,9 +45,8 @@ import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from ...models.vehicle_model import VehicleModel, with_factors
-from ..inversion import ProfileInversion
+from ..inversion import ProfileInversion, settles
 from ..likelihood import bridge_window
-from ..record import AxleRecord
 from .position_share import PositionFit, profiled_shift
 
 __all__ = [
@@ -218,7 +217,7 @@ def calibration_variance(
     for i in idx:
         h = min(max(math.sqrt(max(float(covariance[i, i]), 0.0)), 1e-4), _MAX_STEP)
         veh = with_factors(vehicle, {fit[i]: math.exp(h)})
-        while not _settles(veh, rec) and h > 1e-4:
+        while not settles(veh, rec) and h > 1e-4:
             h /= 2.0
             veh = with_factors(vehicle, {fit[i]: math.exp(h)})
         steps.append(h)
@@ -229,44 +228,22 @@ def calibration_variance(
     # body-sensor truck of C/K = 0.025 s at SNR 50 was rejected, "the record must start at least
     # 20.4 m before the bridge" of a bag with 100 m)
     record, _ = bridge_window(inv)
-    deltas = None
-    if all(_settles(v, record) for v in scaled):
-        deltas = _scaled_differences(
-            ProfileInversion(record, vehicle, inv.span, None, inv.options), scaled, inv
-        )
-    if deltas is None:
-        deltas = _scaled_differences(inv, scaled, inv)
-    if deltas is None:
-        return math.nan
+    window = inv
+    if all(settles(v, record) for v in scaled):
+        window = ProfileInversion(record, vehicle, inv.span, None, inv.options)
+    base = window.profile_difference(window.w_v_corrected)
+    if base.size != inv.comparison()[0].size:  # the window's comparison is not the crossing's
+        window, base = inv, inv.profile_difference(inv.w_v_corrected)
+    deltas = []
+    for veh in scaled:
+        other = ProfileInversion(window.record, veh, inv.span, None, inv.options)
+        deltas.append(other.profile_difference(other.w_v_corrected) - base)
     g = np.empty(len(idx))
     for j, (h, delta) in enumerate(zip(steps, deltas, strict=True)):
         g[j] = (shifted(delta) - damping + damping * profiled_shift(objective, position, delta)) / h
     if kept is not None:
         return float(g @ np.asarray(kept, dtype=Float)[idx]) ** 2
     return float(g @ c @ g)
-
-
-def _settles(vehicle: VehicleModel, record: AxleRecord) -> bool:
-    """Whether ``vehicle``'s wheel ODE settles before the bridge within ``record``
-    (:meth:`ProfileInversion._check_coverage`'s condition)."""
-    return vehicle.settling_time * record.speed <= -float(record.position[0])
-
-
-def _scaled_differences(
-    window: ProfileInversion, scaled: list[VehicleModel], inv: ProfileInversion
-) -> list[NDArray[Float]] | None:
-    """Each scaled vehicle's profile difference minus ``window``'s, on ``window``'s record (the
-    crossing's or its bridge window), or None when the window's comparison is not the crossing's
-    (``inv``'s)."""
-    record = window.record
-    base = window.profile_difference(window.w_v_corrected)
-    if base.size != inv.comparison()[0].size:
-        return None
-    out = []
-    for veh in scaled:
-        other = ProfileInversion(record, veh, inv.span, None, inv.options)
-        out.append(other.profile_difference(other.w_v_corrected) - base)
-    return out
 
 
 def wald_statistic(log_factors: NDArray[Float], covariance: NDArray[Float]) -> float:
